@@ -1,0 +1,9 @@
+# The only module that calls HDF5.
+polescan_add_module(NAME bundle
+  SOURCES capture_reader.cc capture_writer.cc fixtures.cc h5.cc metadata.cc test_card.cc
+  DEPS polescan::rig polescan::geometry polescan::util
+  PRIVATE_DEPS hdf5::hdf5_cpp hdf5::hdf5)
+
+polescan_add_test(MODULE bundle NAME capture_bundle SOURCES capture_bundle_test.cc DEPS polescan::bundle)
+polescan_add_test(MODULE bundle NAME fixtures SOURCES fixtures_test.cc DEPS polescan::bundle)
+polescan_add_test(MODULE bundle NAME kill_during_write SOURCES kill_during_write_test.cc DEPS polescan::bundle)

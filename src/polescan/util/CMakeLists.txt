@@ -1,0 +1,17 @@
+set(git_revision_cc ${PROJECT_BINARY_DIR}/src/polescan/util/git_revision.cc)
+add_custom_target(polescan_git_revision
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DOUT=${git_revision_cc}
+          -P ${PROJECT_SOURCE_DIR}/cmake/GitRevision.cmake
+  BYPRODUCTS ${git_revision_cc}
+  COMMENT "Recording the git revision")
+
+polescan_add_module(NAME util
+  SOURCES atomic_file.cc error.cc json.cc logging.cc provenance.cc sha256.cc time.cc version.cc
+          ${git_revision_cc}
+  DEPS nlohmann_json::nlohmann_json spdlog::spdlog fmt::fmt Threads::Threads)
+add_dependencies(polescan_util polescan_git_revision)
+target_compile_definitions(polescan_util PRIVATE POLESCAN_VERSION="${PROJECT_VERSION}")
+
+polescan_add_test(MODULE util NAME sha256 SOURCES sha256_test.cc DEPS polescan::util)
+polescan_add_test(MODULE util NAME atomic_file SOURCES atomic_file_test.cc DEPS polescan::util)
+polescan_add_test(MODULE util NAME json SOURCES json_test.cc DEPS polescan::util)

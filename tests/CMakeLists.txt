@@ -1,0 +1,23 @@
+# Integration, format-conformance and end-to-end tests.
+set(fixtures ${PROJECT_SOURCE_DIR}/format/fixtures)
+
+# The format is readable without polescan: h5py following only format/capture-bundle.md.
+add_test(NAME format/h5py_reader
+         COMMAND ${DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/read_with_h5py.py
+                 ${fixtures}/valid/tiny2-uint8.h5 ${fixtures}/valid/tiny2-uint16-opencv-uv.h5)
+
+# polescan-inspect --validate accepts every valid fixture and refuses every invalid one by path.
+add_test(NAME format/inspect_fixtures
+         COMMAND ${DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/inspect_fixtures.py
+                 $<TARGET_FILE:polescan-inspect> ${fixtures})
+
+# Layering: HDF5 only in bundle/, CLI parsing only in tools/, modules use only lower layers.
+add_test(NAME project/layering
+         COMMAND ${DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/layering.py ${PROJECT_SOURCE_DIR})
+
+# Every tool answers --help and --version, and bad options exit 2.
+add_test(NAME tools/common_flags
+         COMMAND ${DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/common_flags.py ${CMAKE_BINARY_DIR}/bin)
+
+set_tests_properties(format/h5py_reader format/inspect_fixtures project/layering tools/common_flags
+                     PROPERTIES TIMEOUT 300)

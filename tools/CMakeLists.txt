@@ -1,0 +1,7 @@
+# Thin CLIs: parse -> Options -> Check() -> Run<Stage>() -> exit code.
+add_library(polescan_tool_common STATIC common/cli.cc)
+target_link_libraries(polescan_tool_common PUBLIC polescan::util CLI11::CLI11 TBB::tbb OpenMP::OpenMP_CXX)
+target_include_directories(polescan_tool_common PUBLIC ${PROJECT_SOURCE_DIR})
+
+add_subdirectory(inspect)
+add_subdirectory(make-fixtures)

@@ -1,0 +1,57 @@
+#include "tools/common/cli.h"
+
+#include <omp.h>
+
+#include <iostream>
+#include <thread>
+
+#include <tbb/global_control.h>
+
+#include "polescan/util/error.h"
+#include "polescan/util/logging.h"
+#include "polescan/util/version.h"
+
+namespace polescan::cli {
+
+struct Tool::ThreadLimit {
+  explicit ThreadLimit(int n) : control(tbb::global_control::max_allowed_parallelism, std::size_t(n)) {}
+  tbb::global_control control;
+};
+
+Tool::Tool(std::string name, const std::string& description)
+    : name_(std::move(name)), app_(description, "polescan-" + name_) {
+  app_.set_version_flag("--version", VersionLine(name_));
+  app_.add_option("--threads", threads_, "Worker threads (0 = all cores); outputs do not depend on it")
+      ->check(CLI::Range(0, 1024));
+  app_.add_option("--log-level", log_level_, "error, warn, info or debug (messages go to stderr)");
+  app_.footer(
+      "Exit codes: 0 success; 1 internal failure; 2 bad input (the message names the file and field).");
+}
+
+Tool::~Tool() = default;
+
+int Tool::Run(int argc, char** argv, const std::function<int()>& body) {
+  try {
+    app_.parse(argc, argv);
+  } catch (const CLI::Success& e) {  // --help and --version
+    return app_.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "polescan-" << name_ << ": " << e.what() << " (see --help)\n";
+    return kExitBadInput;
+  }
+  try {
+    ConfigureLogging(name_, log_level_);
+    const int n = threads_ > 0 ? threads_ : int(std::max(1u, std::thread::hardware_concurrency()));
+    thread_limit_ = std::make_unique<ThreadLimit>(n);
+    omp_set_num_threads(n);
+    return body();
+  } catch (const InputError& e) {
+    std::cerr << "polescan-" << name_ << ": error: " << e.what() << "\n";
+    return kExitBadInput;
+  } catch (const std::exception& e) {
+    std::cerr << "polescan-" << name_ << ": internal error: " << e.what() << "\n";
+    return kExitInternal;
+  }
+}
+
+}  // namespace polescan::cli

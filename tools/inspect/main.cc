@@ -1,0 +1,181 @@
+// polescan-inspect FILE [--validate] [--json]: a summary of a capture bundle
+// or a rig description, or (--validate) every way it breaks the format.
+#include <cmath>
+#include <filesystem>
+#include <iostream>
+
+#include <fmt/format.h>
+
+#include "polescan/bundle/capture_bundle.h"
+#include "polescan/rig/rig.h"
+#include "polescan/util/atomic_file.h"
+#include "polescan/util/error.h"
+#include "polescan/util/json.h"
+#include "tools/common/cli.h"
+
+namespace polescan {
+namespace {
+
+constexpr double kRadToDeg = 180.0 / M_PI;
+
+bool LooksLikeJson(const std::string& path) {
+  const std::string ext = std::filesystem::path(path).extension().string();
+  if (ext == ".json") return true;
+  if (ext == ".h5" || ext == ".hdf5") return false;
+  std::ifstream in(path);
+  char c = 0;
+  while (in.get(c) && std::isspace(static_cast<unsigned char>(c))) {}
+  return c == '{';
+}
+
+std::string SequenceSummary(const PatternSequence& s) {
+  std::string text = std::to_string(s.num_frames()) + " frames:";
+  for (const AxisCoding& a : s.axes) {
+    const int plain = s.FindCodeFrame(a.axis, a.code_bits - 1, false);
+    const bool gray = plain >= 0 && s.frames[plain].role == FrameRole::kGrayCode;
+    const bool inverses = s.FindCodeFrame(a.axis, a.code_bits - 1, true) >= 0;
+    text += fmt::format("{} {}-bit {} code on {}{} (stripe {:g} px)", &a == &s.axes.front() ? "" : ",", a.code_bits, gray ? "Gray" : "binary",
+                        ToString(a.axis), inverses ? " with inverses" : "", a.stripe_width_px);
+  }
+  if (s.FindRole(FrameRole::kWhite) >= 0) text += ", white";
+  if (s.FindRole(FrameRole::kBlack) >= 0) text += ", black";
+  return text;
+}
+
+nlohmann::json SequenceJson(const PatternSequence& s) { return s.ToJson(); }
+
+int InspectRig(const std::string& path, bool validate, bool json) {
+  const Rig rig = LoadRig(path);  // throws InputError naming the field
+  if (validate && !json) {
+    std::cout << path << ": valid rig description (" << rig.rangefinders.size() << " rangefinders)\n";
+    return 0;
+  }
+  if (json) {
+    nlohmann::json out = {{"file", path}, {"type", "rig"}, {"valid", true}, {"rig_id", rig.rig_id},
+                          {"num_time_slots", rig.num_time_slots}, {"capture_duration_s", rig.CaptureDuration()},
+                          {"sequence", SequenceJson(rig.sequence)}};
+    for (const Pole& p : rig.poles) {
+      out["poles"].push_back({{"id", p.id}, {"position_mm", {p.position_mm.x(), p.position_mm.y()}},
+                              {"heading_deg", p.heading_rad * kRadToDeg}});
+    }
+    for (const Rangefinder& rf : rig.rangefinders) {
+      const Eigen::Vector3d c = rf.world_from_camera.translation;
+      out["rangefinders"].push_back({{"id", rf.id}, {"pole", rf.pole}, {"time_slot", rf.time_slot},
+                                     {"camera", rf.camera_model_name}, {"projector", rf.projector_model_name},
+                                     {"width", rf.camera.width}, {"height", rf.camera.height},
+                                     {"camera_centre_mm", {c.x(), c.y(), c.z()}},
+                                     {"tilt_deg", rf.tilt_rad * kRadToDeg}});
+    }
+    std::cout << out.dump(2) << "\n";
+    return 0;
+  }
+  std::cout << fmt::format("rig {}: {} poles, {} rangefinders, {} time slots, capture {:.2f} s\n", rig.rig_id,
+                           rig.poles.size(), rig.rangefinders.size(), rig.num_time_slots, rig.CaptureDuration());
+  if (!rig.description.empty()) std::cout << "  " << rig.description << "\n";
+  std::cout << "  sequence: " << SequenceSummary(rig.sequence) << "\n";
+  for (const Pole& p : rig.poles) {
+    std::cout << fmt::format("  pole {:<4} at ({:7.1f}, {:7.1f}) mm, heading {:6.1f} deg\n", p.id, p.position_mm.x(),
+                             p.position_mm.y(), p.heading_rad * kRadToDeg);
+  }
+  std::cout << "  rangefinder  pole  slot  camera            centre (mm)               tilt    projector\n";
+  for (const Rangefinder& rf : rig.rangefinders) {
+    const Eigen::Vector3d c = rf.world_from_camera.translation;
+    std::cout << fmt::format("  {:<11}  {:<4}  {:>4}  {:>4} x {:<4} {:>2}b  ({:7.1f}, {:7.1f}, {:6.1f})  {:5.1f}   {} {}\n",
+                             rf.id, rf.pole, rf.time_slot, rf.camera.width, rf.camera.height, rf.bit_depth, c.x(),
+                             c.y(), c.z(), rf.tilt_rad * kRadToDeg, ToString(rf.projector.kind),
+                             rf.projector_model_name);
+  }
+  return 0;
+}
+
+int ValidateBundle(const std::string& path, bool json) {
+  const std::vector<Violation> violations = ValidateCaptureBundle(path);
+  if (json) {
+    nlohmann::json out = {{"file", path}, {"type", "capture-bundle"}, {"valid", violations.empty()},
+                          {"violations", nlohmann::json::array()}};
+    for (const Violation& v : violations) out["violations"].push_back({{"path", v.path}, {"message", v.message}});
+    std::cout << out.dump(2) << "\n";
+  } else if (violations.empty()) {
+    std::cout << path << ": valid polescan capture bundle\n";
+  } else {
+    for (const Violation& v : violations) std::cout << path << ": " << v.ToString() << "\n";
+    std::cout << path << ": " << violations.size() << " violation" << (violations.size() == 1 ? "" : "s") << "\n";
+  }
+  return violations.empty() ? cli::kExitOk : cli::kExitBadInput;
+}
+
+int InspectBundle(const std::string& path, bool json) {
+  const CaptureReader reader(path);
+  const CaptureMetadata& m = reader.metadata();
+  std::uint64_t logical = 0, stored = 0;
+  for (int r = 0; r < reader.num_rangefinders(); ++r) {
+    logical += reader.stack_storage(r).logical_bytes;
+    stored += reader.stack_storage(r).stored_bytes;
+  }
+  if (json) {
+    nlohmann::json out = {{"file", path}, {"type", "capture-bundle"}, {"format_version", m.header.format_version},
+                          {"created_utc", m.header.created_utc}, {"writer", m.header.writer},
+                          {"subject_id", m.header.subject_id}, {"session_id", m.header.session_id},
+                          {"rig_id", m.header.rig_id}, {"kind", ToString(m.header.kind)},
+                          {"num_time_slots", m.num_time_slots}, {"file_bytes", reader.file_size()},
+                          {"stack_bytes_logical", logical}, {"stack_bytes_stored", stored},
+                          {"compression_ratio", stored ? double(logical) / double(stored) : 0.0},
+                          {"provenance", m.provenance.ToJson()}};
+    for (int r = 0; r < reader.num_rangefinders(); ++r) {
+      const RangefinderCapture& rf = reader.rangefinder(r);
+      const StackStorage s = reader.stack_storage(r);
+      out["rangefinders"].push_back(
+          {{"id", rf.id}, {"pole", rf.pole}, {"time_slot", rf.time_slot}, {"width", rf.camera.width},
+           {"height", rf.camera.height}, {"frames", rf.num_frames()}, {"dtype", ToString(rf.pixel_type())},
+           {"bit_depth", rf.bit_depth}, {"projector", ToString(rf.projector.kind)},
+           {"coded_axes", ToString(rf.projector.coded_axes)}, {"stack_bytes_logical", s.logical_bytes},
+           {"stack_bytes_stored", s.stored_bytes}, {"sequence", SequenceJson(rf.sequence)},
+           {"first_timestamp_s", rf.timestamps_s.front()}, {"last_timestamp_s", rf.timestamps_s.back()}});
+    }
+    std::cout << out.dump(2) << "\n";
+    return 0;
+  }
+  std::cout << fmt::format("{}: polescan capture bundle v{}, {}\n", path, m.header.format_version, ToString(m.header.kind));
+  std::cout << fmt::format("  subject {}  session {}  rig {}  created {}\n", m.header.subject_id, m.header.session_id,
+                           m.header.rig_id, m.header.created_utc);
+  std::cout << fmt::format("  written by {}; {} rangefinders on {} poles, {} time slots\n", m.header.writer,
+                           m.rangefinders.size(), m.poles.size(), m.num_time_slots);
+  std::cout << fmt::format("  file {:.2f} MB; pattern stacks {:.2f} MB raw, {:.2f} MB stored ({:.2f}x)\n",
+                           reader.file_size() / 1e6, logical / 1e6, stored / 1e6,
+                           stored ? double(logical) / double(stored) : 0.0);
+  if (!m.rangefinders.empty()) std::cout << "  sequence: " << SequenceSummary(m.rangefinders[0].sequence) << "\n";
+  std::cout << "  rangefinder  pole  slot  image        frames  dtype   compression  time (s)\n";
+  for (int r = 0; r < reader.num_rangefinders(); ++r) {
+    const RangefinderCapture& rf = reader.rangefinder(r);
+    const StackStorage s = reader.stack_storage(r);
+    std::cout << fmt::format("  {:<11}  {:<4}  {:>4}  {:>4} x {:<4}  {:>6}  {:<6}  {:>10.2f}x  {:.3f}-{:.3f}\n", rf.id,
+                             rf.pole, rf.time_slot, rf.camera.width, rf.camera.height, rf.num_frames(),
+                             ToString(rf.pixel_type()), s.stored_bytes ? double(s.logical_bytes) / s.stored_bytes : 0.0,
+                             rf.timestamps_s.front(), rf.timestamps_s.back());
+  }
+  std::cout << fmt::format("  provenance: {} {} ({})\n", m.provenance.tool, m.provenance.version, m.provenance.git_revision);
+  for (const InputRecord& input : m.provenance.inputs) {
+    std::cout << fmt::format("    input {}: {} sha256 {}\n", input.role, input.path, input.sha256);
+  }
+  return 0;
+}
+
+}  // namespace
+}  // namespace polescan
+
+int main(int argc, char** argv) {
+  polescan::cli::Tool tool("inspect", "Summarise a capture bundle (.h5) or a rig description (.json), or validate it.");
+  std::string file;
+  bool validate = false, json = false;
+  tool.app().add_option("FILE", file, "capture bundle or rig description")->required();
+  tool.app().add_flag("--validate", validate,
+                      "Check every rule of the format (reading all pixel data and checksums); list every violation. "
+                      "Exit 0 when valid, 2 when not");
+  tool.app().add_flag("--json", json, "Machine-readable output on stdout");
+  return tool.Run(argc, argv, [&] {
+    if (!std::filesystem::exists(file)) throw polescan::InputError::At(file, "", "no such file");
+    if (polescan::LooksLikeJson(file)) return polescan::InspectRig(file, validate, json);
+    if (validate) return polescan::ValidateBundle(file, json);
+    return polescan::InspectBundle(file, json);
+  });
+}

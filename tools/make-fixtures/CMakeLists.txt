@@ -1,0 +1,1 @@
+polescan_add_tool(NAME make-fixtures SOURCES main.cc DEPS polescan::bundle polescan::rig)
