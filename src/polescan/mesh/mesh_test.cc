@@ -1,0 +1,79 @@
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "polescan/mesh/mesh_io.h"
+#include "polescan/mesh/triangle_mesh.h"
+#include "polescan/util/error.h"
+
+namespace polescan {
+namespace {
+
+namespace fs = std::filesystem;
+
+TriangleMesh Cube(double side) {
+  TriangleMesh m;
+  for (int i = 0; i < 8; ++i) m.vertices.emplace_back((i & 1) * side, ((i >> 1) & 1) * side, ((i >> 2) & 1) * side);
+  // Outward counter-clockwise quads split in two.
+  const int quads[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+  for (const auto& q : quads) {
+    m.faces.push_back({q[0], q[1], q[2]});
+    m.faces.push_back({q[0], q[2], q[3]});
+  }
+  return m;
+}
+
+TEST(TriangleMesh, CubeIsClosedWithPositiveVolume) {
+  const TriangleMesh cube = Cube(10);
+  const MeshTopology t = AnalyzeTopology(cube);
+  EXPECT_TRUE(t.IsClosedManifold()) << t.Describe();
+  EXPECT_EQ(t.components, 1);
+  EXPECT_NEAR(cube.SignedVolume(), 1000.0, 1e-9);
+  EXPECT_NEAR(cube.SurfaceArea(), 600.0, 1e-9);
+}
+
+TEST(TriangleMesh, OpenAndFlippedMeshesAreDetected) {
+  TriangleMesh open = Cube(1);
+  open.faces.pop_back();
+  EXPECT_EQ(AnalyzeTopology(open).boundary_edges, 3);
+  TriangleMesh flipped = Cube(1);
+  std::swap(flipped.faces[0][1], flipped.faces[0][2]);
+  EXPECT_GT(AnalyzeTopology(flipped).inconsistent_edges, 0);
+  EXPECT_FALSE(AnalyzeTopology(flipped).IsClosedManifold());
+}
+
+TEST(MeshIo, PlyRoundTripWithLabels) {
+  TriangleMesh cube = Cube(2.5);
+  cube.vertex_labels = {0, 1, 2, 3, 4, 5, 6, 7};
+  const std::string path = (fs::path(::testing::TempDir()) / "cube.ply").string();
+  WritePly(path, cube, {true, "test"});
+  const TriangleMesh back = ReadMesh(path);
+  EXPECT_EQ(back.vertices, cube.vertices);
+  EXPECT_EQ(back.faces, cube.faces);
+  EXPECT_EQ(back.vertex_labels, cube.vertex_labels);
+}
+
+TEST(MeshIo, AsciiPlyAndObjWithQuads) {
+  const fs::path dir = fs::path(::testing::TempDir());
+  std::ofstream(dir / "quad.ply") << "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\n"
+                                     "property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n"
+                                     "0 0 0\n1 0 0\n1 1 0\n0 1 0\n4 0 1 2 3\n";
+  const TriangleMesh ply = ReadMesh((dir / "quad.ply").string());
+  EXPECT_EQ(ply.num_faces(), 2);
+  std::ofstream(dir / "quad.obj") << "# quad\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nf 1/1 2/1 3/1 -1/1\n";
+  const TriangleMesh obj = ReadMesh((dir / "quad.obj").string());
+  EXPECT_EQ(obj.faces, ply.faces);
+  std::ofstream(dir / "bad.obj") << "v 0 0 0\nv 1 0 0\nf 1 2 9\n";
+  try {
+    ReadMesh((dir / "bad.obj").string());
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("bad.obj: line 3: face index 9 out of range"), std::string::npos);
+  }
+  EXPECT_THROW(ReadMesh((dir / "x.stl").string()), InputError);
+}
+
+}  // namespace
+}  // namespace polescan

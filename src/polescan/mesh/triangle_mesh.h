@@ -1,0 +1,56 @@
+// Triangle meshes in millimetres: the subject surfaces of the simulator, the
+// truth meshes, and (later) reconstructed and fitted bodies.
+//
+//   vertices  #V x 3 positions (mm)
+//   faces     #F x 3 vertex indices, counter-clockwise seen from outside
+//             (so the right-hand normal points out of a closed surface)
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "polescan/geometry/rigid3.h"
+
+namespace polescan {
+
+struct TriangleMesh {
+  std::vector<Eigen::Vector3d> vertices;
+  std::vector<std::array<int, 3>> faces;
+  // Optional per-vertex integer labels (body regions); empty or #V long.
+  std::vector<std::int32_t> vertex_labels;
+
+  int num_vertices() const { return int(vertices.size()); }
+  int num_faces() const { return int(faces.size()); }
+  Eigen::Vector3d FaceNormal(int face) const;  // unit, outward for counter-clockwise faces
+  double FaceArea(int face) const;
+  std::vector<Eigen::Vector3d> VertexNormals() const;  // area-weighted, unit
+  Eigen::Vector3d Min() const;
+  Eigen::Vector3d Max() const;
+  double SurfaceArea() const;
+  // Signed volume (positive for a closed, outward-oriented mesh), mm^3.
+  double SignedVolume() const;
+  void Transform(const Rigid3d& target_from_mesh);
+  void Scale(double factor);
+};
+
+// Topology of a mesh: a closed 2-manifold has every edge shared by exactly two
+// faces, traversed in opposite directions.
+struct MeshTopology {
+  int boundary_edges = 0;       // edges of one face only (holes)
+  int non_manifold_edges = 0;   // edges of three or more faces
+  int inconsistent_edges = 0;   // edges traversed the same way by both faces (flipped faces)
+  int degenerate_faces = 0;     // repeated vertex indices or zero area
+  int unreferenced_vertices = 0;
+  int components = 0;           // face-connected components
+  bool IsClosedManifold() const {
+    return boundary_edges == 0 && non_manifold_edges == 0 && inconsistent_edges == 0 && degenerate_faces == 0;
+  }
+  std::string Describe() const;
+};
+MeshTopology AnalyzeTopology(const TriangleMesh& mesh);
+
+}  // namespace polescan
