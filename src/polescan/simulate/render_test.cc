@@ -1,0 +1,198 @@
+#include "polescan/simulate/render.h"
+
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "polescan/rig/rig.h"
+#include "polescan/simulate/ray_scene.h"
+#include "polescan/simulate/subject.h"
+
+namespace polescan {
+namespace {
+
+const std::string kRigs = std::string(POLESCAN_SOURCE_DIR) + "/datasets/rigs/";
+
+// A closed ellipsoid (semi-axes a, b, c) centred at `centre`, outward faces.
+TriangleMesh Ellipsoid(double a, double b, double c, const Eigen::Vector3d& centre, int rings = 160, int sectors = 320) {
+  TriangleMesh m;
+  m.vertices.push_back(centre + Eigen::Vector3d(0, 0, -c));
+  for (int i = 1; i < rings; ++i) {
+    const double theta = M_PI * i / rings;
+    for (int j = 0; j < sectors; ++j) {
+      const double phi = 2 * M_PI * j / sectors;
+      m.vertices.push_back(centre + Eigen::Vector3d(a * std::sin(theta) * std::cos(phi), b * std::sin(theta) * std::sin(phi),
+                                                    -c * std::cos(theta)));
+    }
+  }
+  m.vertices.push_back(centre + Eigen::Vector3d(0, 0, c));
+  const int top = int(m.vertices.size()) - 1;
+  auto ring = [&](int i, int j) { return 1 + (i - 1) * sectors + (j % sectors); };
+  for (int j = 0; j < sectors; ++j) m.faces.push_back({0, ring(1, j + 1), ring(1, j)});
+  for (int i = 1; i + 1 < rings; ++i) {
+    for (int j = 0; j < sectors; ++j) {
+      m.faces.push_back({ring(i, j), ring(i, j + 1), ring(i + 1, j + 1)});
+      m.faces.push_back({ring(i, j), ring(i + 1, j + 1), ring(i + 1, j)});
+    }
+  }
+  for (int j = 0; j < sectors; ++j) m.faces.push_back({top, ring(rings - 1, j), ring(rings - 1, j + 1)});
+  return m;
+}
+
+TEST(BlurredPattern, MatchesNumericConvolutionOfTheHardPattern) {
+  const Rig rig = LoadRig(kRigs + "yamauchi2007.json");
+  const PatternSequence& s = rig.sequence;
+  const ProjectorModel& projector = rig.rangefinders[0].projector;
+  for (int bit : {0, 1, 4, 9}) {
+    for (bool inverse : {false, true}) {
+      const FrameSpec& frame = s.frames[std::size_t(s.FindCodeFrame(PatternAxis::kV, bit, inverse))];
+      for (double sigma : {0.05, 0.6, 2.5}) {
+        for (double c = -3.3; c < 1030; c += 7.77) {
+          // Numeric: integrate the hard pattern against a Gaussian.
+          double sum = 0, weights = 0;
+          for (int k = -4000; k <= 4000; ++k) {
+            const double y = c + k * sigma * 6e-3 / 4;
+            const double w = std::exp(-0.5 * std::pow((y - c) / sigma, 2));
+            sum += w * BlurredPattern(frame, s, projector, y, 1e-9);
+            weights += w;
+          }
+          EXPECT_NEAR(BlurredPattern(frame, s, projector, c, sigma), sum / weights, 2e-3)
+              << "bit " << bit << " inverse " << inverse << " sigma " << sigma << " c " << c;
+        }
+      }
+      // Hard pattern: stripe s lit where bit `bit` of gray(s) is 1 (0 outside the field).
+      for (int stripe = 0; stripe < 1024; stripe += 13) {
+        const int expected = (((stripe ^ (stripe >> 1)) >> bit) & 1) ^ int(inverse);
+        EXPECT_EQ(BlurredPattern(frame, s, projector, stripe, 1e-9), expected);
+      }
+      EXPECT_EQ(BlurredPattern(frame, s, projector, -2.0, 1e-9), 0.0);
+      EXPECT_EQ(BlurredPattern(frame, s, projector, 1025.0, 1e-9), 0.0);
+    }
+  }
+}
+
+// Decodes one pixel's stack the plain way: bit = pattern > inverse, Gray to binary.
+int PlainDecode(const std::vector<ImageU16>& frames, const PatternSequence& s, std::size_t pixel) {
+  const AxisCoding& a = s.axes[0];
+  int gray = 0;
+  for (int bit = 0; bit < a.code_bits; ++bit) {
+    const int plain = s.FindCodeFrame(a.axis, bit, false), inverse = s.FindCodeFrame(a.axis, bit, true);
+    if (frames[std::size_t(plain)].data[pixel] > frames[std::size_t(inverse)].data[pixel]) gray |= 1 << bit;
+  }
+  int binary = gray;
+  for (int shift = 1; shift < a.code_bits; shift <<= 1) binary ^= binary >> shift;
+  return binary;
+}
+
+struct DecodeCount {
+  std::int64_t lit = 0, correct = 0, ties = 0;
+};
+
+// Renders P1-3 of the paper's rig looking at a skin ellipsoid (a torso-sized
+// blob at about 1 m), noise off, and counts lit, uninterfered pixels whose
+// plain decode gives the true stripe.
+DecodeCount NoiseFreeDecode(int bit_depth) {
+  const Rig rig = LoadRig(kRigs + "yamauchi2007.json");
+  CaptureHeader header;
+  header.created_utc = "2026-01-01T00:00:00Z";
+  header.writer = "render_test";
+  header.subject_id = "ellipsoid";
+  header.session_id = "s";
+  CaptureMetadata metadata = MakeCaptureMetadata(rig, header, Provenance::ForTool("render_test"));
+  const std::unique_ptr<Subject> subject =
+      MakeSkinSubject(Ellipsoid(160, 220, 450, Eigen::Vector3d(0, 0, 1150)), SkinOptions(), "ellipsoid");
+  const RayScene scene(subject->mesh());
+  const int r = rig.FindRangefinder("P1-3");
+  const Rangefinder& rf = rig.rangefinders[std::size_t(r)];
+  metadata.rangefinders[std::size_t(r)].bit_depth = bit_depth;
+  CameraSetup camera;
+  camera.capture = &metadata.rangefinders[std::size_t(r)];
+  camera.world_from_camera = rf.world_from_camera;
+  camera.camera_from_projector = rf.camera_from_projector;
+  camera.focus_distance_mm = rf.convergence_mm;
+  camera.reference_exposure_s = rig.timing.exposure_s;
+  camera.own_light = 0;
+  LightSource light;
+  light.world_from_projector = rf.world_from_camera * rf.camera_from_projector;
+  light.model = rf.projector;
+  light.sequence = &rig.sequence;
+  light.reference_distance_mm = rf.convergence_mm;
+  RenderOptions options;
+  options.noise = false;
+  const std::vector<Rigid3d> still(std::size_t(rig.sequence.num_frames()));
+  const RenderedView view = RenderCamera(scene, *subject, camera, {light}, still, Rigid3d(), options, 1);
+  DecodeCount count;
+  for (std::size_t i = 0; i < view.truth.flags.size(); ++i) {
+    if (!(view.truth.flags[i] & kTruthLit) || (view.truth.flags[i] & kTruthInterfered)) continue;
+    ++count.lit;
+    const int true_stripe = int(std::floor(view.truth.projector_v[i] + 0.5));
+    count.correct += PlainDecode(view.frames, rig.sequence, i) == true_stripe;
+    for (int bit = 0; bit < 10; ++bit) {
+      if (view.frames[std::size_t(rig.sequence.FindCodeFrame(PatternAxis::kV, bit, false))].data[i] ==
+          view.frames[std::size_t(rig.sequence.FindCodeFrame(PatternAxis::kV, bit, true))].data[i]) {
+        ++count.ties;
+        break;
+      }
+    }
+  }
+  const ImageU16& white = view.frames[std::size_t(rig.sequence.FindRole(FrameRole::kWhite))];
+  const double full = double((1 << bit_depth) - 1);
+  const double centre = white.data[std::size_t(240) * 640 + 320] / full;
+  EXPECT_GT(centre, 0.25) << "skin under the white frame at about 1 m is well exposed";
+  EXPECT_LT(centre, 0.98) << "and not saturated";
+  return count;
+}
+
+// With the sensor's noise off and quantisation below the signal's resolution
+// (16 bits), every lit pixel's stripe is the true one: the rendered patterns
+// lie exactly where the truth says. At the rig's 8 bits, pattern and inverse
+// tie (equal samples) in a narrow band at every blurred stripe edge: those
+// pixels carry no information for a plain decoder; their share is printed.
+TEST(RenderCamera, NoiseFreeThresholdDecodeRecoversTheTrueStripe) {
+  const DecodeCount ideal = NoiseFreeDecode(16);
+  ASSERT_GT(ideal.lit, 40000) << "the ellipsoid should fill a good part of the view";
+  const double fraction = double(ideal.correct) / double(ideal.lit);
+  EXPECT_GE(fraction, 0.999) << ideal.correct << " of " << ideal.lit;
+  std::printf("noise-free plain decode, 16-bit samples: %lld of %lld lit pixels (%.4f%%) decode the true stripe\n",
+              (long long)ideal.correct, (long long)ideal.lit, 100.0 * fraction);
+  std::printf("16-bit: %lld pixels with a tied bit\n", (long long)ideal.ties);
+  const DecodeCount eight = NoiseFreeDecode(8);
+  std::printf("noise-free plain decode, 8-bit samples: %.4f%% true, %.4f%% of pixels with a tied bit\n",
+              100.0 * eight.correct / eight.lit, 100.0 * eight.ties / eight.lit);
+  // Every 8-bit error is a tie, never a wrong comparison.
+  EXPECT_GE(eight.correct + eight.ties, eight.lit);
+}
+
+TEST(RenderCamera, DeterministicAndNoisy) {
+  const Rig rig = LoadRig(kRigs + "tiny2.json");
+  CaptureHeader header;
+  header.created_utc = "2026-01-01T00:00:00Z";
+  header.writer = "render_test";
+  header.subject_id = "e";
+  header.session_id = "s";
+  const CaptureMetadata metadata = MakeCaptureMetadata(rig, header, Provenance::ForTool("render_test"));
+  const std::unique_ptr<Subject> subject =
+      MakeSkinSubject(Ellipsoid(150, 200, 400, Eigen::Vector3d(0, 0, 1000), 40, 80), SkinOptions(), "ellipsoid");
+  const RayScene scene(subject->mesh());
+  const Rangefinder& rf = rig.rangefinders[0];
+  CameraSetup camera;
+  camera.capture = &metadata.rangefinders[0];
+  camera.world_from_camera = rf.world_from_camera;
+  camera.camera_from_projector = rf.camera_from_projector;
+  camera.own_light = 0;
+  camera.reference_exposure_s = rig.timing.exposure_s;
+  LightSource light;
+  light.world_from_projector = rf.world_from_camera * rf.camera_from_projector;
+  light.model = rf.projector;
+  light.sequence = &rig.sequence;
+  const std::vector<Rigid3d> still(std::size_t(rig.sequence.num_frames()));
+  const RenderedView a = RenderCamera(scene, *subject, camera, {light}, still, Rigid3d(), RenderOptions(), 5);
+  const RenderedView b = RenderCamera(scene, *subject, camera, {light}, still, Rigid3d(), RenderOptions(), 5);
+  const RenderedView c = RenderCamera(scene, *subject, camera, {light}, still, Rigid3d(), RenderOptions(), 6);
+  EXPECT_EQ(a.frames[0].data, b.frames[0].data);
+  EXPECT_NE(a.frames[0].data, c.frames[0].data);  // another noise seed
+  EXPECT_GT(a.hit_pixels, 100);
+}
+
+}  // namespace
+}  // namespace polescan
