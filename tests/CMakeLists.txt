@@ -21,3 +21,7 @@ add_test(NAME tools/common_flags
 
 set_tests_properties(format/h5py_reader format/inspect_fixtures project/layering tools/common_flags
                      PROPERTIES TIMEOUT 300)
+
+# The simulator's default noise reproduces the paper's 2 mm at 1 m for a plain whole-stripe decode.
+polescan_add_test(MODULE simulate NAME whole_stripe_accuracy SOURCES simulator_accuracy_test.cc
+                  DEPS polescan::simulate polescan::decode)

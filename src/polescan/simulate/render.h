@@ -43,8 +43,8 @@ struct LightOptions {
 };
 
 struct BlurOptions {
-  double projector_blur_px = 0.55;  // stripe-edge sigma at the projector (laser slit width, defocus), projector pixels
-  double camera_psf_px = 0.45;      // lens point-spread sigma at focus, camera pixels
+  double projector_blur_px = 1.9;  // stripe-edge sigma at the projector: the laser line's width (1.5 mm at 1 m, FWHM 3.5 mm), projector pixels
+  double camera_psf_px = 0.6;      // lens point-spread sigma at focus, camera pixels
   double aperture_mm = 2.1;         // lens aperture diameter for defocus (a 6 mm lens at f/2.8); focus at the convergence distance
   double subsurface_mm = 1.0;       // skin: sigma of the subsurface spread along the surface, mm (0 = off)
   double subsurface_fraction = 0.3; // skin: fraction of the reflected light that emerges after subsurface scattering

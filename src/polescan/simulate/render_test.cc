@@ -91,7 +91,7 @@ struct DecodeCount {
 // Renders P1-3 of the paper's rig looking at a skin ellipsoid (a torso-sized
 // blob at about 1 m), noise off, and counts lit, uninterfered pixels whose
 // plain decode gives the true stripe.
-DecodeCount NoiseFreeDecode(int bit_depth) {
+DecodeCount NoiseFreeDecode(int bit_depth, bool optical_blur) {
   const Rig rig = LoadRig(kRigs + "yamauchi2007.json");
   CaptureHeader header;
   header.created_utc = "2026-01-01T00:00:00Z";
@@ -119,6 +119,11 @@ DecodeCount NoiseFreeDecode(int bit_depth) {
   light.reference_distance_mm = rf.convergence_mm;
   RenderOptions options;
   options.noise = false;
+  if (!optical_blur) {
+    options.blur.projector_blur_px = 0;
+    options.blur.camera_psf_px = 0;
+    options.blur.aperture_mm = 0;
+  }
   const std::vector<Rigid3d> still(std::size_t(rig.sequence.num_frames()));
   const RenderedView view = RenderCamera(scene, *subject, camera, {light}, still, Rigid3d(), options, 1);
   DecodeCount count;
@@ -143,24 +148,28 @@ DecodeCount NoiseFreeDecode(int bit_depth) {
   return count;
 }
 
-// With the sensor's noise off and quantisation below the signal's resolution
-// (16 bits), every lit pixel's stripe is the true one: the rendered patterns
-// lie exactly where the truth says. At the rig's 8 bits, pattern and inverse
-// tie (equal samples) in a narrow band at every blurred stripe edge: those
-// pixels carry no information for a plain decoder; their share is printed.
+// With noise off (no shot or read noise, quantisation below the signal's
+// resolution: 16-bit samples) and no optical blur (the pixel still integrates
+// the pattern over its footprint, skin still scatters), the plain decode gives
+// the true stripe: the rendered patterns lie exactly where the truth says.
+// With the default blur the finest bit (4 stripes, 2.6 camera pixels per
+// period) is blurred away where the surface is oblique, and pattern and
+// inverse tie; at 8 bits they tie near every blurred edge. Tied pixels carry no
+// information for a plain decoder; their shares are printed, and every
+// remaining pixel still decodes right.
 TEST(RenderCamera, NoiseFreeThresholdDecodeRecoversTheTrueStripe) {
-  const DecodeCount ideal = NoiseFreeDecode(16);
+  const DecodeCount ideal = NoiseFreeDecode(16, false);
   ASSERT_GT(ideal.lit, 40000) << "the ellipsoid should fill a good part of the view";
   const double fraction = double(ideal.correct) / double(ideal.lit);
   EXPECT_GE(fraction, 0.999) << ideal.correct << " of " << ideal.lit;
-  std::printf("noise-free plain decode, 16-bit samples: %lld of %lld lit pixels (%.4f%%) decode the true stripe\n",
+  std::printf("noise off, no optical blur, 16-bit: %lld of %lld lit pixels (%.4f%%) decode the true stripe\n",
               (long long)ideal.correct, (long long)ideal.lit, 100.0 * fraction);
-  std::printf("16-bit: %lld pixels with a tied bit\n", (long long)ideal.ties);
-  const DecodeCount eight = NoiseFreeDecode(8);
-  std::printf("noise-free plain decode, 8-bit samples: %.4f%% true, %.4f%% of pixels with a tied bit\n",
-              100.0 * eight.correct / eight.lit, 100.0 * eight.ties / eight.lit);
-  // Every 8-bit error is a tie, never a wrong comparison.
-  EXPECT_GE(eight.correct + eight.ties, eight.lit);
+  for (int bits : {16, 8}) {
+    const DecodeCount blurred = NoiseFreeDecode(bits, true);
+    std::printf("noise off, default blur, %d-bit: %.4f%% true stripe, %.4f%% with a tied bit\n", bits,
+                100.0 * blurred.correct / blurred.lit, 100.0 * blurred.ties / blurred.lit);
+    EXPECT_GE(blurred.correct + blurred.ties, blurred.lit) << "every error is a tie, never a wrong comparison";
+  }
 }
 
 TEST(RenderCamera, DeterministicAndNoisy) {

@@ -74,7 +74,7 @@ class SkinSubject : public Subject {
     const double factor = std::clamp(1.0 + options_.variation * n, 0.5, 1.5);
     r.rgb = (options_.rgb * factor).cwiseMin(1.0);
     r.laser = std::min(1.0, options_.laser * factor);
-    r.skin = true;
+    r.skin = options_.subsurface;
     return r;
   }
 

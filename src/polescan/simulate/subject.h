@@ -59,6 +59,7 @@ struct SkinOptions {
   double laser = 0.60;          // reflectance at 650 nm (light skin 0.55-0.65, dark skin 0.25-0.35)
   double variation = 0.08;      // relative RMS spatial variation of the reflectance
   double hair_reflectance = 0.06;  // dark hair, at 650 nm and white light alike
+  bool subsurface = true;       // false: a matte surface without subsurface scattering (paper, plaster, a test board)
   std::uint64_t seed = 1;       // of the spatial variation
 };
 

@@ -1,0 +1,124 @@
+// The simulator's defaults are tuned so that a plain whole-stripe decode of
+// one rangefinder of the paper's rig gives about the paper's error: 2 mm at
+// 1 m (Yamauchi et al. 2007, section 2.1). This renders a matte board 1 m in
+// front of a rangefinder with default noise and blur, decodes it the plain
+// way, triangulates, and compares with the true depth.
+#include <cmath>
+#include <cstdio>
+
+#include <gtest/gtest.h>
+
+#include "polescan/decode/whole_stripe.h"
+#include "polescan/geometry/triangulation.h"
+#include "polescan/rig/rig.h"
+#include "polescan/simulate/ray_scene.h"
+#include "polescan/simulate/render.h"
+#include "polescan/simulate/subject.h"
+
+namespace polescan {
+namespace {
+
+// A box (a wall) whose front face lies `distance_mm` in front of the camera, square to its axis.
+TriangleMesh WallInFrontOf(const Rigid3d& world_from_camera, double distance_mm) {
+  TriangleMesh m;
+  const double half = 1500, thickness = 30;
+  for (int i = 0; i < 8; ++i) {
+    const Eigen::Vector3d c((i & 1) ? half : -half, (i & 2) ? half : -half, distance_mm + ((i & 4) ? thickness : 0.0));
+    m.vertices.push_back(world_from_camera * c);
+  }
+  // The front face (z = distance) faces the camera (towards -z of the camera).
+  const int quads[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+  for (const auto& q : quads) {
+    m.faces.push_back({q[0], q[1], q[2]});
+    m.faces.push_back({q[0], q[2], q[3]});
+  }
+  if (m.SignedVolume() < 0) {
+    for (auto& f : m.faces) std::swap(f[1], f[2]);
+  }
+  return m;
+}
+
+struct DepthError {
+  double rms = 0, mean_abs = 0, p99 = 0;
+  std::int64_t count = 0;
+};
+
+DepthError WholeStripeErrorAtOneMetre(const std::string& rangefinder_id, bool skin) {
+  const Rig rig = LoadRig(std::string(POLESCAN_SOURCE_DIR) + "/datasets/rigs/yamauchi2007.json");
+  CaptureHeader header;
+  header.created_utc = "2026-01-01T00:00:00Z";
+  header.writer = "simulator_accuracy_test";
+  header.subject_id = "wall";
+  header.session_id = "s";
+  const CaptureMetadata metadata = MakeCaptureMetadata(rig, header, Provenance::ForTool("simulator_accuracy_test"));
+  const int r = rig.FindRangefinder(rangefinder_id);
+  const Rangefinder& rf = rig.rangefinders[std::size_t(r)];
+  SkinOptions surface;
+  surface.subsurface = skin;
+  const std::unique_ptr<Subject> wall =
+      MakeSkinSubject(WallInFrontOf(rf.world_from_camera, 1000), surface, skin ? "skin wall" : "matte wall");
+  const RayScene scene(wall->mesh());
+  CameraSetup camera;
+  camera.capture = &metadata.rangefinders[std::size_t(r)];
+  camera.world_from_camera = rf.world_from_camera;
+  camera.camera_from_projector = rf.camera_from_projector;
+  camera.focus_distance_mm = rf.convergence_mm;
+  camera.reference_exposure_s = rig.timing.exposure_s;
+  camera.own_light = 0;
+  LightSource light;
+  light.world_from_projector = rf.world_from_camera * rf.camera_from_projector;
+  light.model = rf.projector;
+  light.sequence = &rig.sequence;
+  light.reference_distance_mm = rf.convergence_mm;
+  const std::vector<Rigid3d> still(std::size_t(rig.sequence.num_frames()));
+  const RenderedView view = RenderCamera(scene, *wall, camera, {light}, still, Rigid3d(), RenderOptions(), 11);
+
+  const int width = rf.camera.width, height = rf.camera.height;
+  std::vector<std::uint16_t> stack;
+  for (const ImageU16& frame : view.frames) stack.insert(stack.end(), frame.data.begin(), frame.data.end());
+  const WholeStripeResult decoded = DecodeWholeStripe(stack, width, height, rig.sequence, 255.0);
+  std::vector<double> errors;
+  for (int v = 0; v < height; ++v) {
+    for (int u = 0; u < width; ++u) {
+      const std::size_t i = std::size_t(v) * width + u;
+      if (!decoded.valid[i] || !(view.truth.flags[i] & kTruthLit)) continue;
+      const LightPlane plane = ProjectorLightPlane(rf.projector.lens, rf.camera_from_projector, false,
+                                                   decoded.coordinate[0][i]);
+      const auto point = IntersectRayPlane(rf.camera.PixelToRay(Eigen::Vector2d(u, v)), plane);
+      if (!point) continue;
+      errors.push_back(point->z() - view.truth.depth_mm[i]);
+    }
+  }
+  DepthError e;
+  e.count = std::int64_t(errors.size());
+  double sum2 = 0, sum_abs = 0;
+  for (double x : errors) {
+    sum2 += x * x;
+    sum_abs += std::abs(x);
+  }
+  e.rms = std::sqrt(sum2 / std::max<std::size_t>(1, errors.size()));
+  e.mean_abs = sum_abs / std::max<std::size_t>(1, errors.size());
+  std::vector<double> abs_errors;
+  for (double x : errors) abs_errors.push_back(std::abs(x));
+  std::sort(abs_errors.begin(), abs_errors.end());
+  if (!abs_errors.empty()) e.p99 = abs_errors[std::size_t(0.99 * (abs_errors.size() - 1))];
+  return e;
+}
+
+TEST(SimulatorAccuracy, WholeStripeDecodeGivesAboutThePapersTwoMillimetresAtOneMetre) {
+  for (const char* id : {"P1-2", "P2-3"}) {
+    for (bool skin : {false, true}) {
+      const DepthError e = WholeStripeErrorAtOneMetre(id, skin);
+      std::printf("%s, %s wall at 1 m, default noise: whole-stripe depth error RMS %.2f mm, mean |e| %.2f mm, "
+                  "p99 %.2f mm over %lld pixels\n",
+                  id, skin ? "skin" : "matte", e.rms, e.mean_abs, e.p99, (long long)e.count);
+      EXPECT_GT(e.count, 150000);
+      // "About 2 mm": the paper's figure, within the spread of what "about" can mean.
+      EXPECT_GT(e.rms, 1.5);
+      EXPECT_LT(e.rms, 2.5);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace polescan
