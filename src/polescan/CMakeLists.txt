@@ -1,8 +1,15 @@
-# Modules in layers, each using only the ones above it in this list.
+# Modules in layers, each using only the ones above it in this list
+# (tests/layering.py checks the includes).
+# base
 add_subdirectory(util)
 add_subdirectory(geometry)
+# data
 add_subdirectory(rig)
 add_subdirectory(bundle)
 add_subdirectory(mesh)
+# shared
+add_subdirectory(measure)
+add_subdirectory(body)
+# stages
 add_subdirectory(simulate)
 add_subdirectory(decode)
