@@ -25,3 +25,9 @@ set_tests_properties(format/h5py_reader format/inspect_fixtures project/layering
 # The simulator's default noise reproduces the paper's 2 mm at 1 m for a plain whole-stripe decode.
 polescan_add_test(MODULE simulate NAME whole_stripe_accuracy SOURCES simulator_accuracy_test.cc
                   DEPS polescan::simulate polescan::decode)
+
+# polescan-acquire: reproducible bytes, truth kept apart, clear errors.
+add_test(NAME simulate/acquire_cli
+         COMMAND ${DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/acquire_cli.py
+                 $<TARGET_FILE:polescan-acquire> $<TARGET_FILE:polescan-inspect> ${PROJECT_SOURCE_DIR}/datasets/rigs)
+set_tests_properties(simulate/acquire_cli PROPERTIES TIMEOUT 300)

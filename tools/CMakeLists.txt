@@ -5,3 +5,6 @@ target_include_directories(polescan_tool_common PUBLIC ${PROJECT_SOURCE_DIR})
 
 add_subdirectory(inspect)
 add_subdirectory(make-fixtures)
+add_subdirectory(body)
+add_subdirectory(acquire)
+add_subdirectory(plan)

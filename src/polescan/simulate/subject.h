@@ -108,7 +108,9 @@ struct BoardTargetOptions {
 std::unique_ptr<Subject> MakeBoardTarget(const BoardTargetOptions& options);
 
 // The pose of board view `variant` (0..11) in front of a camera at
-// `world_from_camera`, `distance_mm` away: frontal, then tilted and turned.
-Rigid3d BoardPoseInFrontOf(const Rigid3d& world_from_camera, double distance_mm, int variant);
+// `world_from_camera`, `distance_mm` away, its centre on the optical axis:
+// frontal, then tilted and turned.
+Rigid3d BoardPoseInFrontOf(const Rigid3d& world_from_camera, double distance_mm, int variant,
+                           const BoardTargetOptions& board);
 
 }  // namespace polescan

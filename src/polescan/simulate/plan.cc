@@ -1,0 +1,400 @@
+#include "polescan/simulate/plan.h"
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <numeric>
+#include <sstream>
+
+#include <fmt/format.h>
+#include <opencv2/imgcodecs.hpp>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include "polescan/simulate/ray_scene.h"
+#include "polescan/util/atomic_file.h"
+#include "polescan/util/error.h"
+
+namespace polescan {
+
+bool PlanOptions::Check(std::string* why) const {
+  if (!(sample_spacing_mm > 0 && max_view_angle_deg > 0 && max_view_angle_deg < 90 && max_incidence_deg > 0 &&
+        max_incidence_deg < 90 && conflict_area_mm2 >= 0 && floor_contact_mm >= 0)) {
+    if (why) *why = "plan: sample_spacing_mm > 0, angles in (0, 90), conflict_area_mm2 and floor_contact_mm >= 0";
+    return false;
+  }
+  return true;
+}
+
+namespace {
+
+struct Samples {
+  std::vector<Eigen::Vector3d> points, normals;
+  std::vector<double> areas;
+  std::vector<int> faces;
+};
+
+// Area-stratified samples: walking the faces in order, one sample falls in
+// every spacing^2 of accumulated area (at the point of the face where the
+// accumulated area crosses its mark), each standing for spacing^2 of surface.
+// Deterministic, and as dense as asked whatever the mesh's triangle size.
+Samples SampleSurface(const TriangleMesh& mesh, double spacing) {
+  Samples s;
+  const double cell = spacing * spacing;
+  double carried = 0.5 * cell;  // the first mark at half a cell
+  for (int f = 0; f < mesh.num_faces(); ++f) {
+    const double area = mesh.FaceArea(f);
+    if (area <= 0) continue;
+    const auto& face = mesh.faces[std::size_t(f)];
+    const Eigen::Vector3d a = mesh.vertices[std::size_t(face[0])], b = mesh.vertices[std::size_t(face[1])],
+                          c = mesh.vertices[std::size_t(face[2])];
+    const Eigen::Vector3d n = mesh.FaceNormal(f);
+    double position = carried;  // area into this face where the next mark lies
+    int k = 0;
+    while (position < area) {
+      // A low-discrepancy point of the triangle for the k-th mark inside it.
+      const double r1 = std::fmod(0.5 + k * 0.7548776662466927, 1.0), r2 = std::fmod(0.5 + k * 0.5698402909980532, 1.0);
+      const double su = std::sqrt(r1);
+      s.points.push_back((1 - su) * a + su * (1 - r2) * b + su * r2 * c);
+      s.normals.push_back(n);
+      s.areas.push_back(cell);
+      s.faces.push_back(f);
+      position += cell;
+      ++k;
+    }
+    carried = position - area;
+  }
+  return s;
+}
+
+struct Device {
+  Rigid3d world_from_device;
+  Rigid3d device_from_world;
+  CameraModel lens;
+};
+
+double SumOver(const std::vector<int>& slot_of, const std::vector<std::vector<double>>& pair) {
+  double total = 0;
+  for (std::size_t i = 0; i < slot_of.size(); ++i) {
+    for (std::size_t j = i + 1; j < slot_of.size(); ++j) {
+      if (slot_of[i] == slot_of[j]) total += pair[i][j];
+    }
+  }
+  return total;
+}
+
+// Assigns n nodes to at most k slots minimising the summed pair cost of nodes
+// sharing a slot (branch and bound; slot labels in order of first use).
+std::vector<int> BestSchedule(const std::vector<std::vector<double>>& pair, int k, double* best_cost) {
+  const int n = int(pair.size());
+  std::vector<int> order(static_cast<std::size_t>(n));
+  std::iota(order.begin(), order.end(), 0);
+  // Most conflicted first: prunes early.
+  std::vector<double> weight(std::size_t(n), 0);
+  for (int i = 0; i < n; ++i) weight[std::size_t(i)] = std::accumulate(pair[std::size_t(i)].begin(), pair[std::size_t(i)].end(), 0.0);
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return weight[std::size_t(a)] > weight[std::size_t(b)]; });
+  std::vector<int> slot(static_cast<std::size_t>(n), -1), best;
+  *best_cost = std::numeric_limits<double>::infinity();
+  long long visited = 0;
+  std::function<void(int, int, double)> search = [&](int depth, int used, double cost) {
+    if (cost >= *best_cost || ++visited > 20000000) return;
+    if (depth == n) {
+      *best_cost = cost;
+      best = slot;
+      return;
+    }
+    const int node = order[std::size_t(depth)];
+    for (int s = 0; s < std::min(k, used + 1); ++s) {
+      double added = 0;
+      for (int d = 0; d < depth; ++d) {
+        const int other = order[std::size_t(d)];
+        if (slot[std::size_t(other)] == s) added += pair[std::size_t(node)][std::size_t(other)];
+      }
+      slot[std::size_t(node)] = s;
+      search(depth + 1, std::max(used, s + 1), cost + added);
+      slot[std::size_t(node)] = -1;
+      if (cost == 0 && added == 0 && *best_cost == 0) return;
+    }
+  };
+  search(0, 0, 0.0);
+  return best;
+}
+
+}  // namespace
+
+PlanReport PlanRig(const Rig& rig, const std::vector<Rigid3d>& world_from_camera, const TriangleMesh& body,
+                   const std::vector<std::uint8_t>& vertex_zones, const std::vector<ZoneName>& zones,
+                   const PlanOptions& options, const std::vector<std::string>& part_names) {
+  std::string why;
+  if (!options.Check(&why)) throw InputError(why);
+  if (world_from_camera.size() != rig.rangefinders.size()) throw InternalError("PlanRig: one pose per rangefinder");
+  const RayScene scene(body);
+  const Samples samples = SampleSurface(body, options.sample_spacing_mm);
+  const int n = int(rig.rangefinders.size());
+  std::vector<Device> devices;  // camera r at 2r, projector r at 2r + 1
+  for (int r = 0; r < n; ++r) {
+    const Rangefinder& rf = rig.rangefinders[std::size_t(r)];
+    const Rigid3d camera = world_from_camera[std::size_t(r)];
+    const Rigid3d projector = camera * rf.camera_from_projector;
+    devices.push_back({camera, camera.Inverse(), rf.camera});
+    devices.push_back({projector, projector.Inverse(), rf.projector.lens});
+  }
+  const std::size_t num_samples = samples.points.size(), num_devices = devices.size();
+  const double cos_view = std::cos(options.max_view_angle_deg * M_PI / 180);
+  const double cos_incidence = std::cos(options.max_incidence_deg * M_PI / 180);
+  std::vector<std::uint8_t> sees(num_samples * num_devices, 0);
+  std::vector<float> pixels_per_area(num_samples * std::size_t(n), 0.0f);  // camera pixel density at a sample
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, num_samples, 256), [&](const tbb::blocked_range<std::size_t>& range) {
+    for (std::size_t s = range.begin(); s != range.end(); ++s) {
+      const Eigen::Vector3d& p = samples.points[s];
+      const Eigen::Vector3d& normal = samples.normals[s];
+      for (std::size_t d = 0; d < num_devices; ++d) {
+        const Device& device = devices[d];
+        const Eigen::Vector3d q = device.device_from_world * p;
+        if (q.z() <= 0 || !device.lens.Contains(device.lens.Project(q))) continue;
+        const Eigen::Vector3d to_device = device.world_from_device.translation - p;
+        const double distance = to_device.norm();
+        const double cos_limit = d % 2 == 0 ? cos_view : cos_incidence;
+        if (normal.dot(to_device) < cos_limit * distance) continue;
+        if (scene.Occluded(p + 0.2 * normal, to_device, 1e-4, 1.0 - 1e-4)) continue;
+        sees[s * num_devices + d] = 1;
+        if (d % 2 == 0) {
+          // Pixels per mm^2: the patch's solid angle (cos(view) / distance^2)
+          // over a pixel's (cos^3(off-axis) / (fx fy)).
+          const double cos_view = normal.dot(to_device) / distance;
+          const double cos_axis = q.z() / distance;
+          pixels_per_area[s * std::size_t(n) + d / 2] = float(device.lens.fx * device.lens.fy * cos_view /
+                                                              (distance * distance * cos_axis * cos_axis * cos_axis));
+        }
+      }
+    }
+  });
+
+  PlanReport report;
+  report.measured_area_mm2.assign(std::size_t(n), 0);
+  report.expected_points.assign(std::size_t(n), 0);
+  report.overlap_mm2.assign(std::size_t(n), std::vector<double>(std::size_t(n), 0));
+  std::vector<int> sample_count(num_samples, 0);
+  for (std::size_t s = 0; s < num_samples; ++s) {
+    const std::uint8_t* row = &sees[s * num_devices];
+    for (int j = 0; j < n; ++j) {
+      if (!(row[2 * j] && row[2 * j + 1])) continue;
+      ++sample_count[s];
+      report.measured_area_mm2[std::size_t(j)] += samples.areas[s];
+      report.expected_points[std::size_t(j)] += samples.areas[s] * pixels_per_area[s * std::size_t(n) + std::size_t(j)];
+      for (int i = 0; i < n; ++i) {
+        if (i != j && row[2 * i + 1]) report.overlap_mm2[std::size_t(i)][std::size_t(j)] += samples.areas[s];
+      }
+    }
+  }
+  for (double points : report.expected_points) report.total_expected_points += points;
+  // Per face: the count of most of its area (its samples' minimum is too harsh on slivers).
+  report.face_coverage.assign(std::size_t(body.num_faces()), 0);
+  {
+    std::vector<double> face_area(std::size_t(body.num_faces()), 0), face_sum(std::size_t(body.num_faces()), 0);
+    for (std::size_t s = 0; s < num_samples; ++s) {
+      face_area[std::size_t(samples.faces[s])] += samples.areas[s];
+      face_sum[std::size_t(samples.faces[s])] += samples.areas[s] * sample_count[s];
+    }
+    for (int f = 0; f < body.num_faces(); ++f) {
+      if (face_area[std::size_t(f)] > 0) report.face_coverage[std::size_t(f)] = int(std::lround(face_sum[std::size_t(f)] / face_area[std::size_t(f)]));
+    }
+  }
+  // Coverage rows: the whole body, then each zone (a face belongs to a zone when two of its vertices do).
+  auto face_in_zone = [&](int f, std::uint8_t bit) {
+    if (vertex_zones.empty()) return false;
+    const auto& face = body.faces[std::size_t(f)];
+    int count = 0;
+    for (int k = 0; k < 3; ++k) count += (vertex_zones[std::size_t(face[k])] & bit) ? 1 : 0;
+    return count >= 2;
+  };
+  std::vector<CoverageRow> rows = {{"whole body", 0, 0, 0}};
+  for (const ZoneName& z : zones) rows.push_back({z.name, 0, 0, 0});
+  auto on_floor = [&](std::size_t s) {
+    return samples.points[s].z() < options.floor_contact_mm && samples.normals[s].z() < -0.5;
+  };
+  for (std::size_t s = 0; s < num_samples; ++s) {
+    const double a = samples.areas[s];
+    if (on_floor(s)) {
+      report.floor_contact_area_mm2 += a;
+      continue;
+    }
+    for (std::size_t r = 0; r < rows.size(); ++r) {
+      if (r > 0 && !face_in_zone(samples.faces[s], zones[r - 1].bit)) continue;
+      rows[r].area_mm2 += a;
+      if (sample_count[s] >= 1) rows[r].seen_by_1 += a;
+      if (sample_count[s] >= 2) rows[r].seen_by_2 += a;
+    }
+  }
+  for (CoverageRow& row : rows) {
+    if (row.area_mm2 > 0) {
+      row.seen_by_1 /= row.area_mm2;
+      row.seen_by_2 /= row.area_mm2;
+    }
+  }
+  report.coverage = rows;
+  if (!part_names.empty() && body.vertex_labels.size() == body.vertices.size()) {
+    std::vector<CoverageRow> parts(part_names.size());
+    for (std::size_t k = 0; k < parts.size(); ++k) parts[k].name = part_names[k];
+    for (std::size_t s = 0; s < num_samples; ++s) {
+      if (on_floor(s)) continue;
+      const int label = body.vertex_labels[std::size_t(body.faces[std::size_t(samples.faces[s])][0])];
+      if (label < 0 || std::size_t(label) >= parts.size()) continue;
+      CoverageRow& row = parts[std::size_t(label)];
+      row.area_mm2 += samples.areas[s];
+      if (sample_count[s] >= 1) row.seen_by_1 += samples.areas[s];
+      if (sample_count[s] >= 2) row.seen_by_2 += samples.areas[s];
+    }
+    for (CoverageRow& row : parts) {
+      if (row.area_mm2 > 0) {
+        row.seen_by_1 /= row.area_mm2;
+        row.seen_by_2 /= row.area_mm2;
+      }
+    }
+    report.parts = parts;
+  }
+
+  // Time slots: the conflict graph's fewest colours, then the least interference with fewer.
+  std::vector<std::vector<double>> pair(std::size_t(n), std::vector<double>(std::size_t(n), 0));
+  std::vector<std::vector<double>> conflict(std::size_t(n), std::vector<double>(std::size_t(n), 0));
+  double total_measured = 0;
+  for (int i = 0; i < n; ++i) {
+    total_measured += report.measured_area_mm2[std::size_t(i)];
+    for (int j = 0; j < n; ++j) {
+      if (i == j) continue;
+      pair[std::size_t(i)][std::size_t(j)] = report.overlap_mm2[std::size_t(i)][std::size_t(j)] + report.overlap_mm2[std::size_t(j)][std::size_t(i)];
+      conflict[std::size_t(i)][std::size_t(j)] = pair[std::size_t(i)][std::size_t(j)] > options.conflict_area_mm2 ? 1.0 : 0.0;
+    }
+  }
+  const double frame_time = rig.sequence.num_frames() * rig.timing.frame_period_s;
+  auto make_schedule = [&](std::vector<int> slot_of) {
+    SlotSchedule s;
+    s.slot_of = std::move(slot_of);
+    s.num_slots = s.slot_of.empty() ? 0 : *std::max_element(s.slot_of.begin(), s.slot_of.end()) + 1;
+    s.interference_mm2 = SumOver(s.slot_of, pair);
+    s.interference_fraction = total_measured > 0 ? s.interference_mm2 / total_measured : 0;
+    s.capture_duration_s = s.num_slots * frame_time + std::max(0, s.num_slots - 1) * rig.timing.slot_gap_s;
+    return s;
+  };
+  for (int k = 1; k <= n && options.plan_slots; ++k) {
+    double cost = 0;
+    const std::vector<int> slots = BestSchedule(conflict, k, &cost);
+    if (!slots.empty() && cost == 0) {
+      report.min_slots = k;
+      // Among interference-free schedules, the least total overlap below the conflict threshold.
+      double residual = 0;
+      std::vector<std::vector<double>> residual_pair = pair;
+      for (int i = 0; i < n; ++i) {
+        for (int j = 0; j < n; ++j) {
+          if (conflict[std::size_t(i)][std::size_t(j)] > 0) residual_pair[std::size_t(i)][std::size_t(j)] = 1e12;
+        }
+      }
+      const std::vector<int> refined = BestSchedule(residual_pair, k, &residual);
+      report.best = make_schedule(residual < 1e12 && !refined.empty() ? refined : slots);
+      break;
+    }
+  }
+  for (int k = report.min_slots - 1; k >= 1 && options.plan_slots; --k) {
+    double cost = 0;
+    report.fewer.push_back(make_schedule(BestSchedule(pair, k, &cost)));
+  }
+  std::vector<int> own;
+  for (const Rangefinder& rf : rig.rangefinders) own.push_back(rf.time_slot);
+  report.rig_schedule = make_schedule(own);
+  return report;
+}
+
+std::string PlanReport::Report(const Rig& rig) const {
+  std::ostringstream out;
+  out << fmt::format("coverage of the body surface (measured = seen by the camera and lit by its own projector); "
+                     "{:.0f} cm^2 of soles on the floor left out\n", floor_contact_area_mm2 / 100);
+  out << fmt::format("  {:<22} {:>10} {:>9} {:>9}\n", "region", "area cm^2", ">= 1", ">= 2");
+  for (const CoverageRow& row : coverage) {
+    out << fmt::format("  {:<22} {:>10.1f} {:>8.2f}% {:>8.2f}%\n", row.name, row.area_mm2 / 100, 100 * row.seen_by_1,
+                       100 * row.seen_by_2);
+  }
+  if (!parts.empty()) {
+    out << "  by body part:";
+    for (const CoverageRow& row : parts) {
+      if (row.area_mm2 > 0) out << fmt::format(" {} {:.1f}% ({:.0f} cm^2 unmeasured);", row.name, 100 * row.seen_by_1, row.area_mm2 * (1 - row.seen_by_1) / 100);
+    }
+    out << "\n";
+  }
+  out << fmt::format("per rangefinder: measured area cm^2 / expected range points (in all {:.2f} million)\n ",
+                     total_expected_points / 1e6);
+  for (std::size_t r = 0; r < measured_area_mm2.size(); ++r) {
+    out << fmt::format(" {}:{:.0f}/{:.0f}k", rig.rangefinders[r].id, measured_area_mm2[r] / 100, expected_points[r] / 1000);
+  }
+  out << "\n";
+  auto schedule_text = [&](const SlotSchedule& s) {
+    std::string text;
+    for (int slot = 0; slot < s.num_slots; ++slot) {
+      text += " [";
+      bool first = true;
+      for (std::size_t r = 0; r < s.slot_of.size(); ++r) {
+        if (s.slot_of[r] != slot) continue;
+        text += (first ? "" : " ") + rig.rangefinders[r].id;
+        first = false;
+      }
+      text += "]";
+    }
+    return text;
+  };
+  out << fmt::format("time slots: fewest interference-free: {} (capture {:.2f} s):{}\n", min_slots,
+                     best.capture_duration_s, schedule_text(best));
+  for (const SlotSchedule& s : fewer) {
+    out << fmt::format("  with {} slot{} (capture {:.2f} s) the least interference is {:.1f} cm^2, {:.2f}% of the measured "
+                       "surface:{}\n",
+                       s.num_slots, s.num_slots == 1 ? "" : "s", s.capture_duration_s, s.interference_mm2 / 100,
+                       100 * s.interference_fraction, schedule_text(s));
+  }
+  out << fmt::format("  the rig's own {} slots (capture {:.2f} s): interference {:.1f} cm^2, {:.2f}%\n",
+                     rig_schedule.num_slots, rig_schedule.capture_duration_s, rig_schedule.interference_mm2 / 100,
+                     100 * rig_schedule.interference_fraction);
+  return out.str();
+}
+
+void WriteCoverageImage(const std::string& path, const TriangleMesh& body, const std::vector<int>& face_coverage,
+                        double pixel_mm) {
+  const RayScene scene(body);
+  const Eigen::Vector3d lo = body.Min(), hi = body.Max();
+  const double margin = 20;
+  const int height = int(std::ceil((hi.z() - lo.z() + 2 * margin) / pixel_mm));
+  // Views: looking along -X (the front), -Y (the left side), +X (the back), +Y (the right side).
+  const Eigen::Vector3d directions[4] = {-Eigen::Vector3d::UnitX(), -Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitX(),
+                                         Eigen::Vector3d::UnitY()};
+  std::vector<cv::Mat> views;
+  for (const Eigen::Vector3d& d : directions) {
+    const Eigen::Vector3d right = d.cross(Eigen::Vector3d::UnitZ()) * -1.0;  // image x axis, seen by the viewer
+    double r0 = 1e300, r1 = -1e300;
+    for (const auto& v : body.vertices) {
+      r0 = std::min(r0, v.dot(right));
+      r1 = std::max(r1, v.dot(right));
+    }
+    const int width = int(std::ceil((r1 - r0 + 2 * margin) / pixel_mm));
+    cv::Mat image(height, width, CV_8UC3, cv::Scalar(255, 255, 255));
+    const Eigen::Vector3d centre = 0.5 * (lo + hi);
+    for (int y = 0; y < height; ++y) {
+      for (int x = 0; x < width; ++x) {
+        const double s = r0 - margin + (x + 0.5) * pixel_mm, z = hi.z() + margin - (y + 0.5) * pixel_mm;
+        const Eigen::Vector3d origin = right * s + Eigen::Vector3d(0, 0, z) - d * 3000.0 +
+                                       (centre - centre.dot(right) * right - centre.z() * Eigen::Vector3d::UnitZ()) * 0.0;
+        const RayHit hit = scene.Intersect(origin, d);
+        if (!hit.hit) continue;
+        const int count = face_coverage[std::size_t(hit.face)];
+        const double shade = 0.35 + 0.65 * std::abs(hit.normal.dot(d));
+        cv::Vec3d bgr = count == 0 ? cv::Vec3d(40, 40, 220) : count == 1 ? cv::Vec3d(40, 180, 250) : cv::Vec3d(60, 180, 60);
+        image.at<cv::Vec3b>(y, x) = cv::Vec3b(cv::saturate_cast<uchar>(bgr[0] * shade), cv::saturate_cast<uchar>(bgr[1] * shade),
+                                              cv::saturate_cast<uchar>(bgr[2] * shade));
+      }
+    }
+    views.push_back(image);
+  }
+  cv::Mat all;
+  cv::hconcat(views, all);
+  std::vector<uchar> png;
+  if (!cv::imencode(".png", all, png)) throw InternalError(path + ": PNG encoding failed");
+  WriteFileAtomically(path, std::string(png.begin(), png.end()));
+}
+
+}  // namespace polescan
