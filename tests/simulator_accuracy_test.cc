@@ -58,20 +58,9 @@ DepthError WholeStripeErrorAtOneMetre(const std::string& rangefinder_id, bool sk
   const std::unique_ptr<Subject> wall =
       MakeSkinSubject(WallInFrontOf(rf.world_from_camera, 1000), surface, skin ? "skin wall" : "matte wall");
   const RayScene scene(wall->mesh());
-  CameraSetup camera;
-  camera.capture = &metadata.rangefinders[std::size_t(r)];
-  camera.world_from_camera = rf.world_from_camera;
-  camera.camera_from_projector = rf.camera_from_projector;
-  camera.focus_distance_mm = rf.convergence_mm;
-  camera.reference_exposure_s = rig.timing.exposure_s;
-  camera.own_light = 0;
-  LightSource light;
-  light.world_from_projector = rf.world_from_camera * rf.camera_from_projector;
-  light.model = rf.projector;
-  light.sequence = &rig.sequence;
-  light.reference_distance_mm = rf.convergence_mm;
+  const SoloSetup solo = SoloRangefinder(rig, metadata, r);
   const std::vector<Rigid3d> still(std::size_t(rig.sequence.num_frames()));
-  const RenderedView view = RenderCamera(scene, *wall, camera, {light}, still, Rigid3d(), RenderOptions(), 11);
+  const RenderedView view = RenderCamera(scene, *wall, solo.camera, solo.lights, still, Rigid3d(), RenderOptions(), 11);
 
   const int width = rf.camera.width, height = rf.camera.height;
   std::vector<std::uint16_t> stack;

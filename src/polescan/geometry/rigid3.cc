@@ -41,6 +41,13 @@ double Rigid3d::RotationAngle() const {
   return std::acos(c);
 }
 
+nlohmann::json MatrixRowsJson(const Rigid3d& transform) {
+  const Eigen::Matrix4d m = transform.ToMatrix();
+  nlohmann::json rows = nlohmann::json::array();
+  for (int i = 0; i < 4; ++i) rows.push_back({m(i, 0), m(i, 1), m(i, 2), m(i, 3)});
+  return rows;
+}
+
 double RotationAngleBetween(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
   return Rigid3d(a.transpose() * b, Eigen::Vector3d::Zero()).RotationAngle();
 }

@@ -7,6 +7,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <nlohmann/json.hpp>
 
 namespace polescan {
 
@@ -33,6 +34,9 @@ struct Rigid3d {
   // Rotation angle of the transform's rotation, radians in [0, pi].
   double RotationAngle() const;
 };
+
+// The 4 x 4 matrix as JSON rows, [[r00, r01, r02, t0], ..., [0, 0, 0, 1]].
+nlohmann::json MatrixRowsJson(const Rigid3d& transform);
 
 // The rotation angle between two rotations, radians.
 double RotationAngleBetween(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b);

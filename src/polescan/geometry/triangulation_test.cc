@@ -31,7 +31,7 @@ TEST(Triangulation, PlaneAndRaysRecoverAPoint) {
   const CameraModel camera = Pinhole(640, 480, 811);
   CameraModel projector = Pinhole(1024, 1024, 887);
   const Rigid3d camera_from_projector = CameraFromProjector();
-  for (const Eigen::Vector3d point : {Eigen::Vector3d(0, 0, 1000), Eigen::Vector3d(120, -80, 850),
+  for (const Eigen::Vector3d& point : {Eigen::Vector3d(0, 0, 1000), Eigen::Vector3d(120, -80, 850),
                                       Eigen::Vector3d(-200, 150, 1300)}) {
     const Eigen::Vector2d pixel = camera.Project(point);
     const Eigen::Vector2d projector_pixel = projector.Project(camera_from_projector.Inverse() * point);

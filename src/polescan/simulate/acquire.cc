@@ -63,13 +63,6 @@ Eigen::Matrix3d SmallRotation(Random& random, double sigma_rad) {
   return Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix();
 }
 
-nlohmann::json MatrixJson(const Rigid3d& t) {
-  const Eigen::Matrix4d m = t.ToMatrix();
-  nlohmann::json rows = nlohmann::json::array();
-  for (int i = 0; i < 4; ++i) rows.push_back({m(i, 0), m(i, 1), m(i, 2), m(i, 3)});
-  return rows;
-}
-
 // Frames waiting for the writer thread (HDF5 calls stay on that one thread).
 struct WriteJob {
   int rangefinder = 0;
@@ -289,16 +282,16 @@ AcquireSummary RunAcquire(const Rig& described, const Rig& physical, const Subje
   nlohmann::json rig_truth = nlohmann::json::array();
   for (std::size_t r = 0; r < truth.size(); ++r) {
     rig_truth.push_back({{"id", truth[r].id},
-                         {"world_from_camera", MatrixJson(truth[r].world_from_camera)},
-                         {"camera_from_projector", MatrixJson(truth[r].camera_from_projector)},
-                         {"nominal_world_from_camera", MatrixJson(metadata.rangefinders[r].nominal_world_from_camera)}});
+                         {"world_from_camera", MatrixRowsJson(truth[r].world_from_camera)},
+                         {"camera_from_projector", MatrixRowsJson(truth[r].camera_from_projector)},
+                         {"nominal_world_from_camera", MatrixRowsJson(metadata.rangefinders[r].nominal_world_from_camera)}});
   }
   nlohmann::json sway_json = nlohmann::json::array();
   for (int slot = 0; slot < described.num_time_slots; ++slot) {
     nlohmann::json frames = nlohmann::json::array();
     for (int f = 0; f < frames_per_slot; ++f) {
       const std::size_t i = std::size_t(slot * frames_per_slot + f);
-      if (sway.within_slot || f == 0) frames.push_back({{"time_s", times[i]}, {"world_from_subject", MatrixJson(world_from_subject[i])}});
+      if (sway.within_slot || f == 0) frames.push_back({{"time_s", times[i]}, {"world_from_subject", MatrixRowsJson(world_from_subject[i])}});
     }
     sway_json.push_back({{"slot", slot}, {"poses", frames}});
   }

@@ -10,6 +10,27 @@
 
 namespace polescan {
 
+namespace {
+
+// An Embree ray from origin along the unit direction, t in [t_near, t_far] mm.
+RTCRay MakeRay(const Eigen::Vector3d& origin, const Eigen::Vector3d& unit_direction, double t_near, double t_far) {
+  RTCRay ray;
+  ray.org_x = float(origin.x());
+  ray.org_y = float(origin.y());
+  ray.org_z = float(origin.z());
+  ray.dir_x = float(unit_direction.x());
+  ray.dir_y = float(unit_direction.y());
+  ray.dir_z = float(unit_direction.z());
+  ray.tnear = float(t_near);
+  ray.tfar = t_far >= 1e30 ? std::numeric_limits<float>::infinity() : float(t_far);
+  ray.mask = 0xffffffffu;
+  ray.flags = 0;
+  ray.time = 0;
+  return ray;
+}
+
+}  // namespace
+
 struct RayScene::Impl {
   RTCDevice device = nullptr;
   RTCScene scene = nullptr;
@@ -57,17 +78,7 @@ RayHit RayScene::Intersect(const Eigen::Vector3d& origin, const Eigen::Vector3d&
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
   RTCRayHit rh;
-  rh.ray.org_x = float(origin.x());
-  rh.ray.org_y = float(origin.y());
-  rh.ray.org_z = float(origin.z());
-  rh.ray.dir_x = float(d.x());
-  rh.ray.dir_y = float(d.y());
-  rh.ray.dir_z = float(d.z());
-  rh.ray.tnear = float(t_near * length);
-  rh.ray.tfar = t_far >= 1e30 ? std::numeric_limits<float>::infinity() : float(t_far * length);
-  rh.ray.mask = 0xffffffffu;
-  rh.ray.flags = 0;
-  rh.ray.time = 0;
+  rh.ray = MakeRay(origin, d, t_near * length, t_far >= 1e30 ? t_far : t_far * length);
   rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
   rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
   rtcIntersect1(impl_->scene, &context, &rh);
@@ -98,18 +109,7 @@ bool RayScene::Occluded(const Eigen::Vector3d& origin, const Eigen::Vector3d& di
   const Eigen::Vector3d d = direction / length;
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
-  RTCRay ray;
-  ray.org_x = float(origin.x());
-  ray.org_y = float(origin.y());
-  ray.org_z = float(origin.z());
-  ray.dir_x = float(d.x());
-  ray.dir_y = float(d.y());
-  ray.dir_z = float(d.z());
-  ray.tnear = float(t_near * length);
-  ray.tfar = float(t_far * length);
-  ray.mask = 0xffffffffu;
-  ray.flags = 0;
-  ray.time = 0;
+  RTCRay ray = MakeRay(origin, d, t_near * length, t_far * length);
   rtcOccluded1(impl_->scene, &context, &ray);
   return ray.tfar < 0;  // Embree sets tfar to -inf on a hit
 }

@@ -397,6 +397,24 @@ RenderedView RenderCamera(const RayScene& scene, const Subject& subject, const C
   return view;
 }
 
+SoloSetup SoloRangefinder(const Rig& rig, const CaptureMetadata& metadata, int rangefinder) {
+  const Rangefinder& rf = rig.rangefinders.at(std::size_t(rangefinder));
+  SoloSetup solo;
+  solo.camera.capture = &metadata.rangefinders.at(std::size_t(rangefinder));
+  solo.camera.world_from_camera = rf.world_from_camera;
+  solo.camera.camera_from_projector = rf.camera_from_projector;
+  solo.camera.focus_distance_mm = rf.convergence_mm;
+  solo.camera.reference_exposure_s = rig.timing.exposure_s;
+  solo.camera.own_light = 0;
+  LightSource light;
+  light.world_from_projector = rf.world_from_camera * rf.camera_from_projector;
+  light.model = rf.projector;
+  light.sequence = &solo.camera.capture->sequence;
+  light.reference_distance_mm = rf.convergence_mm;
+  solo.lights.push_back(light);
+  return solo;
+}
+
 double VisibleFraction(const RayScene& scene, const CameraModel& camera, const Rigid3d& world_from_camera, int step) {
   std::int64_t hits = 0, total = 0;
   for (int v = step / 2; v < camera.height; v += step) {

@@ -89,6 +89,15 @@ RenderedView RenderCamera(const RayScene& scene, const Subject& subject, const C
                           const std::vector<LightSource>& lights, const std::vector<Rigid3d>& subject_from_world,
                           const Rigid3d& texture_subject_from_world, const RenderOptions& options, std::uint64_t seed);
 
+// One rangefinder of a rig alone at its nominal pose, lit only by its own
+// projector: the setup of single-view tests and figures. `metadata` must
+// outlive the result (the camera points at its rangefinder).
+struct SoloSetup {
+  CameraSetup camera;
+  std::vector<LightSource> lights;
+};
+SoloSetup SoloRangefinder(const Rig& rig, const CaptureMetadata& metadata, int rangefinder);
+
 // Fraction of a camera's pixels (sampled every `step` pixels) whose rays hit the subject.
 double VisibleFraction(const RayScene& scene, const CameraModel& camera, const Rigid3d& world_from_camera, int step);
 

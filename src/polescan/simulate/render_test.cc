@@ -103,20 +103,8 @@ DecodeCount NoiseFreeDecode(int bit_depth, bool optical_blur) {
       MakeSkinSubject(Ellipsoid(160, 220, 450, Eigen::Vector3d(0, 0, 1150)), SkinOptions(), "ellipsoid");
   const RayScene scene(subject->mesh());
   const int r = rig.FindRangefinder("P1-3");
-  const Rangefinder& rf = rig.rangefinders[std::size_t(r)];
   metadata.rangefinders[std::size_t(r)].bit_depth = bit_depth;
-  CameraSetup camera;
-  camera.capture = &metadata.rangefinders[std::size_t(r)];
-  camera.world_from_camera = rf.world_from_camera;
-  camera.camera_from_projector = rf.camera_from_projector;
-  camera.focus_distance_mm = rf.convergence_mm;
-  camera.reference_exposure_s = rig.timing.exposure_s;
-  camera.own_light = 0;
-  LightSource light;
-  light.world_from_projector = rf.world_from_camera * rf.camera_from_projector;
-  light.model = rf.projector;
-  light.sequence = &rig.sequence;
-  light.reference_distance_mm = rf.convergence_mm;
+  const SoloSetup solo = SoloRangefinder(rig, metadata, r);
   RenderOptions options;
   options.noise = false;
   if (!optical_blur) {
@@ -125,7 +113,7 @@ DecodeCount NoiseFreeDecode(int bit_depth, bool optical_blur) {
     options.blur.aperture_mm = 0;
   }
   const std::vector<Rigid3d> still(std::size_t(rig.sequence.num_frames()));
-  const RenderedView view = RenderCamera(scene, *subject, camera, {light}, still, Rigid3d(), options, 1);
+  const RenderedView view = RenderCamera(scene, *subject, solo.camera, solo.lights, still, Rigid3d(), options, 1);
   DecodeCount count;
   for (std::size_t i = 0; i < view.truth.flags.size(); ++i) {
     if (!(view.truth.flags[i] & kTruthLit) || (view.truth.flags[i] & kTruthInterfered)) continue;
@@ -183,21 +171,11 @@ TEST(RenderCamera, DeterministicAndNoisy) {
   const std::unique_ptr<Subject> subject =
       MakeSkinSubject(Ellipsoid(150, 200, 400, Eigen::Vector3d(0, 0, 1000), 40, 80), SkinOptions(), "ellipsoid");
   const RayScene scene(subject->mesh());
-  const Rangefinder& rf = rig.rangefinders[0];
-  CameraSetup camera;
-  camera.capture = &metadata.rangefinders[0];
-  camera.world_from_camera = rf.world_from_camera;
-  camera.camera_from_projector = rf.camera_from_projector;
-  camera.own_light = 0;
-  camera.reference_exposure_s = rig.timing.exposure_s;
-  LightSource light;
-  light.world_from_projector = rf.world_from_camera * rf.camera_from_projector;
-  light.model = rf.projector;
-  light.sequence = &rig.sequence;
+  const SoloSetup solo = SoloRangefinder(rig, metadata, 0);
   const std::vector<Rigid3d> still(std::size_t(rig.sequence.num_frames()));
-  const RenderedView a = RenderCamera(scene, *subject, camera, {light}, still, Rigid3d(), RenderOptions(), 5);
-  const RenderedView b = RenderCamera(scene, *subject, camera, {light}, still, Rigid3d(), RenderOptions(), 5);
-  const RenderedView c = RenderCamera(scene, *subject, camera, {light}, still, Rigid3d(), RenderOptions(), 6);
+  const RenderedView a = RenderCamera(scene, *subject, solo.camera, solo.lights, still, Rigid3d(), RenderOptions(), 5);
+  const RenderedView b = RenderCamera(scene, *subject, solo.camera, solo.lights, still, Rigid3d(), RenderOptions(), 5);
+  const RenderedView c = RenderCamera(scene, *subject, solo.camera, solo.lights, still, Rigid3d(), RenderOptions(), 6);
   EXPECT_EQ(a.frames[0].data, b.frames[0].data);
   EXPECT_NE(a.frames[0].data, c.frames[0].data);  // another noise seed
   EXPECT_GT(a.hit_pixels, 100);

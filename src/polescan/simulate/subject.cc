@@ -119,6 +119,10 @@ const std::array<unsigned char, 36>& CachedMarkerCells(int id) {
   return cache.at(std::size_t(id));
 }
 
+nlohmann::json ChartPointJson(int row, int column, int columns, const Eigen::Vector3d& p) {
+  return {{"id", row * columns + column}, {"row", row}, {"column", column}, {"point_in_world_mm", {p.x(), p.y(), p.z()}}};
+}
+
 double Overlap(double a0, double a1, double b0, double b1) { return std::max(0.0, std::min(a1, b1) - std::max(a0, b0)); }
 
 }  // namespace
@@ -246,16 +250,13 @@ class CylinderTarget : public Subject {
         const double angle = j * chart_.square_s_mm / radius_;
         const Eigen::Vector3d p = world_from_target_ * Eigen::Vector3d(radius_ * std::cos(angle), radius_ * std::sin(angle),
                                                                       i * chart_.square_t_mm);
-        points.push_back({{"id", i * chart_.columns + j}, {"row", i}, {"column", j}, {"point_in_world_mm", {p.x(), p.y(), p.z()}}});
+        points.push_back(ChartPointJson(i, j, chart_.columns, p));
       }
     }
-    const Eigen::Matrix4d m = world_from_target_.ToMatrix();
-    nlohmann::json pose = nlohmann::json::array();
-    for (int i = 0; i < 4; ++i) pose.push_back({m(i, 0), m(i, 1), m(i, 2), m(i, 3)});
     return {{"target", "cylinder"},
             {"diameter_mm", options_.diameter_mm},
             {"height_mm", options_.height_mm},
-            {"world_from_target", pose},
+            {"world_from_target", MatrixRowsJson(world_from_target_)},
             {"chart", {{"dictionary", "DICT_4X4_1000"}, {"columns", chart_.columns}, {"rows", chart_.rows},
                        {"square_s_mm", chart_.square_s_mm}, {"square_t_mm", chart_.square_t_mm},
                        {"marker_fraction", chart_.marker_fraction}, {"black", chart_.black}, {"white", chart_.white},
@@ -316,14 +317,11 @@ class BoardTarget : public Subject {
     for (int i = 1; i < chart_.rows; ++i) {
       for (int j = 1; j < chart_.columns; ++j) {
         const Eigen::Vector3d p = options_.world_from_board * Eigen::Vector3d(j * options_.square_mm, i * options_.square_mm, 0);
-        points.push_back({{"id", i * chart_.columns + j}, {"row", i}, {"column", j}, {"point_in_world_mm", {p.x(), p.y(), p.z()}}});
+        points.push_back(ChartPointJson(i, j, chart_.columns, p));
       }
     }
-    const Eigen::Matrix4d m = options_.world_from_board.ToMatrix();
-    nlohmann::json pose = nlohmann::json::array();
-    for (int i = 0; i < 4; ++i) pose.push_back({m(i, 0), m(i, 1), m(i, 2), m(i, 3)});
     return {{"target", "board"},
-            {"world_from_board", pose},
+            {"world_from_board", MatrixRowsJson(options_.world_from_board)},
             {"chart", {{"dictionary", "DICT_4X4_1000"}, {"columns", chart_.columns}, {"rows", chart_.rows},
                        {"square_mm", options_.square_mm}, {"marker_fraction", chart_.marker_fraction},
                        {"black", chart_.black}, {"white", chart_.white},
