@@ -36,13 +36,19 @@ TEST(Rig, PapersRig) {
     EXPECT_NEAR(rf.camera_from_projector.translation.norm(), 330.0, 1e-9);
     const Eigen::Vector3d projector_in_world = rf.world_from_camera * rf.camera_from_projector.translation;
     EXPECT_NEAR(projector_in_world.z() - rf.world_from_camera.translation.z(), 330.0 * std::cos(rf.tilt_rad), 1e-6);
-    // About 1 m from the camera to the rig axis, looking at it.
+    // 1.2 m from the rig axis (about 1 m from the body's surface), looking
+    // towards it: the optical axis passes within 300 mm of the axis.
     const Eigen::Vector3d centre = rf.world_from_camera.translation;
-    EXPECT_NEAR(std::hypot(centre.x(), centre.y()), 1150.0, 1.0);
+    EXPECT_NEAR(std::hypot(centre.x(), centre.y()), 1200.0, 1.0);
     const Eigen::Vector3d axis = rf.world_from_camera.rotation.col(2);
-    EXPECT_LT(std::hypot(centre.x() + axis.x() * 1150 / std::cos(rf.tilt_rad),
-                         centre.y() + axis.y() * 1150 / std::cos(rf.tilt_rad)), 1.0);
+    const Eigen::Vector2d level_axis = Eigen::Vector2d(axis.x(), axis.y()).normalized();
+    const Eigen::Vector2d to_centre = -Eigen::Vector2d(centre.x(), centre.y());
+    EXPECT_LT(std::abs(level_axis.x() * to_centre.y() - level_axis.y() * to_centre.x()), 300.0);
+    EXPECT_GT(level_axis.dot(to_centre), 0.0);
     EXPECT_NEAR(std::asin(axis.z()), rf.tilt_rad, 1e-12);
+    // The pan turns the heading about +Z.
+    EXPECT_NEAR(std::atan2(level_axis.y(), level_axis.x()),
+                std::remainder(rig.pole(rf.pole).heading_rad + rf.pan_rad, 2 * M_PI), 1e-9);
     // The projector's axis meets the camera's at the convergence distance.
     const Eigen::Vector3d meet = rf.camera_from_projector.translation +
                                  rf.camera_from_projector.rotation.col(2) *
@@ -85,11 +91,16 @@ TEST(Rig, ErrorsNameTheField) {
 
 TEST(Rig, OverlappingPolesAreRefused) {
   const std::string error = ErrorAfterEdit([](nlohmann::json& j) {
-    j["poles"][1]["position_mm"] = {1150.0 - 200.0, 100.0};
+    j["poles"][1]["position_mm"] = {j["poles"][0]["position_mm"][0].get<double>() - 150.0,
+                                    j["poles"][0]["position_mm"][1].get<double>() + 100.0};
   });
   EXPECT_EQ(error, "rig.json: poles[1]: pole \"P2\" overlaps pole \"P1\" (footprints 300 x 265 mm)");
   // Side by side with a gap is fine.
-  EXPECT_EQ(ErrorAfterEdit([](nlohmann::json& j) { j["poles"][1]["position_mm"] = {1150.0, 320.0}; j["poles"][1]["heading_deg"] = 180.0; }),
+  EXPECT_EQ(ErrorAfterEdit([](nlohmann::json& j) {
+              j["poles"][1]["position_mm"] = {j["poles"][0]["position_mm"][0].get<double>(),
+                                              j["poles"][0]["position_mm"][1].get<double>() + 400.0};
+              j["poles"][1]["heading_deg"] = j["poles"][0]["heading_deg"];
+            }),
             "(no error)");
 }
 

@@ -188,8 +188,9 @@ PlanReport PlanRig(const Rig& rig, const std::vector<Rigid3d>& world_from_camera
     }
   }
   for (double points : report.expected_points) report.total_expected_points += points;
-  // Per face: the count of most of its area (its samples' minimum is too harsh on slivers).
-  report.face_coverage.assign(std::size_t(body.num_faces()), 0);
+  // Per face: the count of most of its sampled area; faces without a sample
+  // (smaller than a sample's share) take their neighbours' count.
+  report.face_coverage.assign(std::size_t(body.num_faces()), -1);
   {
     std::vector<double> face_area(std::size_t(body.num_faces()), 0), face_sum(std::size_t(body.num_faces()), 0);
     for (std::size_t s = 0; s < num_samples; ++s) {
@@ -199,6 +200,22 @@ PlanReport PlanRig(const Rig& rig, const std::vector<Rigid3d>& world_from_camera
     for (int f = 0; f < body.num_faces(); ++f) {
       if (face_area[std::size_t(f)] > 0) report.face_coverage[std::size_t(f)] = int(std::lround(face_sum[std::size_t(f)] / face_area[std::size_t(f)]));
     }
+    std::vector<int> vertex_value(body.vertices.size(), -1);
+    for (int pass = 0; pass < 64; ++pass) {
+      for (int f = 0; f < body.num_faces(); ++f) {
+        if (report.face_coverage[std::size_t(f)] < 0) continue;
+        for (int k = 0; k < 3; ++k) vertex_value[std::size_t(body.faces[std::size_t(f)][k])] = report.face_coverage[std::size_t(f)];
+      }
+      bool missing = false;
+      for (int f = 0; f < body.num_faces(); ++f) {
+        int& value = report.face_coverage[std::size_t(f)];
+        if (value >= 0) continue;
+        for (int k = 0; k < 3 && value < 0; ++k) value = vertex_value[std::size_t(body.faces[std::size_t(f)][k])];
+        missing |= value < 0;
+      }
+      if (!missing) break;
+    }
+    for (int& value : report.face_coverage) value = std::max(value, 0);
   }
   // Coverage rows: the whole body, then each zone (a face belongs to a zone when two of its vertices do).
   auto face_in_zone = [&](int f, std::uint8_t bit) {

@@ -43,7 +43,7 @@ struct LightOptions {
 };
 
 struct BlurOptions {
-  double projector_blur_px = 1.9;  // stripe-edge sigma at the projector: the laser line's width (1.5 mm at 1 m, FWHM 3.5 mm), projector pixels
+  double projector_blur_px = 2.25;  // stripe-edge sigma at the projector, projector pixels: the laser line's width (the paper's scanner: 1.5 mm at 1 m, FWHM 3.5 mm)
   double camera_psf_px = 0.6;      // lens point-spread sigma at focus, camera pixels
   double aperture_mm = 2.1;         // lens aperture diameter for defocus (a 6 mm lens at f/2.8); focus at the convergence distance
   double subsurface_mm = 1.0;       // skin: sigma of the subsurface spread along the surface, mm (0 = off)

@@ -149,9 +149,16 @@ TEST(RenderCamera, NoiseFreeThresholdDecodeRecoversTheTrueStripe) {
   const DecodeCount ideal = NoiseFreeDecode(16, false);
   ASSERT_GT(ideal.lit, 40000) << "the ellipsoid should fill a good part of the view";
   const double fraction = double(ideal.correct) / double(ideal.lit);
-  EXPECT_GE(fraction, 0.999) << ideal.correct << " of " << ideal.lit;
-  std::printf("noise off, no optical blur, 16-bit: %lld of %lld lit pixels (%.4f%%) decode the true stripe\n",
-              (long long)ideal.correct, (long long)ideal.lit, 100.0 * fraction);
+  std::printf("noise off, no optical blur, 16-bit: %lld of %lld lit pixels (%.4f%%) decode the true stripe, "
+              "%lld pixels with a tied bit\n",
+              (long long)ideal.correct, (long long)ideal.lit, 100.0 * fraction, (long long)ideal.ties);
+  // The finest stripes are 0.55 camera pixels wide: where the surface is seen
+  // at a grazing angle a pixel's footprint spans a whole period of the finest
+  // bit, which integrates to a tie. Every miss must be such a tie, and the
+  // stripes must be right at 99.9% of the pixels that can be decoded.
+  EXPECT_GE(ideal.correct + ideal.ties, ideal.lit);
+  EXPECT_GE(double(ideal.correct) / double(ideal.lit - ideal.ties), 0.999);
+  EXPECT_GE(fraction, 0.998) << ideal.correct << " of " << ideal.lit;
   for (int bits : {16, 8}) {
     const DecodeCount blurred = NoiseFreeDecode(bits, true);
     std::printf("noise off, default blur, %d-bit: %.4f%% true stripe, %.4f%% with a tied bit\n", bits,
