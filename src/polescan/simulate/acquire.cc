@@ -309,15 +309,29 @@ AcquireSummary RunAcquire(const Rig& described, const Rig& physical, const Subje
                                      {"sway", {{"within_slot", sway.within_slot}, {"slots", sway_json}}},
                                      {"subject", subject.TruthJson()},
                                      {"provenance", provenance.ToJson()}};
-  PlyWriteOptions ply;
-  ply.comment = "polescan truth: subject surface at rest, world frame, mm";
-  WritePly((folder / "subject.ply").string(), mesh, ply);
-  WriteRangeTruth((folder / "range_truth.h5").string(), truth, truth_provenance);
-  WriteFileAtomically((folder / "truth.json").string(), truth_json.dump(1) + "\n");
-  if (subject.TruthJson().contains("measurements_mm")) {
-    WriteFileAtomically((folder / "measurements.json").string(), subject.TruthJson().dump(1) + "\n");
+  // If anything below fails, remove the truth files this run wrote: no truth without its capture.
+  std::vector<std::string> written;
+  try {
+    PlyWriteOptions ply;
+    ply.comment = "polescan truth: subject surface at rest, world frame, mm";
+    written.push_back((folder / "subject.ply").string());
+    WritePly(written.back(), mesh, ply);
+    written.push_back((folder / "range_truth.h5").string());
+    WriteRangeTruth(written.back(), truth, truth_provenance);
+    written.push_back((folder / "truth.json").string());
+    WriteFileAtomically(written.back(), truth_json.dump(1) + "\n");
+    if (subject.TruthJson().contains("measurements_mm")) {
+      written.push_back((folder / "measurements.json").string());
+      WriteFileAtomically(written.back(), subject.TruthJson().dump(1) + "\n");
+    }
+    writer.Commit();
+  } catch (...) {
+    for (const std::string& path : written) {
+      std::error_code ignored;
+      fs::remove(path, ignored);
+    }
+    throw;
   }
-  writer.Commit();
   summary.bundle_bytes = fs::file_size(bundle_path);
   summary.render_seconds = render_seconds;
   summary.total_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
