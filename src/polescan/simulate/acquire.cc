@@ -295,6 +295,7 @@ AcquireSummary RunAcquire(const Rig& described, const Rig& physical, const Subje
     }
     sway_json.push_back({{"slot", slot}, {"poses", frames}});
   }
+  const nlohmann::json subject_truth = subject.TruthJson();
   const nlohmann::json truth_json = {{"format_name", "polescan-truth"},
                                      {"format_version", "1.0.0"},
                                      {"subject_id", options.subject_id},
@@ -307,7 +308,7 @@ AcquireSummary RunAcquire(const Rig& described, const Rig& physical, const Subje
                                      {"capture", fs::path(bundle_path).filename().string()},
                                      {"rangefinders", rig_truth},
                                      {"sway", {{"within_slot", sway.within_slot}, {"slots", sway_json}}},
-                                     {"subject", subject.TruthJson()},
+                                     {"subject", subject_truth},
                                      {"provenance", provenance.ToJson()}};
   // If anything below fails, remove the truth files this run wrote: no truth without its capture.
   std::vector<std::string> written;
@@ -320,9 +321,9 @@ AcquireSummary RunAcquire(const Rig& described, const Rig& physical, const Subje
     WriteRangeTruth(written.back(), truth, truth_provenance);
     written.push_back((folder / "truth.json").string());
     WriteFileAtomically(written.back(), truth_json.dump(1) + "\n");
-    if (subject.TruthJson().contains("measurements_mm")) {
+    if (subject_truth.contains("measurements_mm")) {
       written.push_back((folder / "measurements.json").string());
-      WriteFileAtomically(written.back(), subject.TruthJson().dump(1) + "\n");
+      WriteFileAtomically(written.back(), subject_truth.dump(1) + "\n");
     }
     writer.Commit();
   } catch (...) {

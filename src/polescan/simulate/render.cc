@@ -172,14 +172,34 @@ Eigen::Vector3d TangentIntersection(const Eigen::Vector3d& origin, const Eigen::
   return hit;
 }
 
-PixelShading Shade(const Context& c, int u, int v, const Rigid3d& subject_from_world) {
+// The transforms of one subject pose (a geometry epoch), shared by all its pixels.
+struct EpochFrames {
+  Rigid3d subject_from_camera;
+  Rigid3d camera_from_subject;
+  std::vector<Rigid3d> projector_from_subject;  // per light
+  std::vector<Eigen::Vector3d> light_centre;    // per light, subject frame
+};
+
+EpochFrames MakeEpochFrames(const Context& c, const Rigid3d& subject_from_world) {
+  EpochFrames e;
+  e.subject_from_camera = subject_from_world * c.camera->world_from_camera;
+  e.camera_from_subject = e.subject_from_camera.Inverse();
+  const Rigid3d world_from_subject = subject_from_world.Inverse();
+  for (const Rigid3d& projector_from_world : c.projector_from_world) {
+    e.projector_from_subject.push_back(projector_from_world * world_from_subject);
+    e.light_centre.push_back(e.projector_from_subject.back().Inverse().translation);
+  }
+  return e;
+}
+
+PixelShading Shade(const Context& c, int u, int v, const EpochFrames& frames) {
   PixelShading s;
   const CameraSetup& camera = *c.camera;
   const RangefinderCapture& rf = *camera.capture;
   const int width = rf.camera.width, height = rf.camera.height;
   const Eigen::Vector3d& ray_in_camera = (*c.rays)[std::size_t(v) * width + u];
   s.vignetting = c.options->light.vignetting ? 1.0 / std::pow(ray_in_camera.squaredNorm(), 2) : 1.0;
-  const Rigid3d subject_from_camera = subject_from_world * camera.world_from_camera;
+  const Rigid3d& subject_from_camera = frames.subject_from_camera;
   const Eigen::Vector3d origin = subject_from_camera.translation;
   const Eigen::Vector3d direction = subject_from_camera.rotation * ray_in_camera;
   const RayHit hit = c.scene->Intersect(origin, direction);
@@ -188,7 +208,7 @@ PixelShading Shade(const Context& c, int u, int v, const Rigid3d& subject_from_w
   s.flags |= kTruthHit;
   const Eigen::Vector3d& p = hit.point;
   const Eigen::Vector3d& n = hit.normal;
-  const Eigen::Vector3d p_in_camera = subject_from_camera.Inverse() * p;
+  const Eigen::Vector3d p_in_camera = frames.camera_from_subject * p;
   s.depth = float(p_in_camera.z());
 
   // The pixel's footprint on the tangent plane, from the neighbouring pixels' rays.
@@ -212,19 +232,17 @@ PixelShading Shade(const Context& c, int u, int v, const Rigid3d& subject_from_w
   const double camera_sigma2 = blur.camera_psf_px * blur.camera_psf_px + defocus_px * defocus_px + 1.0 / 12.0;
   const Eigen::Vector3d t1 = n.cross(std::abs(n.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY()).normalized();
   const Eigen::Vector3d t2 = n.cross(t1);
-  const Rigid3d world_from_subject = subject_from_world.Inverse();
 
   for (int l = 0; l < int(c.lights->size()); ++l) {
     const LightSource& light = (*c.lights)[std::size_t(l)];
     const bool own = l == camera.own_light;
-    const Rigid3d projector_from_subject = c.projector_from_world[std::size_t(l)] * world_from_subject;
+    const Rigid3d& projector_from_subject = frames.projector_from_subject[std::size_t(l)];
     const Eigen::Vector3d q = projector_from_subject * p;
     if (q.z() <= 0) continue;
     const Eigen::Vector2d pixel = light.model.lens.Project(q);
     if (!light.model.lens.Contains(pixel)) continue;
     // From here the point is inside this projector's field.
-    const Eigen::Vector3d centre = projector_from_subject.Inverse().translation;
-    const Eigen::Vector3d to_light = centre - p;
+    const Eigen::Vector3d to_light = frames.light_centre[std::size_t(l)] - p;
     const double distance = to_light.norm();
     const double cos_incidence = n.dot(to_light) / distance;
     const bool lit = cos_incidence > 0 && !c.scene->Occluded(p + 0.05 * n, to_light, 1e-4, 1.0 - 1e-4);
@@ -322,6 +340,8 @@ RenderedView RenderCamera(const RayScene& scene, const Subject& subject, const C
   std::vector<int> frame_epoch;
   for (const Rigid3d& pose : subject_from_world) frame_epoch.push_back(epoch_of(pose));
   const int texture_epoch = epoch_of(texture_subject_from_world);
+  std::vector<EpochFrames> epoch_frames;
+  for (const Rigid3d& pose : epochs) epoch_frames.push_back(MakeEpochFrames(context, pose));
 
   RenderedView view;
   view.frames.assign(std::size_t(num_frames), ImageU16(width, height, 1));
@@ -350,7 +370,8 @@ RenderedView RenderCamera(const RayScene& scene, const Subject& subject, const C
       // One stream per row: the same numbers whatever thread renders it.
       Random random(SeedFrom("render/" + rf.id, seed * 1000003ULL + std::uint64_t(v)));
       for (int e = 0; e < int(epochs.size()); ++e) {
-        for (int u = 0; u < width; ++u) shading[std::size_t(u)] = Shade(context, u, v, epochs[std::size_t(e)]);
+        const EpochFrames& frames = epoch_frames[std::size_t(e)];
+        for (int u = 0; u < width; ++u) shading[std::size_t(u)] = Shade(context, u, v, frames);
         for (int f = 0; f < num_frames; ++f) {
           if (frame_epoch[std::size_t(f)] != e) continue;
           const double exposure = rf.exposure_s[std::size_t(f)] / camera.reference_exposure_s;

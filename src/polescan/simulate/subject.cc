@@ -123,6 +123,30 @@ nlohmann::json ChartPointJson(int row, int column, int columns, const Eigen::Vec
   return {{"id", row * columns + column}, {"row", row}, {"column", column}, {"point_in_world_mm", {p.x(), p.y(), p.z()}}};
 }
 
+// A printed chart's reflectance at chart point (s, t), box-filtered over the
+// pixel footprint (du, dv), whose extents are measured along the chart's s and
+// t directions (unit vectors, same frame as du and dv).
+SurfaceReflectance PrintedChart(const ChartLayout& chart, double s, double t, const Eigen::Vector3d& du,
+                                const Eigen::Vector3d& dv, const Eigen::Vector3d& s_axis, const Eigen::Vector3d& t_axis) {
+  const double ds = std::abs(du.dot(s_axis)) + std::abs(dv.dot(s_axis));
+  const double dt = std::abs(du.dot(t_axis)) + std::abs(dv.dot(t_axis));
+  const double value = chart.AverageReflectance(s - 0.5 * ds, s + 0.5 * ds, t - 0.5 * dt, t + 0.5 * dt);
+  SurfaceReflectance r;
+  r.calibration_target = true;
+  r.rgb = Eigen::Vector3d::Constant(value);
+  r.laser = value;
+  return r;
+}
+
+// Unprinted target surface (caps, edges, back).
+SurfaceReflectance PlainTarget(double value) {
+  SurfaceReflectance r;
+  r.calibration_target = true;
+  r.rgb = Eigen::Vector3d::Constant(value);
+  r.laser = value;
+  return r;
+}
+
 double Overlap(double a0, double a1, double b0, double b1) { return std::max(0.0, std::min(a1, b1) - std::max(a0, b0)); }
 
 }  // namespace
@@ -223,24 +247,13 @@ class CylinderTarget : public Subject {
   }
 
   SurfaceReflectance Reflectance(const Eigen::Vector3d& point, int face, const Footprint& footprint) const override {
-    SurfaceReflectance r;
-    r.calibration_target = true;
+    if (face % 4 >= 2) return PlainTarget(chart_.white);  // the caps
     const Eigen::Vector3d p = world_from_target_.Inverse() * point;
-    double value = chart_.white;
-    if (face % 4 < 2) {  // side faces
-      double angle = std::atan2(p.y(), p.x());
-      if (angle < 0) angle += 2 * M_PI;
-      const Eigen::Vector3d tangent(-std::sin(angle), std::cos(angle), 0);
-      const Eigen::Matrix3d r_inv = world_from_target_.rotation.transpose();
-      const Eigen::Vector3d du = r_inv * footprint.du, dv = r_inv * footprint.dv;
-      const double ds = std::abs(du.dot(tangent)) + std::abs(dv.dot(tangent));
-      const double dt = std::abs(du.z()) + std::abs(dv.z());
-      const double s = radius_ * angle, t = p.z();
-      value = chart_.AverageReflectance(s - 0.5 * ds, s + 0.5 * ds, t - 0.5 * dt, t + 0.5 * dt);
-    }
-    r.rgb = Eigen::Vector3d::Constant(value);
-    r.laser = value;
-    return r;
+    double angle = std::atan2(p.y(), p.x());
+    if (angle < 0) angle += 2 * M_PI;
+    const Eigen::Matrix3d r_inv = world_from_target_.rotation.transpose();
+    return PrintedChart(chart_, radius_ * angle, p.z(), r_inv * footprint.du, r_inv * footprint.dv,
+                        Eigen::Vector3d(-std::sin(angle), std::cos(angle), 0), Eigen::Vector3d::UnitZ());
   }
 
   nlohmann::json TruthJson() const override {
@@ -297,19 +310,11 @@ class BoardTarget : public Subject {
   }
 
   SurfaceReflectance Reflectance(const Eigen::Vector3d& point, int face, const Footprint& footprint) const override {
-    SurfaceReflectance r;
-    r.calibration_target = true;
-    double value = chart_.white;
-    if (face < 2) {  // the chart face
-      const Eigen::Vector3d p = options_.world_from_board.Inverse() * point;
-      const Eigen::Matrix3d r_inv = options_.world_from_board.rotation.transpose();
-      const Eigen::Vector3d du = r_inv * footprint.du, dv = r_inv * footprint.dv;
-      const double ds = std::abs(du.x()) + std::abs(dv.x()), dt = std::abs(du.y()) + std::abs(dv.y());
-      value = chart_.AverageReflectance(p.x() - 0.5 * ds, p.x() + 0.5 * ds, p.y() - 0.5 * dt, p.y() + 0.5 * dt);
-    }
-    r.rgb = Eigen::Vector3d::Constant(value);
-    r.laser = value;
-    return r;
+    if (face >= 2) return PlainTarget(chart_.white);  // edges and back
+    const Eigen::Vector3d p = options_.world_from_board.Inverse() * point;
+    const Eigen::Matrix3d r_inv = options_.world_from_board.rotation.transpose();
+    return PrintedChart(chart_, p.x(), p.y(), r_inv * footprint.du, r_inv * footprint.dv, Eigen::Vector3d::UnitX(),
+                        Eigen::Vector3d::UnitY());
   }
 
   nlohmann::json TruthJson() const override {
