@@ -86,7 +86,12 @@ int PlainDecode(const std::vector<ImageU16>& frames, const PatternSequence& s, s
 
 struct DecodeCount {
   std::int64_t lit = 0, correct = 0, ties = 0;
+  // The same among pixels whose surface is seen within kMeasurableViewDeg of
+  // its normal (what polescan-plan counts as measurable; beyond, at the
+  // silhouette, one pixel's footprint spans several of the finest stripes).
+  std::int64_t measurable = 0, measurable_correct = 0;
 };
+constexpr double kMeasurableViewDeg = 75;
 
 // Renders P1-3 of the paper's rig looking at a skin ellipsoid (a torso-sized
 // blob at about 1 m), noise off, and counts lit, uninterfered pixels whose
@@ -119,7 +124,15 @@ DecodeCount NoiseFreeDecode(int bit_depth, bool optical_blur) {
     if (!(view.truth.flags[i] & kTruthLit) || (view.truth.flags[i] & kTruthInterfered)) continue;
     ++count.lit;
     const int true_stripe = int(std::floor(view.truth.projector_v[i] + 0.5));
-    count.correct += PlainDecode(view.frames, rig.sequence, i) == true_stripe;
+    const bool correct = PlainDecode(view.frames, rig.sequence, i) == true_stripe;
+    count.correct += correct;
+    const Eigen::Vector2d pixel(double(i % std::size_t(view.truth.width)), double(i / std::size_t(view.truth.width)));
+    const Eigen::Vector3d ray = solo.camera.world_from_camera.rotation * solo.camera.capture->camera.PixelToRay(pixel);
+    const RayHit hit = scene.Intersect(solo.camera.world_from_camera.translation, ray);
+    if (hit.hit && std::abs(hit.normal.dot(ray.normalized())) >= std::cos(kMeasurableViewDeg * M_PI / 180)) {
+      ++count.measurable;
+      count.measurable_correct += correct;
+    }
     for (int bit = 0; bit < 10; ++bit) {
       if (view.frames[std::size_t(rig.sequence.FindCodeFrame(PatternAxis::kV, bit, false))].data[i] ==
           view.frames[std::size_t(rig.sequence.FindCodeFrame(PatternAxis::kV, bit, true))].data[i]) {
@@ -159,6 +172,14 @@ TEST(RenderCamera, NoiseFreeThresholdDecodeRecoversTheTrueStripe) {
   EXPECT_GE(ideal.correct + ideal.ties, ideal.lit);
   EXPECT_GE(double(ideal.correct) / double(ideal.lit - ideal.ties), 0.999);
   EXPECT_GE(fraction, 0.998) << ideal.correct << " of " << ideal.lit;
+  // The simulator's promise: where a rangefinder can measure at all (view
+  // within 75 degrees of the normal), a plain decode of the noise-free stack
+  // gives the true stripe at 99.9% of lit, unshadowed pixels.
+  ASSERT_GT(ideal.measurable, ideal.lit * 9 / 10);
+  const double measurable_fraction = double(ideal.measurable_correct) / double(ideal.measurable);
+  std::printf("  within %.0f degrees of the normal: %lld of %lld (%.4f%%)\n", kMeasurableViewDeg,
+              (long long)ideal.measurable_correct, (long long)ideal.measurable, 100.0 * measurable_fraction);
+  EXPECT_GE(measurable_fraction, 0.999);
   for (int bits : {16, 8}) {
     const DecodeCount blurred = NoiseFreeDecode(bits, true);
     std::printf("noise off, default blur, %d-bit: %.4f%% true stripe, %.4f%% with a tied bit\n", bits,
