@@ -31,3 +31,7 @@ add_test(NAME simulate/acquire_cli
          COMMAND ${DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/acquire_cli.py
                  $<TARGET_FILE:polescan-acquire> $<TARGET_FILE:polescan-inspect> ${PROJECT_SOURCE_DIR}/datasets/rigs)
 set_tests_properties(simulate/acquire_cli PROPERTIES TIMEOUT 300)
+
+# Sub-stripe decoding against the simulator's truth.
+polescan_add_test(MODULE decode NAME accuracy SOURCES decode_accuracy_test.cc
+                  DEPS polescan::simulate polescan::decode)

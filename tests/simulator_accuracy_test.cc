@@ -10,6 +10,7 @@
 
 #include "polescan/decode/whole_stripe.h"
 #include "polescan/geometry/triangulation.h"
+#include "polescan/mesh/primitives.h"
 #include "polescan/rig/rig.h"
 #include "polescan/simulate/ray_scene.h"
 #include "polescan/simulate/render.h"
@@ -18,24 +19,10 @@
 namespace polescan {
 namespace {
 
-// A box (a wall) whose front face lies `distance_mm` in front of the camera, square to its axis.
+// A wall whose front face lies `distance_mm` in front of the camera, square to its axis.
 TriangleMesh WallInFrontOf(const Rigid3d& world_from_camera, double distance_mm) {
-  TriangleMesh m;
-  const double half = 1500, thickness = 30;
-  for (int i = 0; i < 8; ++i) {
-    const Eigen::Vector3d c((i & 1) ? half : -half, (i & 2) ? half : -half, distance_mm + ((i & 4) ? thickness : 0.0));
-    m.vertices.push_back(world_from_camera * c);
-  }
-  // The front face (z = distance) faces the camera (towards -z of the camera).
-  const int quads[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
-  for (const auto& q : quads) {
-    m.faces.push_back({q[0], q[1], q[2]});
-    m.faces.push_back({q[0], q[2], q[3]});
-  }
-  if (m.SignedVolume() < 0) {
-    for (auto& f : m.faces) std::swap(f[1], f[2]);
-  }
-  return m;
+  return MakeSlab(world_from_camera * Rigid3d(Eigen::Matrix3d::Identity(), Eigen::Vector3d(0, 0, distance_mm)), 1500,
+                  1500, 30);
 }
 
 struct DepthError {

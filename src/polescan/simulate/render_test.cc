@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include "polescan/mesh/primitives.h"
 #include "polescan/rig/rig.h"
 #include "polescan/simulate/ray_scene.h"
 #include "polescan/simulate/subject.h"
@@ -12,32 +13,6 @@ namespace polescan {
 namespace {
 
 const std::string kRigs = std::string(POLESCAN_SOURCE_DIR) + "/datasets/rigs/";
-
-// A closed ellipsoid (semi-axes a, b, c) centred at `centre`, outward faces.
-TriangleMesh Ellipsoid(double a, double b, double c, const Eigen::Vector3d& centre, int rings = 160, int sectors = 320) {
-  TriangleMesh m;
-  m.vertices.push_back(centre + Eigen::Vector3d(0, 0, -c));
-  for (int i = 1; i < rings; ++i) {
-    const double theta = M_PI * i / rings;
-    for (int j = 0; j < sectors; ++j) {
-      const double phi = 2 * M_PI * j / sectors;
-      m.vertices.push_back(centre + Eigen::Vector3d(a * std::sin(theta) * std::cos(phi), b * std::sin(theta) * std::sin(phi),
-                                                    -c * std::cos(theta)));
-    }
-  }
-  m.vertices.push_back(centre + Eigen::Vector3d(0, 0, c));
-  const int top = int(m.vertices.size()) - 1;
-  auto ring = [&](int i, int j) { return 1 + (i - 1) * sectors + (j % sectors); };
-  for (int j = 0; j < sectors; ++j) m.faces.push_back({0, ring(1, j + 1), ring(1, j)});
-  for (int i = 1; i + 1 < rings; ++i) {
-    for (int j = 0; j < sectors; ++j) {
-      m.faces.push_back({ring(i, j), ring(i, j + 1), ring(i + 1, j + 1)});
-      m.faces.push_back({ring(i, j), ring(i + 1, j + 1), ring(i + 1, j)});
-    }
-  }
-  for (int j = 0; j < sectors; ++j) m.faces.push_back({top, ring(rings - 1, j), ring(rings - 1, j + 1)});
-  return m;
-}
 
 TEST(BlurredPattern, MatchesNumericConvolutionOfTheHardPattern) {
   const Rig rig = LoadRig(kRigs + "yamauchi2007.json");
@@ -105,7 +80,7 @@ DecodeCount NoiseFreeDecode(int bit_depth, bool optical_blur) {
   header.session_id = "s";
   CaptureMetadata metadata = MakeCaptureMetadata(rig, header, Provenance::ForTool("render_test"));
   const std::unique_ptr<Subject> subject =
-      MakeSkinSubject(Ellipsoid(160, 220, 450, Eigen::Vector3d(0, 0, 1150)), SkinOptions(), "ellipsoid");
+      MakeSkinSubject(MakeEllipsoid(160, 220, 450, Eigen::Vector3d(0, 0, 1150)), SkinOptions(), "ellipsoid");
   const RayScene scene(subject->mesh());
   const int r = rig.FindRangefinder("P1-3");
   metadata.rangefinders[std::size_t(r)].bit_depth = bit_depth;
@@ -197,7 +172,7 @@ TEST(RenderCamera, DeterministicAndNoisy) {
   header.session_id = "s";
   const CaptureMetadata metadata = MakeCaptureMetadata(rig, header, Provenance::ForTool("render_test"));
   const std::unique_ptr<Subject> subject =
-      MakeSkinSubject(Ellipsoid(150, 200, 400, Eigen::Vector3d(0, 0, 1000), 40, 80), SkinOptions(), "ellipsoid");
+      MakeSkinSubject(MakeEllipsoid(150, 200, 400, Eigen::Vector3d(0, 0, 1000), 40, 80), SkinOptions(), "ellipsoid");
   const RayScene scene(subject->mesh());
   const SoloSetup solo = SoloRangefinder(rig, metadata, 0);
   const std::vector<Rigid3d> still(std::size_t(rig.sequence.num_frames()));

@@ -1,0 +1,115 @@
+// Space-code decoding with sub-stripe precision.
+//
+// A plain decoder (whole_stripe.h) gives each pixel the centre of its stripe,
+// so its error is the stripe's width; worse, where the finest stripes are
+// narrower than the camera resolves, their bit is blurred into a coin toss.
+// This decoder keeps the plain decode only as a coarse guess and measures the
+// projector coordinate from the edges of the patterns instead:
+//
+//   1. Per pixel and bit: d = pattern - inverse (or pattern - the white/black
+//      midpoint without inverses). Its sign is the bit; |d| against the
+//      white - black contrast says how far the bit can be trusted.
+//   2. Along the image direction in which the projector coordinate changes
+//      (the scan direction, from the rig's geometry), d of bit b changes sign
+//      exactly where bit b of the Gray code flips: at a stripe boundary whose
+//      projector coordinate is known from the bits coarser than b (they are
+//      constant across that boundary and far from their own edges, hence
+//      reliable). The zero crossing is located at sub-pixel by interpolating
+//      d between the two pixels. Pattern and inverse are scaled alike by the
+//      surface's albedo and blurred alike by the optics, the laser's width and
+//      subsurface scattering, so the crossing stays where the boundary is.
+//   3. Per pixel, the edges within a few pixels along the scan line (on both
+//      sides) give the projector coordinate as a function of position by a
+//      least-squares line; its value at the pixel is the decoded coordinate,
+//      its RMS residual the quality. The result must agree with every bit the
+//      pixel itself decodes with confidence, and run in the direction the
+//      geometry allows (the ordering constraint along epipolar lines);
+//      otherwise the pixel is masked as inconsistent, never guessed.
+//
+// Works on any sequence the rig format describes (Gray or binary code, one
+// or two axes, with or without inverses) and on 8- or 16-bit stacks. Pure
+// function of its inputs: the same at any thread count.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "polescan/geometry/camera_model.h"
+#include "polescan/geometry/rigid3.h"
+#include "polescan/rig/sequence.h"
+
+namespace polescan {
+
+// Why a pixel has no decoded coordinate (bit values; a valid pixel has only kDecodeValid).
+enum DecodeMask : std::uint8_t {
+  kDecodeValid = 1,
+  kDecodeLowContrast = 2,     // white - black below min_contrast: shadow, background, too dark
+  kDecodeSaturated = 4,       // the white frame clips
+  kDecodeImpossibleCode = 8,  // a code outside the projector's coded range
+  kDecodeUnreliable = 16,     // too few pattern edges around the pixel to measure its coordinate
+  kDecodeInconsistent = 32,   // the edges disagree with each other, the geometry or the pixel's own bits
+};
+
+struct SpaceCodeOptions {
+  // Minimum white - black contrast as a fraction of full scale (0.03: 8 DN at
+  // 8 bits). Below it a pixel is kDecodeLowContrast. Without white and black
+  // frames the contrast is the largest |pattern - inverse| of the pixel.
+  double min_contrast = 0.03;
+  // A pixel whose white sample is at full scale is kDecodeSaturated.
+  bool reject_saturated = true;
+  // A bit is trusted on its own when |d| >= bit_confidence x contrast. Used to
+  // check the measured coordinate against the pixel's own bits.
+  double bit_confidence = 0.35;
+  // A sign change of d is a pattern edge only when |d| steps by at least
+  // edge_min_step x contrast across it (rejects noise in bits blurred flat).
+  double edge_min_step = 0.15;
+  // Half length, camera pixels, of the window along the scan line whose edges
+  // fit the pixel's coordinate.
+  int window_px = 3;
+  // Largest RMS residual of the fit, in finest stripes.
+  double max_residual_stripes = 0.3;
+  // Largest disagreement between the measured coordinate and the plain
+  // decode, in finest stripes (the plain decode may miss the finest bits).
+  double max_coarse_disagreement_stripes = 2.5;
+  // false: whole-stripe decode only (stripe centres), for comparison.
+  bool sub_stripe = true;
+  bool Check(std::string* why) const;
+};
+
+// How the projector coordinate of one coded axis runs across the camera image.
+struct ScanGeometry {
+  bool along_rows = true;  // true: it changes along image rows (scan in x); false: along columns (scan in y)
+  int sign = 1;            // +1: it grows with x (or y); -1: it falls
+  int projector_size = 0;  // projector pixels along the axis (codes of stripes beyond it are impossible); 0: no limit
+};
+
+// From the rig's geometry: the scan direction and sign of `axis` for a
+// fronto-parallel surface at `distance_mm` in front of the camera, and the
+// projector's extent along the axis.
+ScanGeometry ScanGeometryFor(const CameraModel& camera, const CameraModel& projector,
+                             const Rigid3d& camera_from_projector, PatternAxis axis, double distance_mm = 1000);
+
+struct SpaceCodeResult {
+  int width = 0, height = 0;
+  // Per coded axis (the sequence's order), per pixel [row][column]: projector
+  // coordinate (pixel-centre convention), NaN where the pixel is not valid.
+  std::vector<std::vector<float>> coordinate;
+  // Per axis, per pixel: RMS residual of the sub-stripe fit, projector pixels; NaN where none.
+  std::vector<std::vector<float>> residual_px;
+  std::vector<float> contrast;      // white - black (or the largest |d|), fraction of full scale
+  std::vector<std::uint8_t> mask;   // DecodeMask bits
+  std::int64_t valid_pixels = 0;
+  // Pixels per mask reason (index = bit position 0..5).
+  std::int64_t reason_count[6] = {0, 0, 0, 0, 0, 0};
+};
+
+// `stack` holds frames x height x width samples in the sequence's frame order
+// (T = uint8_t or uint16_t); `full_scale` is the largest sample value;
+// `scan` gives one ScanGeometry per coded axis (sequence order).
+template <typename T>
+SpaceCodeResult DecodeSpaceCode(const T* stack, int width, int height, const PatternSequence& sequence,
+                                double full_scale, const std::vector<ScanGeometry>& scan,
+                                const SpaceCodeOptions& options = {});
+
+}  // namespace polescan
