@@ -1,10 +1,13 @@
 #include "polescan/decode/space_code.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
+#include <type_traits>
 
 #include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
 #include "polescan/decode/whole_stripe.h"
@@ -51,10 +54,12 @@ namespace {
 
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 
-long GrayToBinary(long gray, int bits) {
-  long binary = gray;
-  for (int shift = 1; shift < bits; shift <<= 1) binary ^= binary >> shift;
-  return binary;
+inline std::uint32_t GrayToBinary(std::uint32_t gray) {
+  gray ^= gray >> 1;
+  gray ^= gray >> 2;
+  gray ^= gray >> 4;
+  gray ^= gray >> 8;
+  return gray;
 }
 
 // One coded axis, prepared: where its frames are and how its stripes map.
@@ -66,9 +71,22 @@ struct AxisPlan {
   long possible_stripes = 0;  // stripes whose first pixel is inside the projector
 };
 
-struct Edge {
-  float t;  // position along the scan line, pixels
-  float c;  // projector coordinate of the boundary
+// Per-thread buffers of one tile of rows (with its halo).
+struct TileBuffers {
+  std::vector<std::vector<std::uint16_t>> code, confident;  // per axis, per tile pixel
+  std::vector<std::int32_t> contrast;                        // white - black in samples
+  std::vector<std::int32_t> threshold;                       // confidence threshold of one row, in |d| units (as Wide)
+  std::vector<std::uint8_t> mask;                            // pixel-level reasons
+  // Per axis, per tile pixel: the edge in the interval from this pixel to the
+  // next one along the scan line (position in [0, 1], negative: none) and its
+  // projector coordinate.
+  std::vector<std::vector<float>> edge_t, edge_c;
+  std::vector<std::vector<float>> coordinate, residual;  // per axis, tile rows without halo
+  std::vector<std::vector<std::uint8_t>> axis_mask;
+  // Per scan line: prefix sums of the fit's moments over the intervals.
+  std::vector<double> pt, pc, ptt, ptc, pcc;
+  std::vector<int> pn;
+  std::vector<double> ft, fc;  // the slow path's gathered edges
 };
 
 }  // namespace
@@ -87,12 +105,14 @@ SpaceCodeResult DecodeSpaceCode(const T* stack, int width, int height, const Pat
   const std::size_t n = std::size_t(width) * std::size_t(height);
   const int white = sequence.FindRole(FrameRole::kWhite), black = sequence.FindRole(FrameRole::kBlack);
   const bool has_white_black = white >= 0 && black >= 0;
+  const std::size_t num_axes = sequence.axes.size();
 
-  std::vector<AxisPlan> axes(sequence.axes.size());
-  for (std::size_t a = 0; a < axes.size(); ++a) {
+  std::vector<AxisPlan> axes(num_axes);
+  for (std::size_t a = 0; a < num_axes; ++a) {
     AxisPlan& plan = axes[a];
     plan.coding = sequence.axes[a];
     plan.scan = scan[a];
+    if (plan.coding.code_bits > 16) throw InputError("space-code decode: more than 16 code bits on an axis");
     for (int bit = 0; bit < plan.coding.code_bits; ++bit) {
       plan.plain.push_back(sequence.FindCodeFrame(plan.coding.axis, bit, false));
       plan.inverse.push_back(sequence.FindCodeFrame(plan.coding.axis, bit, true));
@@ -105,267 +125,406 @@ SpaceCodeResult DecodeSpaceCode(const T* stack, int width, int height, const Pat
     }
   }
 
-  // d values are stored as int16: halved for stacks deeper than 14 bits.
-  const int shift = full_scale > 16383 ? 2 : 0;
-  auto frame_row = [&](int f, int row) { return stack + std::size_t(f) * n + std::size_t(row) * std::size_t(width); };
-
   SpaceCodeResult result;
   result.width = width;
   result.height = height;
-  result.contrast.assign(n, 0.0f);
-  result.mask.assign(n, 0);
-  result.coordinate.assign(axes.size(), std::vector<float>(n, kNaN));
-  result.residual_px.assign(axes.size(), std::vector<float>(n, kNaN));
+  result.contrast.resize(n);
+  result.mask.resize(n);
+  result.coordinate.assign(num_axes, std::vector<float>(n));
+  result.residual_px.assign(num_axes, std::vector<float>(n));
 
-  // Contrast (in d units) and the pixel-level masks.
-  std::vector<std::int32_t> contrast_d(n, 0);
-  const double min_contrast = options.min_contrast * full_scale;
-  tbb::parallel_for(tbb::blocked_range<int>(0, height, 8), [&](const tbb::blocked_range<int>& rows) {
-    for (int row = rows.begin(); row != rows.end(); ++row) {
-      const std::size_t base = std::size_t(row) * std::size_t(width);
-      if (has_white_black) {
-        const T* w = frame_row(white, row);
-        const T* b = frame_row(black, row);
-        for (int x = 0; x < width; ++x) {
-          const int c = int(w[x]) - int(b[x]);
-          contrast_d[base + std::size_t(x)] = c;
-          std::uint8_t m = 0;
-          if (c < min_contrast) m |= kDecodeLowContrast;
-          if (options.reject_saturated && double(w[x]) >= full_scale) m |= kDecodeSaturated;
-          result.mask[base + std::size_t(x)] = m;
-        }
-      } else {
-        // The largest |pattern - inverse| of the pixel.
-        for (int x = 0; x < width; ++x) {
-          int c = 0;
+  const int halo = options.window_px + 1;
+  constexpr int kTileRows = 64;
+  const int tiles = (height + kTileRows - 1) / kTileRows;
+  const int min_contrast = int(std::ceil(options.min_contrast * full_scale - 1e-9));
+  const T* const frames = stack;
+  auto sample = [&](int f, std::size_t pixel) { return std::int32_t(frames[std::size_t(f) * n + pixel]); };
+  // d of a bit at a pixel, in samples (against the midpoint: doubled).
+  auto d_value = [&](const AxisPlan& plan, int bit, std::size_t pixel) -> double {
+    const int inverse = plan.inverse[std::size_t(bit)];
+    const std::int32_t p = sample(plan.plain[std::size_t(bit)], pixel);
+    if (inverse >= 0) return double(p - sample(inverse, pixel));
+    return 0.5 * double(2 * p - sample(white, pixel) - sample(black, pixel));
+  };
+
+  // Per axis: the stripe centre of every code word, NaN for impossible codes.
+  std::vector<std::vector<float>> centre(num_axes);
+  for (std::size_t a = 0; a < num_axes; ++a) {
+    const AxisPlan& plan = axes[a];
+    centre[a].resize(std::size_t(1) << plan.coding.code_bits);
+    for (std::uint32_t word = 0; word < centre[a].size(); ++word) {
+      const long stripe = long(plan.gray ? GrayToBinary(word) : word);
+      centre[a][word] = stripe < plan.possible_stripes ? float(StripeCentre(plan.coding, stripe)) : kNaN;
+    }
+  }
+
+  // Arithmetic of d: 16-bit lanes for 8-bit stacks (twice the SIMD width).
+  using Wide = std::conditional_t<sizeof(T) == 1, std::int16_t, std::int32_t>;
+  const float inverse_full_scale = float(1.0 / full_scale);
+  tbb::enumerable_thread_specific<TileBuffers> buffers;
+  std::vector<std::array<std::int64_t, 6>> tile_counts(std::size_t(tiles), std::array<std::int64_t, 6>{});
+  const std::int32_t confidence_256 = std::int32_t(std::lround(options.bit_confidence * 256));
+  const std::int32_t step_256 = std::int32_t(std::lround(options.edge_min_step * 256));
+  tbb::parallel_for(tbb::blocked_range<int>(0, tiles, 1), [&](const tbb::blocked_range<int>& tile_range) {
+    TileBuffers& b = buffers.local();
+    for (int tile = tile_range.begin(); tile != tile_range.end(); ++tile) {
+      const int r0 = tile * kTileRows, r1 = std::min(height, r0 + kTileRows);
+      const int h0 = std::max(0, r0 - halo), h1 = std::min(height, r1 + halo);
+      const int rows = h1 - h0;
+      const std::size_t tile_pixels = std::size_t(rows) * std::size_t(width);
+      const std::size_t out_pixels = std::size_t(r1 - r0) * std::size_t(width);
+      b.code.resize(num_axes);
+      b.confident.resize(num_axes);
+      b.edge_t.resize(num_axes);
+      b.edge_c.resize(num_axes);
+      b.coordinate.resize(num_axes);
+      b.residual.resize(num_axes);
+      b.axis_mask.resize(num_axes);
+      for (std::size_t a = 0; a < num_axes; ++a) {
+        b.code[a].assign(tile_pixels, 0);
+        b.confident[a].assign(tile_pixels, 0);
+        b.edge_t[a].assign(tile_pixels, -1.0f);
+        b.edge_c[a].resize(tile_pixels);
+        b.coordinate[a].assign(out_pixels, kNaN);
+        b.residual[a].assign(out_pixels, kNaN);
+        b.axis_mask[a].assign(out_pixels, 0);
+      }
+      b.contrast.resize(tile_pixels);
+      b.threshold.resize(std::size_t(width));
+      b.mask.resize(tile_pixels);
+
+      // An edge between tile pixels i0 and i1 (global p0, p1) of an axis, if any.
+      auto find_edge = [&](std::size_t a, std::size_t i0, std::size_t i1, std::size_t p0, std::size_t p1) {
+        const AxisPlan& plan = axes[a];
+        const std::uint32_t g0 = b.code[a][i0], g1 = b.code[a][i1];
+        const std::uint32_t changed = g0 ^ g1;
+        if (__builtin_expect(!changed, 1) || b.mask[i0] || b.mask[i1]) return;
+        // Only the coarsest changed bit can be a single boundary.
+        const int bit = 31 - __builtin_clz(changed);
+        const double v0 = d_value(plan, bit, p0), v1 = d_value(plan, bit, p1);
+        if (std::abs(v0 - v1) * 512 < double(step_256) * double(b.contrast[i0] + b.contrast[i1])) return;
+        const std::uint32_t prefix = g0 >> (bit + 1);
+        const std::uint32_t block = plan.gray ? GrayToBinary(prefix) : prefix;
+        const int lower = plan.gray ? int(block & 1) : 0;
+        const int direction = int((g0 >> bit) & 1) == lower ? 1 : -1;
+        if (direction != plan.scan.sign) return;
+        const long boundary = (long(block) << (bit + 1)) + (1L << bit);
+        b.edge_t[a][i0] = float(v0 / (v0 - v1));
+        b.edge_c[a][i0] = float(plan.coding.offset_px + double(boundary) * plan.coding.stripe_width_px - 0.5);
+      };
+
+      // Pass 1, row by row over the tile and its halo: contrast, code words,
+      // confident bits, and the edges to the previous row and along the row
+      // (while the row's samples are in cache).
+      for (int row = h0; row < h1; ++row) {
+        const std::size_t global = std::size_t(row) * std::size_t(width);
+        const std::size_t local = std::size_t(row - h0) * std::size_t(width);
+        std::int32_t* __restrict contrast = b.contrast.data() + local;
+        Wide* __restrict threshold = reinterpret_cast<Wide*>(b.threshold.data());
+        std::uint8_t* __restrict mask = b.mask.data() + local;
+        if (has_white_black) {
+          const T* __restrict wr = frames + std::size_t(white) * n + global;
+          const T* __restrict br = frames + std::size_t(black) * n + global;
+          const std::int32_t full = std::int32_t(full_scale);
+          for (int x = 0; x < width; ++x) {
+            const std::int32_t c = std::int32_t(wr[x]) - std::int32_t(br[x]);
+            contrast[x] = c;
+            mask[x] = std::uint8_t((c < min_contrast ? kDecodeLowContrast : 0) |
+                                   (options.reject_saturated && std::int32_t(wr[x]) >= full ? kDecodeSaturated : 0));
+          }
+        } else {
+          for (int x = 0; x < width; ++x) contrast[x] = 0;
           for (const AxisPlan& plan : axes) {
             for (std::size_t bit = 0; bit < plan.plain.size(); ++bit) {
-              c = std::max(c, std::abs(int(frame_row(plan.plain[bit], row)[x]) -
-                                       int(frame_row(plan.inverse[bit], row)[x])));
+              const T* __restrict p = frames + std::size_t(plan.plain[bit]) * n + global;
+              const T* __restrict q = frames + std::size_t(plan.inverse[bit]) * n + global;
+              for (int x = 0; x < width; ++x) {
+                contrast[x] = std::max(contrast[x], std::abs(std::int32_t(p[x]) - std::int32_t(q[x])));
+              }
             }
           }
-          contrast_d[base + std::size_t(x)] = c;
-          result.mask[base + std::size_t(x)] = c < min_contrast ? kDecodeLowContrast : 0;
+          for (int x = 0; x < width; ++x) mask[x] = contrast[x] < min_contrast ? kDecodeLowContrast : 0;
+        }
+        // |d| >= threshold: d trusted on its own.
+        for (int x = 0; x < width; ++x) threshold[x] = Wide((confidence_256 * contrast[x] + 255) >> 8);
+        for (std::size_t a = 0; a < num_axes; ++a) {
+          const AxisPlan& plan = axes[a];
+          std::uint16_t* __restrict code = b.code[a].data() + local;
+          std::uint16_t* __restrict confident = b.confident[a].data() + local;
+          for (std::size_t bit = 0; bit < plan.plain.size(); ++bit) {
+            const std::uint16_t one = std::uint16_t(1u << bit);
+            const T* __restrict p = frames + std::size_t(plan.plain[bit]) * n + global;
+            if (plan.inverse[bit] >= 0) {
+              const T* __restrict q = frames + std::size_t(plan.inverse[bit]) * n + global;
+              for (int x = 0; x < width; ++x) {
+                const Wide d = Wide(Wide(p[x]) - Wide(q[x]));
+                const Wide magnitude = Wide(d < 0 ? -d : d);
+                code[x] = std::uint16_t(code[x] | (d > 0 ? one : 0));
+                confident[x] = std::uint16_t(confident[x] | (magnitude >= threshold[x] ? one : 0));
+              }
+            } else {
+              const T* __restrict wr = frames + std::size_t(white) * n + global;
+              const T* __restrict br = frames + std::size_t(black) * n + global;
+              for (int x = 0; x < width; ++x) {
+                const std::int32_t d2 = 2 * std::int32_t(p[x]) - std::int32_t(wr[x]) - std::int32_t(br[x]);
+                const std::int32_t magnitude = d2 < 0 ? -d2 : d2;
+                code[x] = std::uint16_t(code[x] | (d2 > 0 ? one : 0));
+                confident[x] = std::uint16_t(confident[x] | (magnitude >= 2 * std::int32_t(threshold[x]) ? one : 0));
+              }
+            }
+          }
+          if (!options.sub_stripe) continue;
+          if (plan.scan.along_rows) {
+            for (int x = 0; x + 1 < width; ++x) {
+              find_edge(a, local + std::size_t(x), local + std::size_t(x) + 1, global + std::size_t(x),
+                        global + std::size_t(x) + 1);
+            }
+          } else if (row > h0) {
+            const std::size_t up = local - std::size_t(width), up_global = global - std::size_t(width);
+            for (int x = 0; x < width; ++x) {
+              find_edge(a, up + std::size_t(x), local + std::size_t(x), up_global + std::size_t(x), global + std::size_t(x));
+            }
+          }
         }
       }
-      for (int x = 0; x < width; ++x) {
-        result.contrast[base + std::size_t(x)] = float(contrast_d[base + std::size_t(x)] / full_scale);
-        contrast_d[base + std::size_t(x)] >>= shift;
+
+      // Pass 2, per axis and scan line: the per-pixel fit.
+      for (std::size_t a = 0; a < num_axes; ++a) {
+        const AxisPlan& plan = axes[a];
+        const double w = plan.coding.stripe_width_px;
+        const double inverse_w = 1.0 / w;
+        const float* coarse_centre = centre[a].data();
+        const std::uint16_t* code = b.code[a].data();
+        const std::uint16_t* confident = b.confident[a].data();
+        const float* edge_t = b.edge_t[a].data();
+        const float* edge_c = b.edge_c[a].data();
+        const bool along_rows = plan.scan.along_rows;
+        if (!options.sub_stripe) {
+          for (int row = r0; row < r1; ++row) {
+            for (int x = 0; x < width; ++x) {
+              const std::size_t i = std::size_t(row - h0) * std::size_t(width) + std::size_t(x);
+              const std::size_t out = std::size_t(row - r0) * std::size_t(width) + std::size_t(x);
+              if (b.mask[i]) continue;
+              const float c = coarse_centre[code[i]];
+              if (std::isnan(c)) {
+                b.axis_mask[a][out] = kDecodeImpossibleCode;
+              } else {
+                b.coordinate[a][out] = c;
+              }
+            }
+          }
+          continue;
+        }
+        // Scan lines of this tile: rows r0..r1 (along rows) or every column over h0..h1.
+        const int lines = along_rows ? r1 - r0 : width;
+        const int length = along_rows ? width : rows;
+        const std::size_t stride = along_rows ? 1 : std::size_t(width);
+        const double max_rms = options.max_residual_stripes * w;
+        const double max_coarse = options.max_coarse_disagreement_stripes * w;
+        const int window = options.window_px;
+        const int line_length = along_rows ? width : height;  // the whole scan line, for its ends
+        double inverse_count[2 * 32 + 1];
+        inverse_count[0] = 0;
+        for (int c = 1; c <= 2 * window; ++c) inverse_count[c] = 1.0 / c;
+        b.pn.resize(std::size_t(length) + 1);
+        b.pt.resize(std::size_t(length) + 1);
+        b.pc.resize(std::size_t(length) + 1);
+        b.ptt.resize(std::size_t(length) + 1);
+        b.ptc.resize(std::size_t(length) + 1);
+        b.pcc.resize(std::size_t(length) + 1);
+        for (int line = 0; line < lines; ++line) {
+          const std::size_t start = along_rows ? std::size_t(r0 - h0 + line) * std::size_t(width) : std::size_t(line);
+          const int k_begin = along_rows ? 0 : r0 - h0, k_end = along_rows ? width : r1 - h0;
+          const int k_offset = along_rows ? 0 : h0;  // position on the whole scan line
+          b.pn[0] = 0;
+          b.pt[0] = b.pc[0] = b.ptt[0] = b.ptc[0] = b.pcc[0] = 0;
+          for (int k = 0; k < length; ++k) {
+            const std::size_t i = start + std::size_t(k) * stride;
+            const std::size_t k1 = std::size_t(k) + 1;
+            const float f = edge_t[i];
+            if (f >= 0 && k + 1 < length) {
+              const double t = k + double(f), c = edge_c[i];
+              b.pn[k1] = b.pn[k1 - 1] + 1;
+              b.pt[k1] = b.pt[k1 - 1] + t;
+              b.pc[k1] = b.pc[k1 - 1] + c;
+              b.ptt[k1] = b.ptt[k1 - 1] + t * t;
+              b.ptc[k1] = b.ptc[k1 - 1] + t * c;
+              b.pcc[k1] = b.pcc[k1 - 1] + c * c;
+            } else {
+              b.pn[k1] = b.pn[k1 - 1];
+              b.pt[k1] = b.pt[k1 - 1];
+              b.pc[k1] = b.pc[k1 - 1];
+              b.ptt[k1] = b.ptt[k1 - 1];
+              b.ptc[k1] = b.ptc[k1 - 1];
+              b.pcc[k1] = b.pcc[k1 - 1];
+            }
+          }
+
+          for (int k = k_begin; k < k_end; ++k) {
+            const std::size_t i = start + std::size_t(k) * stride;
+            if (b.mask[i]) continue;
+            const std::size_t out = along_rows ? std::size_t(line) * std::size_t(width) + std::size_t(k)
+                                               : std::size_t(k - (r0 - h0)) * std::size_t(width) + std::size_t(line);
+            const std::uint32_t word = code[i];
+            const double coarse = coarse_centre[word];
+            if (std::isnan(coarse)) {
+              b.axis_mask[a][out] = kDecodeImpossibleCode;
+              continue;
+            }
+            // The window: edges of intervals k - window .. k + window - 1 (|t - k| <= window).
+            const int lo = std::max(0, k - window), hi = std::min(length - 1, k + window);
+            const int before = b.pn[std::size_t(k)] - b.pn[std::size_t(lo)];
+            const int after = b.pn[std::size_t(hi)] - b.pn[std::size_t(k)];
+            const int count = before + after;
+            // Interpolate between edges on both sides; extrapolate only by up
+            // to a pixel, at the ends of the scan line (the image border). At
+            // the rims of a surface, where pixels mix surface and background,
+            // extrapolation is not trusted.
+            const int position = k + k_offset;
+            const bool line_end = position < window || position >= line_length - window;
+            auto nearest_edge = [&]() {
+              double nearest = 1e30;
+              for (int j = lo; j < hi; ++j) {
+                const float f = edge_t[start + std::size_t(j) * stride];
+                if (f >= 0) nearest = std::min(nearest, std::abs(j + double(f) - k));
+              }
+              return nearest;
+            };
+            auto bracketed = [&](int n_before, int n_after, double nearest) {
+              if (n_before + n_after < 2) return false;
+              if (n_before > 0 && n_after > 0) return true;
+              return line_end && nearest <= 1.0;
+            };
+            if (!bracketed(before, after, count >= 2 && line_end ? nearest_edge() : 1e30)) {
+              b.axis_mask[a][out] = kDecodeUnreliable;
+              continue;
+            }
+            // Least-squares line c = alpha + beta * (t - k) from the window's moments.
+            const double mm = count;
+            const double St = b.pt[std::size_t(hi)] - b.pt[std::size_t(lo)];
+            const double Sc = b.pc[std::size_t(hi)] - b.pc[std::size_t(lo)];
+            const double Stt = b.ptt[std::size_t(hi)] - b.ptt[std::size_t(lo)];
+            const double Stc = b.ptc[std::size_t(hi)] - b.ptc[std::size_t(lo)];
+            const double Scc = b.pcc[std::size_t(hi)] - b.pcc[std::size_t(lo)];
+            const double Su = St - mm * k, Suu = Stt - 2 * k * St + mm * k * k, Suc = Stc - k * Sc;
+            double alpha, beta;
+            const double inverse_m = inverse_count[std::size_t(count)];
+            const double det = mm * Suu - Su * Su;
+            if (det > 1e-9) {
+              beta = (mm * Suc - Su * Sc) * (1.0 / det);
+              alpha = (Sc - beta * Su) * inverse_m;
+            } else {
+              beta = 0;
+              alpha = Sc * inverse_m;
+            }
+            // Mean squared residual (no square root on the common path).
+            double mean_square = (Scc - alpha * Sc - beta * Suc) * inverse_m;
+            bool fitted = true;
+            double rms = -1;  // computed below when needed
+            if (mean_square > max_rms * max_rms && count > 3) {
+              rms = std::sqrt(std::max(0.0, mean_square));
+              // Slow path: drop the worst edge while the fit is poor (a depth
+              // edge or a stray crossing inside the window).
+              b.ft.clear();
+              b.fc.clear();
+              for (int j = lo; j < hi; ++j) {
+                const std::size_t e = start + std::size_t(j) * stride;
+                if (edge_t[e] < 0) continue;
+                b.ft.push_back(j + double(edge_t[e]) - k);
+                b.fc.push_back(edge_c[e]);
+              }
+              for (int attempt = 0; attempt < 2 && rms > max_rms && b.ft.size() > 3; ++attempt) {
+                std::size_t worst = 0;
+                double worst_r = -1;
+                for (std::size_t e = 0; e < b.ft.size(); ++e) {
+                  const double r = std::abs(b.fc[e] - alpha - beta * b.ft[e]);
+                  if (r > worst_r) {
+                    worst_r = r;
+                    worst = e;
+                  }
+                }
+                b.ft.erase(b.ft.begin() + std::ptrdiff_t(worst));
+                b.fc.erase(b.fc.begin() + std::ptrdiff_t(worst));
+                double s_t = 0, s_c = 0, s_tt = 0, s_tc = 0, nearest = 1e30;
+                int nb = 0, na = 0;
+                for (std::size_t e = 0; e < b.ft.size(); ++e) {
+                  s_t += b.ft[e];
+                  s_c += b.fc[e];
+                  s_tt += b.ft[e] * b.ft[e];
+                  s_tc += b.ft[e] * b.fc[e];
+                  nb += b.ft[e] <= 0;
+                  na += b.ft[e] >= 0;
+                  nearest = std::min(nearest, std::abs(b.ft[e]));
+                }
+                const double m2 = double(b.ft.size());
+                const double det2 = m2 * s_tt - s_t * s_t;
+                if (det2 > 1e-9) {
+                  beta = (m2 * s_tc - s_t * s_c) / det2;
+                  alpha = (s_c - beta * s_t) / m2;
+                } else {
+                  beta = 0;
+                  alpha = s_c / m2;
+                }
+                double sum2 = 0;
+                for (std::size_t e = 0; e < b.ft.size(); ++e) sum2 += std::pow(b.fc[e] - alpha - beta * b.ft[e], 2);
+                rms = std::sqrt(sum2 / m2);
+                fitted = bracketed(nb, na, nearest);
+              }
+              mean_square = rms * rms;
+            }
+            bool consistent = fitted && mean_square <= max_rms * max_rms && beta * plan.scan.sign > 0 &&
+                              std::abs(alpha - coarse) <= max_coarse;
+            if (consistent) {
+              // Every bit the pixel decodes with confidence must agree, up to
+              // half a stripe either side (the pixel's own footprint).
+              // (Stripe indices are floor()ed through a positive shift.)
+              const double s = (alpha + 0.5 - plan.coding.offset_px) * inverse_w + 65536.0;
+              const long s_lo = long(s - 0.5) - 65536, s_hi = long(s + 0.5) - 65536;
+              const std::uint32_t word_lo = std::uint32_t(plan.gray ? (s_lo ^ (s_lo >> 1)) : s_lo);
+              const std::uint32_t word_hi = std::uint32_t(plan.gray ? (s_hi ^ (s_hi >> 1)) : s_hi);
+              consistent = (confident[i] & (word_lo ^ word) & (word_hi ^ word)) == 0;
+            }
+            if (!consistent) {
+              b.axis_mask[a][out] = kDecodeInconsistent;
+              continue;
+            }
+            b.coordinate[a][out] = float(alpha);
+            b.residual[a][out] = std::sqrt(float(std::max(0.0, mean_square)));
+          }
+        }
+      }
+
+      // The tile's output: a pixel is valid only when every axis is.
+      std::array<std::int64_t, 6>& counts = tile_counts[std::size_t(tile)];
+      const std::size_t global0 = std::size_t(r0) * std::size_t(width);
+      const std::size_t local0 = std::size_t(r0 - h0) * std::size_t(width);
+      std::uint8_t* __restrict mask_out = result.mask.data() + global0;
+      for (std::size_t j = 0; j < out_pixels; ++j) mask_out[j] = b.mask[local0 + j];
+      for (std::size_t a = 0; a < num_axes; ++a) {
+        for (std::size_t j = 0; j < out_pixels; ++j) mask_out[j] |= b.axis_mask[a][j];
+      }
+      for (std::size_t j = 0; j < out_pixels; ++j) {
+        result.contrast[global0 + j] = float(b.contrast[local0 + j]) * inverse_full_scale;
+      }
+      for (std::size_t a = 0; a < num_axes; ++a) {
+        float* __restrict coordinate_out = result.coordinate[a].data() + global0;
+        float* __restrict residual_out = result.residual_px[a].data() + global0;
+        for (std::size_t j = 0; j < out_pixels; ++j) {
+          coordinate_out[j] = mask_out[j] ? kNaN : b.coordinate[a][j];
+          residual_out[j] = mask_out[j] ? kNaN : b.residual[a][j];
+        }
+      }
+      for (std::size_t j = 0; j < out_pixels; ++j) {
+        const std::uint8_t m = mask_out[j] ? mask_out[j] : std::uint8_t(kDecodeValid);
+        mask_out[j] = m;
+        for (int bit = 0; bit < 6; ++bit) counts[std::size_t(bit)] += (m >> bit) & 1;
       }
     }
   });
-
-  for (std::size_t a = 0; a < axes.size(); ++a) {
-    const AxisPlan& plan = axes[a];
-    const int bits = plan.coding.code_bits;
-    const double w = plan.coding.stripe_width_px;
-    // Pass 1, per pixel: d per bit, the raw code word, the plain stripe.
-    std::vector<std::vector<std::int16_t>> d(static_cast<std::size_t>(bits), std::vector<std::int16_t>(n));
-    std::vector<std::int32_t> code(n, 0);
-    tbb::parallel_for(tbb::blocked_range<int>(0, height, 8), [&](const tbb::blocked_range<int>& rows) {
-      std::vector<std::int32_t> reference(std::size_t(width), 0);
-      for (int row = rows.begin(); row != rows.end(); ++row) {
-        const std::size_t base = std::size_t(row) * std::size_t(width);
-        std::int32_t* word = code.data() + base;
-        for (int bit = 0; bit < bits; ++bit) {
-          const T* p = frame_row(plan.plain[std::size_t(bit)], row);
-          std::int16_t* out = d[std::size_t(bit)].data() + base;
-          if (plan.inverse[std::size_t(bit)] >= 0) {
-            const T* q = frame_row(plan.inverse[std::size_t(bit)], row);
-            for (int x = 0; x < width; ++x) {
-              const std::int32_t v = (std::int32_t(p[x]) - std::int32_t(q[x])) >> shift;
-              out[x] = std::int16_t(v);
-              word[x] |= std::int32_t(v > 0) << bit;
-            }
-          } else {
-            // Against the white/black midpoint: d = pattern - (white + black) / 2.
-            const T* wh = frame_row(white, row);
-            const T* bl = frame_row(black, row);
-            for (int x = 0; x < width; ++x) {
-              const std::int32_t v2 = 2 * std::int32_t(p[x]) - std::int32_t(wh[x]) - std::int32_t(bl[x]);
-              const std::int32_t v = v2 >> (shift + 1);
-              out[x] = std::int16_t(v);
-              word[x] |= std::int32_t(v2 > 0) << bit;
-            }
-          }
-        }
-      }
-    });
-
-    auto stripe_of_word = [&](std::int32_t word) { return plan.gray ? GrayToBinary(word, bits) : long(word); };
-    // Which side of a bit-b boundary has the lower stripes: the value of bit b there.
-    auto lower_side_bit = [&](long block) { return plan.gray ? int(block & 1) : 0; };
-
-    // Pass 2, per scan line: edges, then the per-pixel fit.
-    const bool along_rows = plan.scan.along_rows;
-    const int lines = along_rows ? height : width;
-    const int length = along_rows ? width : height;
-    const std::size_t stride = along_rows ? 1 : std::size_t(width);
-    std::vector<float>& coordinate = result.coordinate[a];
-    std::vector<float>& residual = result.residual_px[a];
-    std::vector<std::uint8_t> axis_mask(n, 0);
-    tbb::parallel_for(tbb::blocked_range<int>(0, lines, along_rows ? 4 : 32), [&](const tbb::blocked_range<int>& block) {
-      std::vector<Edge> edges;
-      std::vector<int> first_edge(std::size_t(length) + 1);
-      std::vector<double> ft, fc;
-      for (int line = block.begin(); line != block.end(); ++line) {
-        const std::size_t start = along_rows ? std::size_t(line) * std::size_t(width) : std::size_t(line);
-        auto index = [&](int k) { return start + std::size_t(k) * stride; };
-        // Edges between positions k and k + 1, in order of k.
-        edges.clear();
-        for (int k = 0; k + 1 < length; ++k) {
-          first_edge[std::size_t(k)] = int(edges.size());
-          const std::size_t i0 = index(k), i1 = index(k + 1);
-          if (result.mask[i0] || result.mask[i1]) continue;
-          const std::int32_t g0 = code[i0], g1 = code[i1];
-          const std::int32_t changed = g0 ^ g1;
-          if (!changed) continue;
-          const double min_step = options.edge_min_step * 0.5 * double(contrast_d[i0] + contrast_d[i1]);
-          for (int bit = 0; bit < bits; ++bit) {
-            if (!((changed >> bit) & 1)) continue;
-            if ((changed >> (bit + 1)) != 0) continue;  // a coarser bit changes too: not one boundary
-            const double v0 = d[std::size_t(bit)][i0], v1 = d[std::size_t(bit)][i1];
-            if (std::abs(v0 - v1) < min_step) continue;
-            const long block_index = plan.gray ? GrayToBinary(g0 >> (bit + 1), bits - bit - 1) : long(g0 >> (bit + 1));
-            const long boundary = (block_index << (bit + 1)) + (1L << bit);
-            const int bit_at_k = int((g0 >> bit) & 1);
-            const int direction = bit_at_k == lower_side_bit(block_index) ? 1 : -1;
-            if (direction != plan.scan.sign) continue;
-            const double t = k + v0 / (v0 - v1);
-            edges.push_back({float(t), float(plan.coding.offset_px + double(boundary) * w - 0.5)});
-          }
-        }
-        first_edge[std::size_t(length - 1)] = int(edges.size());
-        first_edge[std::size_t(length)] = int(edges.size());
-
-        for (int k = 0; k < length; ++k) {
-          const std::size_t i = index(k);
-          if (result.mask[i]) continue;
-          const long stripe = stripe_of_word(code[i]);
-          if (stripe >= plan.possible_stripes) {
-            axis_mask[i] = kDecodeImpossibleCode;
-            continue;
-          }
-          const double coarse = StripeCentre(plan.coding, stripe);
-          if (!options.sub_stripe) {
-            coordinate[i] = float(coarse);
-            continue;
-          }
-          // Edges with |t - k| <= window: those between positions k - window and k + window.
-          const int lo = first_edge[std::size_t(std::max(0, k - options.window_px))];
-          const int hi = first_edge[std::size_t(std::min(length - 1, k + options.window_px))];
-          ft.clear();
-          fc.clear();
-          bool before = false, after = false;
-          for (int e = lo; e < hi; ++e) {
-            const double t = edges[std::size_t(e)].t - k;
-            if (std::abs(t) > options.window_px) continue;
-            ft.push_back(t);
-            fc.push_back(edges[std::size_t(e)].c);
-            before |= t <= 0;
-            after |= t >= 0;
-          }
-          // Interpolate between edges on both sides; extrapolate only by up
-          // to a pixel, at the ends of the scan line (the image border). At
-          // the rims of a surface, where the pixels mix surface and
-          // background, extrapolation is not trusted.
-          const bool line_end = k < options.window_px || k >= length - options.window_px;
-          auto bracketed = [&]() {
-            if (ft.size() < 2) return false;
-            if (before && after) return true;
-            if (!line_end) return false;
-            double nearest = 1e30;
-            for (double t : ft) nearest = std::min(nearest, std::abs(t));
-            return nearest <= 1.0;
-          };
-          if (!bracketed()) {
-            axis_mask[i] = kDecodeUnreliable;
-            continue;
-          }
-          // Least-squares line c = alpha + beta * t; drop the worst edge while the fit is poor.
-          double alpha = 0, beta = 0, rms = 0;
-          for (int attempt = 0;; ++attempt) {
-            const double m = double(ft.size());
-            double st = 0, sc = 0, stt = 0, stc = 0;
-            for (std::size_t e = 0; e < ft.size(); ++e) {
-              st += ft[e];
-              sc += fc[e];
-              stt += ft[e] * ft[e];
-              stc += ft[e] * fc[e];
-            }
-            const double det = m * stt - st * st;
-            if (det <= 1e-9) {
-              alpha = sc / m;
-              beta = 0;
-            } else {
-              beta = (m * stc - st * sc) / det;
-              alpha = (sc - beta * st) / m;
-            }
-            double sum2 = 0, worst = -1;
-            std::size_t worst_index = 0;
-            for (std::size_t e = 0; e < ft.size(); ++e) {
-              const double r = fc[e] - alpha - beta * ft[e];
-              sum2 += r * r;
-              if (std::abs(r) > worst) {
-                worst = std::abs(r);
-                worst_index = e;
-              }
-            }
-            rms = std::sqrt(sum2 / m);
-            if (rms <= options.max_residual_stripes * w || ft.size() <= 3 || attempt >= 2) break;
-            ft.erase(ft.begin() + std::ptrdiff_t(worst_index));
-            fc.erase(fc.begin() + std::ptrdiff_t(worst_index));
-            before = after = false;
-            for (double t : ft) {
-              before |= t <= 0;
-              after |= t >= 0;
-            }
-            if (!bracketed()) break;
-          }
-          bool consistent = bracketed() && rms <= options.max_residual_stripes * w && beta * plan.scan.sign > 0 &&
-                            std::abs(alpha - coarse) <= options.max_coarse_disagreement_stripes * w;
-          if (consistent) {
-            // Every bit the pixel decodes with confidence must agree, up to
-            // half a stripe either side (the pixel's own footprint).
-            const double confident = options.bit_confidence * double(contrast_d[i]);
-            const long s_lo = StripeOfCoordinate(plan.coding, alpha - 0.5 * w);
-            const long s_hi = StripeOfCoordinate(plan.coding, alpha + 0.5 * w);
-            const long word_lo = plan.gray ? (s_lo ^ (s_lo >> 1)) : s_lo;
-            const long word_hi = plan.gray ? (s_hi ^ (s_hi >> 1)) : s_hi;
-            for (int bit = 0; bit < bits && consistent; ++bit) {
-              const double v = d[std::size_t(bit)][i];
-              if (std::abs(v) < confident) continue;
-              const long b = v > 0 ? 1 : 0;
-              consistent = ((word_lo >> bit) & 1) == b || ((word_hi >> bit) & 1) == b;
-            }
-          }
-          if (!consistent) {
-            axis_mask[i] = kDecodeInconsistent;
-            continue;
-          }
-          coordinate[i] = float(alpha);
-          residual[i] = float(rms);
-        }
-      }
-    });
-    for (std::size_t i = 0; i < n; ++i) result.mask[i] |= axis_mask[i];
+  for (const auto& counts : tile_counts) {
+    for (int bit = 0; bit < 6; ++bit) result.reason_count[bit] += counts[std::size_t(bit)];
   }
-
-  for (std::size_t i = 0; i < n; ++i) {
-    std::uint8_t& m = result.mask[i];
-    if (m) {
-      // A pixel is invalid on every axis when it is invalid on one.
-      for (std::size_t a = 0; a < axes.size(); ++a) {
-        result.coordinate[a][i] = kNaN;
-        result.residual_px[a][i] = kNaN;
-      }
-      for (int bit = 0; bit < 6; ++bit) result.reason_count[bit] += (m >> bit) & 1;
-    } else {
-      m = kDecodeValid;
-      ++result.valid_pixels;
-    }
-  }
-  result.reason_count[0] = result.valid_pixels;
+  result.valid_pixels = result.reason_count[0];
   return result;
 }
 

@@ -1,0 +1,134 @@
+// Decoding speed against OpenCV's GrayCodePattern on the same stack, and
+// against the memory-bandwidth bound (the stack's bytes over memcpy's rate).
+//
+// The stack: a camera of 1280 x 1024 looking at a plane lit by a 1024 x 768
+// projector with OpenCV's own Gray-code patterns (column bits then row bits,
+// each with its inverse, then white and black: 42 frames of 8 bits), blurred
+// and with noise. OpenCV decodes it pixel by pixel with getProjPixel (what
+// its decode() does inside); polescan decodes the whole stack, plain
+// (whole-stripe) and sub-stripe.
+#include <cstring>
+#include <random>
+#include <vector>
+
+#include <benchmark/benchmark.h>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/structured_light.hpp>
+#include <tbb/global_control.h>
+
+#include "polescan/decode/space_code.h"
+#include "polescan/rig/sequence.h"
+
+namespace {
+
+constexpr int kCameraWidth = 1280, kCameraHeight = 1024;
+constexpr int kProjectorWidth = 1024, kProjectorHeight = 768;
+
+struct Stack {
+  std::vector<cv::Mat> patterns;  // OpenCV's captured pattern images (no white/black)
+  std::vector<std::uint8_t> frames;  // all 42 frames, frames x rows x columns
+  polescan::PatternSequence sequence;
+};
+
+const Stack& TheStack() {
+  static const Stack stack = [] {
+    Stack s;
+    cv::structured_light::GrayCodePattern::Params params;
+    params.width = kProjectorWidth;
+    params.height = kProjectorHeight;
+    cv::Ptr<cv::structured_light::GrayCodePattern> gray = cv::structured_light::GrayCodePattern::create(params);
+    std::vector<cv::Mat> projected;
+    gray->generate(projected);
+    cv::Mat white(kProjectorHeight, kProjectorWidth, CV_8U, cv::Scalar(255)), black(kProjectorHeight, kProjectorWidth, CV_8U, cv::Scalar(0));
+    projected.push_back(white);
+    projected.push_back(black);
+    // Camera pixel -> projector pixel: a mildly tilted plane (affine).
+    cv::Mat map_x(kCameraHeight, kCameraWidth, CV_32F), map_y(kCameraHeight, kCameraWidth, CV_32F);
+    for (int y = 0; y < kCameraHeight; ++y) {
+      for (int x = 0; x < kCameraWidth; ++x) {
+        map_x.at<float>(y, x) = float(0.78 * x + 0.03 * y + 4);
+        map_y.at<float>(y, x) = float(0.01 * x + 0.72 * y + 6);
+      }
+    }
+    std::mt19937 random(7);
+    std::normal_distribution<float> noise(0, 1.5f);
+    for (const cv::Mat& p : projected) {
+      cv::Mat warped, blurred;
+      cv::remap(p, warped, map_x, map_y, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(0));
+      warped.convertTo(warped, CV_32F, 0.6, 12);
+      cv::GaussianBlur(warped, blurred, cv::Size(0, 0), 0.9);
+      cv::Mat image(kCameraHeight, kCameraWidth, CV_8U);
+      for (int y = 0; y < kCameraHeight; ++y) {
+        for (int x = 0; x < kCameraWidth; ++x) {
+          image.at<std::uint8_t>(y, x) = cv::saturate_cast<std::uint8_t>(blurred.at<float>(y, x) + noise(random));
+        }
+      }
+      s.frames.insert(s.frames.end(), image.datastart, image.dataend);
+      if (s.patterns.size() + 2 < projected.size()) s.patterns.push_back(image);
+    }
+    s.sequence = polescan::MakeOpenCvGrayCodeSequence(kProjectorWidth, kProjectorHeight);
+    return s;
+  }();
+  return stack;
+}
+
+double Megapixels() { return double(kCameraWidth) * kCameraHeight / 1e6; }
+
+void SetCounters(benchmark::State& state) {
+  state.counters["ms_per_MP"] = benchmark::Counter(1e3 / Megapixels(), benchmark::Counter::kIsIterationInvariantRate |
+                                                                           benchmark::Counter::kInvert);
+}
+
+void BM_OpenCvGetProjPixel(benchmark::State& state) {
+  const Stack& s = TheStack();
+  cv::structured_light::GrayCodePattern::Params params;
+  params.width = kProjectorWidth;
+  params.height = kProjectorHeight;
+  cv::Ptr<cv::structured_light::GrayCodePattern> gray = cv::structured_light::GrayCodePattern::create(params);
+  for (auto _ : state) {
+    std::int64_t decoded = 0;
+    cv::Point p;
+    for (int y = 0; y < kCameraHeight; ++y) {
+      for (int x = 0; x < kCameraWidth; ++x) decoded += !gray->getProjPixel(s.patterns, x, y, p);
+    }
+    benchmark::DoNotOptimize(decoded);
+  }
+  SetCounters(state);
+}
+BENCHMARK(BM_OpenCvGetProjPixel)->Unit(benchmark::kMillisecond)->Iterations(2)->UseRealTime();
+
+void BM_PolescanDecode(benchmark::State& state) {
+  const Stack& s = TheStack();
+  tbb::global_control threads(tbb::global_control::max_allowed_parallelism, std::size_t(state.range(0)));
+  polescan::SpaceCodeOptions options;
+  options.sub_stripe = state.range(1) != 0;
+  const std::vector<polescan::ScanGeometry> scan = {{true, 1, kProjectorWidth}, {false, 1, kProjectorHeight}};
+  std::int64_t valid = 0;
+  for (auto _ : state) {
+    const polescan::SpaceCodeResult r =
+        polescan::DecodeSpaceCode(s.frames.data(), kCameraWidth, kCameraHeight, s.sequence, 255.0, scan, options);
+    valid = r.valid_pixels;
+    benchmark::DoNotOptimize(r.mask.data());
+  }
+  state.counters["valid_fraction"] = double(valid) / (Megapixels() * 1e6);
+  SetCounters(state);
+}
+// Arguments: threads, sub-stripe (0 whole-stripe, 1 sub-stripe).
+BENCHMARK(BM_PolescanDecode)->Args({1, 0})->Args({2, 0})->Args({1, 1})->Args({2, 1})->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The bound: reading the stack's bytes at the rate memcpy moves memory.
+void BM_MemcpyStack(benchmark::State& state) {
+  const Stack& s = TheStack();
+  std::vector<std::uint8_t> copy(s.frames.size());
+  for (auto _ : state) {
+    std::memcpy(copy.data(), s.frames.data(), s.frames.size());
+    benchmark::ClobberMemory();
+  }
+  state.counters["GB_per_s"] = benchmark::Counter(double(s.frames.size()) / 1e9, benchmark::Counter::kIsIterationInvariantRate);
+  SetCounters(state);
+}
+BENCHMARK(BM_MemcpyStack)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+}  // namespace
+
+BENCHMARK_MAIN();
