@@ -4,6 +4,7 @@
 #include "polescan/bundle/capture_bundle.h"
 #include "polescan/bundle/h5.h"
 #include "polescan/bundle/metadata_check.h"
+#include "polescan/bundle/shared_layout.h"
 #include "polescan/util/atomic_file.h"
 #include "polescan/util/json.h"
 
@@ -18,27 +19,6 @@ bool CaptureWriterOptions::Check(std::string* why) const {
 }
 
 namespace {
-
-void WriteMatrix(hid_t parent, const std::string& name, const Eigen::Matrix4d& m) {
-  // Row-major on disk: element [i][j] is row i, column j.
-  double data[16];
-  for (int i = 0; i < 4; ++i) {
-    for (int j = 0; j < 4; ++j) data[4 * i + j] = m(i, j);
-  }
-  h5::WriteFloat64Dataset(parent, name, {4, 4}, data);
-}
-
-void WriteLens(hid_t group, const CameraModel& lens) {
-  h5::WriteInt32Attribute(group, "width", lens.width);
-  h5::WriteInt32Attribute(group, "height", lens.height);
-  const Eigen::Matrix3d k = lens.K();
-  double data[9];
-  for (int i = 0; i < 3; ++i) {
-    for (int j = 0; j < 3; ++j) data[3 * i + j] = k(i, j);
-  }
-  h5::WriteFloat64Dataset(group, "K", {3, 3}, data);
-  h5::WriteFloat64Dataset(group, "distortion", {5}, lens.distortion.data());
-}
 
 void WriteSequence(hid_t parent, const PatternSequence& sequence) {
   h5::Id group = h5::CreateGroup(parent, "sequence");
@@ -85,17 +65,10 @@ struct CaptureWriter::Impl {
 
   h5::Id CreateImageDataset(hid_t parent, const std::string& name, PixelType type, const std::vector<hsize_t>& dims,
                             const std::vector<hsize_t>& chunk) {
-    h5::Id dcpl = h5::DatasetCreationProperties();
-    h5::Check(H5Pset_chunk(dcpl.get(), int(chunk.size()), chunk.data()), "chunk " + name);
-    // Filter order on write: shuffle, deflate, then the checksum over the stored bytes.
-    if (options.shuffle && type == PixelType::kUint16) h5::Check(H5Pset_shuffle(dcpl.get()), "shuffle " + name);
-    if (options.deflate_level > 0) h5::Check(H5Pset_deflate(dcpl.get(), unsigned(options.deflate_level)), "deflate " + name);
-    h5::Check(H5Pset_fletcher32(dcpl.get()), "fletcher32 " + name);
-    h5::Id space(h5::CheckId(H5Screate_simple(int(dims.size()), dims.data(), nullptr), "dataspace " + name));
+    // Shuffle only matters for uint16 stacks.
     const hid_t file_type = type == PixelType::kUint8 ? H5T_STD_U8LE : H5T_STD_U16LE;
-    return h5::Id(h5::CheckId(
-        H5Dcreate2(parent, name.c_str(), file_type, space.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT),
-        "create " + name));
+    return layout::CreateChunkedDataset(parent, name, file_type, dims, chunk,
+                                        options.shuffle && type == PixelType::kUint16, options.deflate_level);
   }
 
   template <typename T>
@@ -167,15 +140,7 @@ CaptureWriter::CaptureWriter(const std::string& path, const CaptureMetadata& met
   impl_->options = options;
   const CaptureMetadata& m = impl_->metadata;
 
-  // Superblock v2 and object headers v2 (HDF5 >= 1.8, 2008): metadata checksums.
-  h5::Id fapl(h5::CheckId(H5Pcreate(H5P_FILE_ACCESS), "file access properties"));
-  h5::Check(H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_V18, H5F_LIBVER_V18), "libver bounds");
-  // The root group's object header takes its properties from the file creation
-  // list: no timestamps there either, or bytes would depend on the clock.
-  h5::Id fcpl(h5::CheckId(H5Pcreate(H5P_FILE_CREATE), "file creation properties"));
-  h5::Check(H5Pset_obj_track_times(fcpl.get(), false), "file creation properties");
-  impl_->file = h5::Id(h5::CheckId(H5Fcreate(impl_->output->temp_path().c_str(), H5F_ACC_EXCL, fcpl.get(), fapl.get()),
-                                   "create " + impl_->output->temp_path()));
+  impl_->file = layout::CreateReproducibleFile(impl_->output->temp_path());
   const hid_t root = impl_->file.get();
   h5::WriteStringAttribute(root, "format_name", kCaptureFormatName);
   h5::WriteStringAttribute(root, "format_version", kCaptureFormatVersion);
@@ -210,21 +175,9 @@ CaptureWriter::CaptureWriter(const std::string& path, const CaptureMetadata& met
     h5::Id group = h5::CreateGroup(rangefinders.get(), r.id);
     h5::WriteStringAttribute(group.get(), "pole", r.pole);
     h5::WriteInt32Attribute(group.get(), "time_slot", r.time_slot);
-    {
-      h5::Id camera = h5::CreateGroup(group.get(), "camera");
-      h5::WriteStringAttribute(camera.get(), "model", kCameraModelName);
-      h5::WriteInt32Attribute(camera.get(), "bit_depth", r.bit_depth);
-      WriteLens(camera.get(), r.camera);
-    }
-    {
-      h5::Id projector = h5::CreateGroup(group.get(), "projector");
-      h5::WriteStringAttribute(projector.get(), "kind", ToString(r.projector.kind));
-      h5::WriteStringAttribute(projector.get(), "coded_axes", ToString(r.projector.coded_axes));
-      h5::WriteStringAttribute(projector.get(), "model", kCameraModelName);
-      WriteLens(projector.get(), r.projector.lens);
-      WriteMatrix(projector.get(), "camera_from_projector", r.camera_from_projector.ToMatrix());
-    }
-    WriteMatrix(group.get(), "nominal_world_from_camera", r.nominal_world_from_camera.ToMatrix());
+    layout::WriteCameraGroup(group.get(), r.camera, r.bit_depth);
+    layout::WriteProjectorGroup(group.get(), r.projector, r.camera_from_projector);
+    layout::WriteTransform(group.get(), "nominal_world_from_camera", r.nominal_world_from_camera);
     WriteSequence(group.get(), r.sequence);
     h5::WriteFloat64Dataset(group.get(), "timestamps_s", {hsize_t(r.timestamps_s.size())}, r.timestamps_s.data());
     h5::WriteFloat64Dataset(group.get(), "exposure_s", {hsize_t(r.exposure_s.size())}, r.exposure_s.data());
@@ -237,12 +190,7 @@ CaptureWriter::CaptureWriter(const std::string& path, const CaptureMetadata& met
     impl_->texture_written.push_back(false);
   }
 
-  h5::Id provenance = h5::CreateGroup(root, "provenance");
-  h5::WriteStringAttribute(provenance.get(), "tool", m.provenance.tool);
-  h5::WriteStringAttribute(provenance.get(), "version", m.provenance.version);
-  h5::WriteStringAttribute(provenance.get(), "git_revision", m.provenance.git_revision);
-  h5::WriteStringAttribute(provenance.get(), "options_json", CanonicalJson(m.provenance.options));
-  h5::WriteStringAttribute(provenance.get(), "inputs_json", CanonicalJson(m.provenance.ToJson()["inputs"]));
+  layout::WriteProvenanceGroup(root, m.provenance);
 }
 
 CaptureWriter::~CaptureWriter() {

@@ -3,9 +3,9 @@
 #include <cmath>
 
 #include "polescan/bundle/h5.h"
+#include "polescan/bundle/shared_layout.h"
 #include "polescan/util/atomic_file.h"
 #include "polescan/util/error.h"
-#include "polescan/util/json.h"
 
 namespace polescan {
 namespace {
@@ -25,14 +25,6 @@ void WriteImage(hid_t group, const std::string& name, hid_t file_type, hid_t mem
   h5::Id dataset(h5::CheckId(H5Dcreate2(group, name.c_str(), file_type, space.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT),
                              "create " + name));
   h5::Check(H5Dwrite(dataset.get(), memory_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), "write " + name);
-}
-
-void WriteMatrix(hid_t group, const std::string& name, const Eigen::Matrix4d& m) {
-  double data[16];
-  for (int i = 0; i < 4; ++i) {
-    for (int j = 0; j < 4; ++j) data[4 * i + j] = m(i, j);
-  }
-  h5::WriteFloat64Dataset(group, name, {4, 4}, data);
 }
 
 template <typename T>
@@ -72,12 +64,7 @@ void WriteRangeTruth(const std::string& path, const std::vector<RangefinderTruth
   h5::SilenceErrorPrinting();
   AtomicOutput output(path);
   {
-    h5::Id fapl(H5Pcreate(H5P_FILE_ACCESS));
-    H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_V18, H5F_LIBVER_V18);
-    h5::Id fcpl(H5Pcreate(H5P_FILE_CREATE));
-    H5Pset_obj_track_times(fcpl.get(), false);
-    h5::Id file(h5::CheckId(H5Fcreate(output.temp_path().c_str(), H5F_ACC_EXCL, fcpl.get(), fapl.get()),
-                            "create " + output.temp_path()));
+    h5::Id file = layout::CreateReproducibleFile(output.temp_path());
     h5::WriteStringAttribute(file.get(), "format_name", kTruthFormatName);
     h5::WriteStringAttribute(file.get(), "format_version", kTruthFormatVersion);
     std::vector<std::string> ids;
@@ -92,19 +79,14 @@ void WriteRangeTruth(const std::string& path, const std::vector<RangefinderTruth
       h5::Id g = h5::CreateGroup(group.get(), t.id);
       h5::WriteInt32Attribute(g.get(), "width", t.width);
       h5::WriteInt32Attribute(g.get(), "height", t.height);
-      WriteMatrix(g.get(), "world_from_camera", t.world_from_camera.ToMatrix());
-      WriteMatrix(g.get(), "camera_from_projector", t.camera_from_projector.ToMatrix());
+      layout::WriteTransform(g.get(), "world_from_camera", t.world_from_camera);
+      layout::WriteTransform(g.get(), "camera_from_projector", t.camera_from_projector);
       WriteImage(g.get(), "depth_mm", H5T_IEEE_F32LE, H5T_NATIVE_FLOAT, t.width, t.height, t.depth_mm.data());
       WriteImage(g.get(), "projector_u", H5T_IEEE_F32LE, H5T_NATIVE_FLOAT, t.width, t.height, t.projector_u.data());
       WriteImage(g.get(), "projector_v", H5T_IEEE_F32LE, H5T_NATIVE_FLOAT, t.width, t.height, t.projector_v.data());
       WriteImage(g.get(), "flags", H5T_STD_U8LE, H5T_NATIVE_UINT8, t.width, t.height, t.flags.data());
     }
-    h5::Id p = h5::CreateGroup(file.get(), "provenance");
-    h5::WriteStringAttribute(p.get(), "tool", provenance.tool);
-    h5::WriteStringAttribute(p.get(), "version", provenance.version);
-    h5::WriteStringAttribute(p.get(), "git_revision", provenance.git_revision);
-    h5::WriteStringAttribute(p.get(), "options_json", CanonicalJson(provenance.options));
-    h5::WriteStringAttribute(p.get(), "inputs_json", CanonicalJson(provenance.ToJson()["inputs"]));
+    layout::WriteProvenanceGroup(file.get(), provenance);
     h5::Check(H5Fclose(file.Release()), "close " + output.temp_path());
   }
   output.Commit();
