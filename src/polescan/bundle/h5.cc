@@ -116,6 +116,10 @@ void WriteInt32Attribute(hid_t object, const std::string& name, std::int32_t val
   WriteAttribute(object, name, H5T_STD_I32LE, {}, &value);
 }
 
+void WriteInt64Attribute(hid_t object, const std::string& name, std::int64_t value) {
+  WriteAttribute(object, name, H5T_STD_I64LE, {}, &value);
+}
+
 void WriteFloat64Attribute(hid_t object, const std::string& name, double value) {
   WriteAttribute(object, name, H5T_IEEE_F64LE, {}, &value);
 }
@@ -350,6 +354,22 @@ DatasetInfo DescribeDataset(hid_t dataset) {
     H5Sget_simple_extent_dims(space.get(), info.dims.data(), nullptr);
   }
   return info;
+}
+
+std::vector<hsize_t> ChunkDims(hid_t dataset) {
+  Id dcpl(H5Dget_create_plist(dataset));
+  if (!dcpl.valid() || H5Pget_layout(dcpl.get()) != H5D_CHUNKED) {
+    H5Eclear2(H5E_DEFAULT);
+    return {};
+  }
+  std::vector<hsize_t> dims(32);
+  const int rank = H5Pget_chunk(dcpl.get(), int(dims.size()), dims.data());
+  if (rank < 0) {
+    H5Eclear2(H5E_DEFAULT);
+    return {};
+  }
+  dims.resize(std::size_t(rank));
+  return dims;
 }
 
 std::vector<double> ReadAllFloat64(hid_t dataset) {

@@ -57,6 +57,7 @@ Id CreateGroup(hid_t parent, const std::string& name);
 void WriteStringAttribute(hid_t object, const std::string& name, const std::string& value);
 void WriteStringArrayAttribute(hid_t object, const std::string& name, const std::vector<std::string>& values);
 void WriteInt32Attribute(hid_t object, const std::string& name, std::int32_t value);
+void WriteInt64Attribute(hid_t object, const std::string& name, std::int64_t value);
 void WriteFloat64Attribute(hid_t object, const std::string& name, double value);
 void WriteFloat64ArrayAttribute(hid_t object, const std::string& name, const std::vector<double>& values);
 // Small contiguous datasets.
@@ -94,6 +95,8 @@ struct DatasetInfo {
   std::string TypeName() const;  // "uint8", "float32", "string", ...
 };
 DatasetInfo DescribeDataset(hid_t dataset);
+// The chunk shape of a chunked dataset; empty when it is not chunked.
+std::vector<hsize_t> ChunkDims(hid_t dataset);
 std::vector<double> ReadAllFloat64(hid_t dataset);
 std::vector<std::int64_t> ReadAllInt64(hid_t dataset);
 std::vector<std::string> ReadAllStrings(hid_t dataset);

@@ -1,0 +1,387 @@
+#include "polescan/bundle/range_bundle.h"
+
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <functional>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+#include "polescan/bundle/h5.h"
+#include "polescan/bundle/range_sample.h"
+#include "polescan/bundle/test_card.h"
+#include "polescan/util/error.h"
+#include "polescan/util/sha256.h"
+
+namespace polescan {
+namespace {
+
+namespace fs = std::filesystem;
+const std::string kRigs = std::string(POLESCAN_SOURCE_DIR) + "/datasets/rigs/";
+
+fs::path FreshDir(const std::string& name) {
+  const fs::path dir = fs::path(::testing::TempDir()) / ("range_bundle_" + name);
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+CaptureMetadata TinyCapture() {
+  CaptureHeader header;
+  header.created_utc = "2026-12-14T10:00:00Z";
+  header.writer = "range_bundle_test";
+  header.subject_id = "S001";
+  header.session_id = "session-1";
+  return MakeCaptureMetadata(LoadRig(kRigs + "tiny2.json"), header, Provenance::ForTool("range_bundle_test"));
+}
+
+// tiny2 with its second rangefinder coding both axes (v first, then u), a
+// 12-bit camera and a grey texture: the layout's other branches.
+CaptureMetadata MixedCapture() {
+  CaptureMetadata m = TinyCapture();
+  RangefinderCapture& b = m.rangefinders[1];
+  b.projector.coded_axes = CodedAxes::kUV;
+  b.sequence.axes = {AxisCoding{PatternAxis::kV, 6, 1.0, 0.0}, AxisCoding{PatternAxis::kU, 6, 1.0, 0.0}};
+  b.bit_depth = 12;
+  b.texture_channels = 1;
+  return m;
+}
+
+std::string ErrorOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+// Bitwise equality, so that NaN equals NaN.
+template <typename T>
+bool SameBits(const std::vector<T>& a, const std::vector<T>& b) {
+  return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0);
+}
+
+// Opens a written bundle for editing, to make files a writer never would.
+class Editor {
+ public:
+  explicit Editor(const std::string& path) {
+    h5::SilenceErrorPrinting();
+    file_ = h5::Id(h5::CheckId(H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), "open " + path));
+  }
+  ~Editor() {
+    if (file_.valid()) H5Fclose(file_.Release());
+  }
+  void SetString(const std::string& object, const std::string& name, const std::string& value) const {
+    h5::Id o(h5::CheckId(H5Oopen(file_.get(), object.c_str(), H5P_DEFAULT), "open " + object));
+    h5::WriteStringAttribute(o.get(), name, value);
+  }
+  void Delete(const std::string& path) const {
+    h5::Check(H5Ldelete(file_.get(), path.c_str(), H5P_DEFAULT), "delete " + path);
+  }
+  // Replaces a dataset by a contiguous float64 one of the same shape.
+  void ReplaceWithFloat64(const std::string& path) const {
+    std::vector<hsize_t> dims;
+    {
+      h5::Id d(h5::CheckId(H5Dopen2(file_.get(), path.c_str(), H5P_DEFAULT), "open " + path));
+      dims = h5::DescribeDataset(d.get()).dims;
+    }
+    Delete(path);
+    std::size_t n = 1;
+    for (hsize_t d : dims) n *= std::size_t(d);
+    const std::vector<double> zeros(n, 0.0);
+    const std::size_t slash = path.rfind('/');
+    h5::Id parent(h5::CheckId(H5Gopen2(file_.get(), path.substr(0, slash).c_str(), H5P_DEFAULT), "open parent"));
+    h5::WriteFloat64Dataset(parent.get(), path.substr(slash + 1), dims, zeros.data());
+  }
+  void WriteMask(const std::string& path, const std::vector<std::uint8_t>& mask) const {
+    h5::Id d(h5::CheckId(H5Dopen2(file_.get(), path.c_str(), H5P_DEFAULT), "open " + path));
+    h5::Check(H5Dwrite(d.get(), H5T_NATIVE_UINT8, H5S_ALL, H5S_ALL, H5P_DEFAULT, mask.data()), "write " + path);
+  }
+  hid_t file() const { return file_.get(); }
+
+ private:
+  h5::Id file_;
+};
+
+std::size_t FirstValid(const RangeImage& r) {
+  for (std::size_t i = 0; i < r.mask.size(); ++i) {
+    if (r.mask[i] == kRangeValid) return i;
+  }
+  return r.mask.size();
+}
+
+TEST(RangeBundle, HeaderCopiesTheCapture) {
+  const CaptureMetadata capture = MixedCapture();
+  const RangeBundle b = MakeRangeBundleHeader(capture, "captures/S001.h5", std::string(64, 'a'), "test 1.0", {});
+  EXPECT_EQ(b.created_utc, "2026-12-14T10:00:00Z");
+  EXPECT_EQ(b.subject_id, "S001");
+  EXPECT_EQ(b.rig_id, "tiny2");
+  EXPECT_EQ(b.source_capture, "captures/S001.h5");
+  ASSERT_EQ(b.rangefinders.size(), 2u);
+  const RangeImage& r = b.rangefinders[1];
+  EXPECT_EQ(r.id, "B1");
+  EXPECT_EQ(r.time_slot, 1);
+  EXPECT_EQ(r.width, 48);
+  EXPECT_EQ(r.height, 36);
+  EXPECT_EQ(r.coded_axes, (std::vector<PatternAxis>{PatternAxis::kV, PatternAxis::kU}));
+  EXPECT_EQ(r.bit_depth, 12);
+  EXPECT_EQ(r.camera.K(), capture.rangefinders[1].camera.K());
+  EXPECT_EQ(r.nominal_world_from_camera.ToMatrix(), capture.rangefinders[1].nominal_world_from_camera.ToMatrix());
+  ASSERT_EQ(r.projector_px.size(), 2u);
+  EXPECT_EQ(r.projector_px[1].size(), 48u * 36u);
+  EXPECT_TRUE(std::isnan(r.xyz_mm[0]));
+  EXPECT_EQ(r.mask[0], 0);
+  EXPECT_EQ(r.texture.data.size(), 48u * 36u);
+  EXPECT_EQ(b.FindRangefinder("B1"), 1);
+  EXPECT_EQ(b.FindRangefinder("Z9"), -1);
+}
+
+TEST(RangeBundle, SampleHasEveryReason) {
+  const RangeBundle b = MakeSampleRangeBundle(MixedCapture());
+  for (const RangeImage& r : b.rangefinders) {
+    EXPECT_GT(r.counts.valid, 200) << r.id;
+    EXPECT_GT(r.counts.low_contrast, 0) << r.id;
+    EXPECT_GT(r.counts.saturated, 0) << r.id;
+    EXPECT_GT(r.counts.impossible_code, 0) << r.id;
+    EXPECT_GT(r.counts.unreliable_bit, 0) << r.id;
+    EXPECT_GT(r.counts.inconsistent, 0) << r.id;
+    EXPECT_GT(r.counts.interfered, 0) << r.id;
+  }
+}
+
+TEST(RangeBundle, RoundTripIsExactNaNsIncluded) {
+  const fs::path dir = FreshDir("round_trip");
+  const std::string path = (dir / "range.h5").string();
+  const RangeBundle written = MakeSampleRangeBundle(MixedCapture());
+  WriteRangeBundle(path, written);
+  EXPECT_TRUE(ValidateRangeBundle(path).empty());
+
+  const RangeBundle read = ReadRangeBundle(path);
+  EXPECT_EQ(read.format_version, "1.0.0");
+  EXPECT_EQ(read.created_utc, written.created_utc);
+  EXPECT_EQ(read.writer, written.writer);
+  EXPECT_EQ(read.subject_id, written.subject_id);
+  EXPECT_EQ(read.session_id, written.session_id);
+  EXPECT_EQ(read.rig_id, written.rig_id);
+  EXPECT_EQ(read.kind, written.kind);
+  EXPECT_EQ(read.source_capture, written.source_capture);
+  EXPECT_EQ(read.source_capture_sha256, written.source_capture_sha256);
+  EXPECT_EQ(read.provenance.ToJson(), written.provenance.ToJson());
+  ASSERT_EQ(read.rangefinders.size(), written.rangefinders.size());
+  for (std::size_t k = 0; k < written.rangefinders.size(); ++k) {
+    const RangeImage& a = written.rangefinders[k];
+    const RangeImage& b = read.rangefinders[k];
+    EXPECT_EQ(a.id, b.id);
+    EXPECT_EQ(a.pole, b.pole);
+    EXPECT_EQ(a.time_slot, b.time_slot);
+    EXPECT_EQ(a.width, b.width);
+    EXPECT_EQ(a.height, b.height);
+    EXPECT_EQ(a.camera.K(), b.camera.K());
+    EXPECT_EQ(a.camera.distortion, b.camera.distortion);
+    EXPECT_EQ(a.projector.kind, b.projector.kind);
+    EXPECT_EQ(a.projector.coded_axes, b.projector.coded_axes);
+    EXPECT_EQ(a.projector.lens.K(), b.projector.lens.K());
+    EXPECT_EQ(a.projector.lens.width, b.projector.lens.width);
+    EXPECT_EQ(a.camera_from_projector.ToMatrix(), b.camera_from_projector.ToMatrix());
+    EXPECT_EQ(a.nominal_world_from_camera.ToMatrix(), b.nominal_world_from_camera.ToMatrix());
+    EXPECT_EQ(a.coded_axes, b.coded_axes);
+    EXPECT_EQ(a.bit_depth, b.bit_depth);
+    EXPECT_EQ(a.texture_channels, b.texture_channels);
+    EXPECT_TRUE(SameBits(a.xyz_mm, b.xyz_mm)) << a.id;
+    ASSERT_EQ(a.projector_px.size(), b.projector_px.size());
+    for (std::size_t axis = 0; axis < a.projector_px.size(); ++axis) {
+      EXPECT_TRUE(SameBits(a.projector_px[axis], b.projector_px[axis])) << a.id << " axis " << axis;
+    }
+    EXPECT_TRUE(SameBits(a.contrast, b.contrast)) << a.id;
+    EXPECT_TRUE(SameBits(a.residual_px, b.residual_px)) << a.id;
+    EXPECT_EQ(a.mask, b.mask) << a.id;
+    EXPECT_EQ(a.texture.channels, b.texture.channels);
+    EXPECT_EQ(a.texture.data, b.texture.data) << a.id;
+    EXPECT_TRUE(a.counts == b.counts) << a.id;
+  }
+  // The two axes of B1 hold different coordinates (v first, as coded).
+  const RangeImage& b1 = read.rangefinders[1];
+  const std::size_t i = FirstValid(b1);
+  ASSERT_LT(i, b1.mask.size());
+  EXPECT_NE(b1.projector_px[0][i], b1.projector_px[1][i]);
+  EXPECT_GT(*std::max_element(b1.texture.data.begin(), b1.texture.data.end()), 255);  // 12-bit texture kept
+
+  // Header only: counts without pixels.
+  const RangeBundle header = ReadRangeBundle(path, RangeReadOptions{false});
+  EXPECT_TRUE(header.rangefinders[0].counts == written.rangefinders[0].counts);
+  EXPECT_TRUE(header.rangefinders[0].xyz_mm.empty());
+}
+
+TEST(RangeBundle, SameInputsGiveIdenticalBytes) {
+  const fs::path dir = FreshDir("identical");
+  const RangeBundle bundle = MakeSampleRangeBundle(MixedCapture());
+  WriteRangeBundle((dir / "a.h5").string(), bundle);
+  // A second apart: nothing in the file may depend on the clock.
+  std::this_thread::sleep_for(std::chrono::milliseconds(1100));
+  WriteRangeBundle((dir / "b.h5").string(), MakeSampleRangeBundle(MixedCapture()));
+  EXPECT_EQ(Sha256OfFile((dir / "a.h5").string()), Sha256OfFile((dir / "b.h5").string()));
+}
+
+TEST(RangeBundle, WriterRefusesInconsistentBundlesAndLeavesNothing) {
+  const fs::path dir = FreshDir("refuse");
+  const std::string path = (dir / "range.h5").string();
+  const RangeBundle good = MakeSampleRangeBundle(TinyCapture());
+
+  RangeBundle bad = good;
+  RangeImage& a1 = bad.rangefinders[0];
+  const std::size_t background = 0;  // the top-left corner is background
+  ASSERT_EQ(a1.mask[background] & kRangeValid, 0);
+  a1.xyz_mm[3 * background + 2] = 900.0f;
+  EXPECT_EQ(ErrorOf([&] { WriteRangeBundle(path, bad); }),
+            path + ": /rangefinders/A1/xyz_mm: 1 pixel not NaN where the mask says invalid (bit 1 clear), first at "
+                   "row 0, column 0");
+  try {
+    WriteRangeBundle(path, bad);
+  } catch (const InternalError&) {
+  } catch (...) {
+    ADD_FAILURE() << "an inconsistent bundle is the caller's bug: InternalError";
+  }
+
+  bad = good;
+  bad.rangefinders[1].mask[5] = kRangeValid | kRangeSaturated;
+  EXPECT_NE(ErrorOf([&] { WriteRangeBundle(path, bad); })
+                .find("/rangefinders/B1/mask: 1 pixel combining bit 1 (valid) with another bit, first at row 0, column 5"),
+            std::string::npos);
+
+  bad = good;
+  bad.rangefinders[0].mask[0] = kRangeInterfered;  // a reason changed after the counts were taken
+  EXPECT_NE(ErrorOf([&] { WriteRangeBundle(path, bad); }).find("/rangefinders/A1: low_contrast_pixels "),
+            std::string::npos)
+      << ErrorOf([&] { WriteRangeBundle(path, bad); });
+
+  bad = good;
+  bad.rangefinders[0].mask[7] = 0;
+  bad.rangefinders[0].UpdateCounts();
+  EXPECT_NE(ErrorOf([&] { WriteRangeBundle(path, bad); }).find("/rangefinders/A1/mask: 1 pixel with mask 0"),
+            std::string::npos);
+
+  bad = good;
+  bad.rangefinders[1].contrast.pop_back();
+  EXPECT_NE(ErrorOf([&] { WriteRangeBundle(path, bad); }).find("/rangefinders/B1/contrast: holds the wrong number"),
+            std::string::npos);
+
+  bad = good;
+  bad.source_capture_sha256 = "abc";
+  EXPECT_NE(ErrorOf([&] { WriteRangeBundle(path, bad); }).find(": /: source_capture_sha256 \"abc\""), std::string::npos);
+
+  bad = good;
+  bad.rangefinders[0].coded_axes = {PatternAxis::kU};
+  EXPECT_NE(ErrorOf([&] { WriteRangeBundle(path, bad); })
+                .find("/rangefinders/A1: coded_axes [\"u\"] are not the projector's coded_axes \"v\""),
+            std::string::npos);
+
+  EXPECT_NE(ErrorOf([&] { WriteRangeBundle(path, good, RangeWriterOptions{12, 64}); }).find("deflate_level"),
+            std::string::npos);
+  EXPECT_TRUE(fs::is_empty(dir));
+}
+
+class BrokenFiles : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = FreshDir(::testing::UnitTest::GetInstance()->current_test_info()->name());
+    bundle_ = MakeSampleRangeBundle(TinyCapture());
+    path_ = (dir_ / "range.h5").string();
+    WriteRangeBundle(path_, bundle_);
+  }
+  // The reader's message, which must also be among the validator's.
+  std::string ReadError() const {
+    const std::string message = ErrorOf([&] { ReadRangeBundle(path_); });
+    bool listed = false;
+    for (const Violation& v : ValidateRangeBundle(path_)) listed = listed || message == path_ + ": " + v.ToString();
+    EXPECT_TRUE(listed) << message;
+    return message;
+  }
+  fs::path dir_;
+  RangeBundle bundle_;
+  std::string path_;
+};
+
+TEST_F(BrokenFiles, Truncated) {
+  fs::resize_file(path_, fs::file_size(path_) / 2);
+  EXPECT_EQ(ReadError().rfind(path_ + ": /: not a readable HDF5 file", 0), 0u) << ReadError();
+}
+
+TEST_F(BrokenFiles, NotAFile) {
+  EXPECT_EQ(ErrorOf([&] { ReadRangeBundle((dir_ / "none.h5").string()); }),
+            (dir_ / "none.h5").string() + ": /: file does not exist");
+}
+
+TEST_F(BrokenFiles, WrongDtype) {
+  Editor(path_).ReplaceWithFloat64("/rangefinders/A1/contrast");
+  EXPECT_EQ(ReadError(), path_ + ": /rangefinders/A1/contrast: dtype float64, expected float32");
+}
+
+TEST_F(BrokenFiles, MissingDataset) {
+  Editor(path_).Delete("/rangefinders/B1/mask");
+  EXPECT_EQ(ReadError(), path_ + ": /rangefinders/B1/mask: required dataset is missing");
+}
+
+TEST_F(BrokenFiles, MaskDisagreesWithXyz) {
+  std::vector<std::uint8_t> mask = bundle_.rangefinders[0].mask;
+  const std::size_t i = FirstValid(bundle_.rangefinders[0]);
+  ASSERT_LT(i, mask.size());
+  mask[i] = kRangeLowContrast;
+  Editor(path_).WriteMask("/rangefinders/A1/mask", mask);
+  const int w = bundle_.rangefinders[0].width;
+  EXPECT_EQ(ReadError(), path_ + ": /rangefinders/A1/xyz_mm: 1 pixel not NaN where the mask says invalid (bit 1 "
+                                 "clear), first at row " + std::to_string(i / w) + ", column " + std::to_string(i % w));
+  // The validator also sees the stale counts and projector coordinates.
+  const std::vector<Violation> all = ValidateRangeBundle(path_);
+  EXPECT_GE(all.size(), 3u);
+}
+
+TEST_F(BrokenFiles, MajorVersionTwo) {
+  Editor(path_).SetString("/", "format_version", "2.0.0");
+  EXPECT_EQ(ReadError(), path_ + ": /: format_version \"2.0.0\": unsupported major version 2 (this reader knows 1)");
+}
+
+TEST_F(BrokenFiles, CaptureIsNotARangeBundle) {
+  const std::string capture = (dir_ / "capture.h5").string();
+  WriteTestCardBundle(capture, TinyCapture());
+  EXPECT_EQ(ErrorOf([&] { ReadRangeBundle(capture); }),
+            capture + ": /: format_name \"polescan-capture\", expected \"polescan-range\"");
+  EXPECT_EQ(ReadFormatName(capture), "polescan-capture");
+  EXPECT_EQ(ReadFormatName(path_), "polescan-range");
+  EXPECT_EQ(ReadFormatName((dir_ / "none.h5").string()), "");
+}
+
+TEST_F(BrokenFiles, FutureMinorVersionWithExtrasIsRead) {
+  {
+    Editor e(path_);
+    e.SetString("/", "format_version", "1.4.2");
+    e.SetString("/rangefinders/A1", "future_note", "from a later writer");
+    const double values[2] = {1, 2};
+    h5::Id g(H5Gopen2(e.file(), "/rangefinders/A1", H5P_DEFAULT));
+    h5::WriteFloat64Dataset(g.get(), "future_dataset", {2}, values);
+  }
+  EXPECT_TRUE(ValidateRangeBundle(path_).empty());
+  const RangeBundle b = ReadRangeBundle(path_);
+  EXPECT_EQ(b.format_version, "1.4.2");
+  EXPECT_EQ(b.rangefinders[0].mask, bundle_.rangefinders[0].mask);
+}
+
+TEST_F(BrokenFiles, ValidatorListsEveryViolation) {
+  {
+    Editor e(path_);
+    e.SetString("/", "kind", "person");
+    e.Delete("/rangefinders/A1/texture");
+    e.ReplaceWithFloat64("/rangefinders/B1/xyz_mm");
+  }
+  const std::vector<Violation> violations = ValidateRangeBundle(path_);
+  std::set<std::string> paths;
+  for (const Violation& v : violations) paths.insert(v.path);
+  EXPECT_TRUE(paths.count("/")) << violations.size();
+  EXPECT_TRUE(paths.count("/rangefinders/A1/texture"));
+  EXPECT_TRUE(paths.count("/rangefinders/B1/xyz_mm"));
+}
+
+}  // namespace
+}  // namespace polescan
