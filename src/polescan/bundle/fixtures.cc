@@ -179,8 +179,8 @@ std::vector<FixtureRecord> WriteFormatFixtures(const std::string& rig_path, cons
   const std::vector<Case> cases = {
       {"unknown-major-version", "/", "unsupported major version 2", "format_version 2.0.0",
        [](const Editor& e) { e.SetString("/", "format_version", "2.0.0"); }},
-      {"wrong-format-name", "/", "format_name \"polescan-range\", expected \"polescan-capture\"",
-       "another format's name", [](const Editor& e) { e.SetString("/", "format_name", "polescan-range"); }},
+      {"wrong-format-name", "/", "format_name \"some-other-format\", expected \"polescan-capture\"",
+       "another format's name", [](const Editor& e) { e.SetString("/", "format_name", "some-other-format"); }},
       {"missing-root-attribute", "/", "attribute session_id is missing", "no session_id",
        [](const Editor& e) { e.DeleteAttribute("/", "session_id"); }},
       {"bad-created-utc", "/", "created_utc \"yesterday\" is not ISO 8601 UTC", "created_utc not a time",
