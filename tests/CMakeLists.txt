@@ -20,7 +20,7 @@ add_test(NAME tools/common_flags
          COMMAND ${DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/common_flags.py ${CMAKE_BINARY_DIR}/bin)
 
 # Range bundles (format/range-bundle.md): samples written by polescan, then read
-# with h5py following only the spec.
+# with h5py following only the spec, and inspected with polescan-inspect.
 add_executable(write_range_samples write_range_samples.cc)
 target_link_libraries(write_range_samples PRIVATE polescan::bundle)
 target_compile_options(write_range_samples PRIVATE ${POLESCAN_WARNINGS})
@@ -32,10 +32,13 @@ set_tests_properties(format/range_samples PROPERTIES FIXTURES_SETUP range_sample
 add_test(NAME format/range_h5py_reader
          COMMAND ${DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/read_range_with_h5py.py
                  ${range_samples}/range-tiny2.h5 ${range_samples}/range-tiny2-mixed.h5)
-set_tests_properties(format/range_h5py_reader PROPERTIES FIXTURES_REQUIRED range_samples)
+add_test(NAME format/inspect_range
+         COMMAND ${DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/inspect_range.py
+                 $<TARGET_FILE:polescan-inspect> ${range_samples}/range-tiny2-mixed.h5 ${range_samples}/inspect)
+set_tests_properties(format/range_h5py_reader format/inspect_range PROPERTIES FIXTURES_REQUIRED range_samples)
 
 set_tests_properties(format/h5py_reader format/inspect_fixtures project/layering tools/common_flags
-                     format/range_samples format/range_h5py_reader
+                     format/range_samples format/range_h5py_reader format/inspect_range
                      PROPERTIES TIMEOUT 300)
 
 # The simulator's default noise reproduces the paper's 2 mm at 1 m for a plain whole-stripe decode.

@@ -1,5 +1,6 @@
-// polescan-inspect FILE [--validate] [--json]: a summary of a capture bundle
-// or a rig description, or (--validate) every way it breaks the format.
+// polescan-inspect FILE [--validate] [--json]: a summary of a capture bundle,
+// a range bundle or a rig description, or (--validate) every way it breaks
+// its format. HDF5 files are told apart by their root format_name.
 #include <cmath>
 #include <filesystem>
 #include <iostream>
@@ -7,6 +8,7 @@
 #include <fmt/format.h>
 
 #include "polescan/bundle/capture_bundle.h"
+#include "polescan/bundle/range_bundle.h"
 #include "polescan/rig/rig.h"
 #include "polescan/util/atomic_file.h"
 #include "polescan/util/error.h"
@@ -88,20 +90,89 @@ int InspectRig(const std::string& path, bool validate, bool json) {
   return 0;
 }
 
-int ValidateBundle(const std::string& path, bool json) {
-  const std::vector<Violation> violations = ValidateCaptureBundle(path);
+// Lists the violations; `type` is "capture-bundle" or "range-bundle".
+int ReportViolations(const std::string& path, const std::vector<Violation>& violations, const std::string& type,
+                     bool json) {
   if (json) {
-    nlohmann::json out = {{"file", path}, {"type", "capture-bundle"}, {"valid", violations.empty()},
+    nlohmann::json out = {{"file", path}, {"type", type}, {"valid", violations.empty()},
                           {"violations", nlohmann::json::array()}};
     for (const Violation& v : violations) out["violations"].push_back({{"path", v.path}, {"message", v.message}});
     std::cout << out.dump(2) << "\n";
   } else if (violations.empty()) {
-    std::cout << path << ": valid polescan capture bundle\n";
+    std::cout << path << ": valid polescan " << (type == "range-bundle" ? "range" : "capture") << " bundle\n";
   } else {
     for (const Violation& v : violations) std::cout << path << ": " << v.ToString() << "\n";
     std::cout << path << ": " << violations.size() << " violation" << (violations.size() == 1 ? "" : "s") << "\n";
   }
   return violations.empty() ? cli::kExitOk : cli::kExitBadInput;
+}
+
+int ValidateBundle(const std::string& path, bool json) {
+  return ReportViolations(path, ValidateCaptureBundle(path), "capture-bundle", json);
+}
+
+int ValidateRange(const std::string& path, bool json) {
+  return ReportViolations(path, ValidateRangeBundle(path), "range-bundle", json);
+}
+
+// Header, models and summary counts only: no pixel data is read.
+int InspectRange(const std::string& path, bool json) {
+  const RangeBundle b = ReadRangeBundle(path, RangeReadOptions{false});
+  const std::uint64_t file_bytes = std::filesystem::file_size(path);
+  std::int64_t valid = 0, pixels = 0;
+  for (const RangeImage& r : b.rangefinders) {
+    valid += r.counts.valid;
+    pixels += std::int64_t(r.num_pixels());
+  }
+  auto axes_text = [](const RangeImage& r) {
+    std::string text;
+    for (const PatternAxis axis : r.coded_axes) text += ToString(axis);
+    return text;
+  };
+  if (json) {
+    nlohmann::json out = {{"file", path}, {"type", "range-bundle"}, {"format_version", b.format_version},
+                          {"created_utc", b.created_utc}, {"writer", b.writer}, {"subject_id", b.subject_id},
+                          {"session_id", b.session_id}, {"rig_id", b.rig_id}, {"kind", ToString(b.kind)},
+                          {"source_capture", b.source_capture}, {"source_capture_sha256", b.source_capture_sha256},
+                          {"file_bytes", file_bytes}, {"valid_pixels", valid}, {"pixels", pixels},
+                          {"provenance", b.provenance.ToJson()}};
+    for (const RangeImage& r : b.rangefinders) {
+      const RangeMaskCounts& c = r.counts;
+      out["rangefinders"].push_back(
+          {{"id", r.id}, {"pole", r.pole}, {"time_slot", r.time_slot}, {"width", r.width}, {"height", r.height},
+           {"coded_axes", axes_text(r)}, {"bit_depth", r.bit_depth}, {"texture_channels", r.texture_channels},
+           {"valid_pixels", c.valid},
+           {"invalid_reasons",
+            {{"low_contrast", c.low_contrast}, {"saturated", c.saturated}, {"impossible_code", c.impossible_code},
+             {"unreliable_bit", c.unreliable_bit}, {"inconsistent", c.inconsistent}, {"interfered", c.interfered}}}});
+    }
+    std::cout << out.dump(2) << "\n";
+    return 0;
+  }
+  std::cout << fmt::format("{}: polescan range bundle v{}, {}\n", path, b.format_version, ToString(b.kind));
+  std::cout << fmt::format("  subject {}  session {}  rig {}  created {}\n", b.subject_id, b.session_id, b.rig_id,
+                           b.created_utc);
+  std::cout << fmt::format("  written by {}; {} rangefinders; decoded from {} (sha256 {})\n", b.writer,
+                           b.rangefinders.size(), b.source_capture, b.source_capture_sha256);
+  std::cout << fmt::format("  file {:.2f} MB; {} points of {} pixels ({:.1f}%)\n", file_bytes / 1e6, valid, pixels,
+                           pixels ? 100.0 * double(valid) / double(pixels) : 0.0);
+  std::cout << "  pixels without a point, by reason (a pixel may have several):\n";
+  std::cout << "  rangefinder  pole  slot  image        axes       valid       %  low-contrast  saturated  "
+               "impossible  unreliable  inconsistent  interfered\n";
+  for (const RangeImage& r : b.rangefinders) {
+    const RangeMaskCounts& c = r.counts;
+    std::cout << fmt::format("  {:<11}  {:<4}  {:>4}  {:>4} x {:<4}  {:<4}  {:>10}  {:>5.1f}  {:>12}  {:>9}  {:>10}  {:>10}  "
+                             "{:>12}  {:>10}\n",
+                             r.id, r.pole, r.time_slot, r.width, r.height, axes_text(r), c.valid,
+                             r.num_pixels() ? 100.0 * double(c.valid) / double(r.num_pixels()) : 0.0, c.low_contrast,
+                             c.saturated, c.impossible_code, c.unreliable_bit, c.inconsistent, c.interfered);
+  }
+  std::cout << fmt::format("  provenance: {} {} ({})\n", b.provenance.tool, b.provenance.version,
+                           b.provenance.git_revision);
+  for (const InputRecord& input : b.provenance.inputs) {
+    std::cout << fmt::format("    input {}: {} sha256 {}\n", input.role, input.path, input.sha256);
+  }
+  return 0;
 }
 
 int InspectBundle(const std::string& path, bool json) {
@@ -164,10 +235,11 @@ int InspectBundle(const std::string& path, bool json) {
 }  // namespace polescan
 
 int main(int argc, char** argv) {
-  polescan::cli::Tool tool("inspect", "Summarise a capture bundle (.h5) or a rig description (.json), or validate it.");
+  polescan::cli::Tool tool("inspect",
+                           "Summarise a capture bundle or range bundle (.h5) or a rig description (.json), or validate it.");
   std::string file;
   bool validate = false, json = false;
-  tool.app().add_option("FILE", file, "capture bundle or rig description")->required();
+  tool.app().add_option("FILE", file, "capture bundle, range bundle or rig description")->required();
   tool.app().add_flag("--validate", validate,
                       "Check every rule of the format (reading all pixel data and checksums); list every violation. "
                       "Exit 0 when valid, 2 when not");
@@ -175,6 +247,9 @@ int main(int argc, char** argv) {
   return tool.Run(argc, argv, [&] {
     if (!std::filesystem::exists(file)) throw polescan::InputError::At(file, "", "no such file");
     if (polescan::LooksLikeJson(file)) return polescan::InspectRig(file, validate, json);
+    if (polescan::ReadFormatName(file) == polescan::kRangeFormatName) {
+      return validate ? polescan::ValidateRange(file, json) : polescan::InspectRange(file, json);
+    }
     if (validate) return polescan::ValidateBundle(file, json);
     return polescan::InspectBundle(file, json);
   });
