@@ -83,9 +83,6 @@ struct TileBuffers {
   std::vector<std::vector<float>> edge_t, edge_c;
   std::vector<std::vector<float>> coordinate, residual;  // per axis, tile rows without halo
   std::vector<std::vector<std::uint8_t>> axis_mask;
-  // Per scan line: prefix sums of the fit's moments over the intervals.
-  std::vector<double> pt, pc, ptt, ptc, pcc;
-  std::vector<int> pn;
   std::vector<double> ft, fc;  // the slow path's gathered edges
 };
 
@@ -184,7 +181,7 @@ SpaceCodeResult DecodeSpaceCode(const T* stack, int width, int height, const Pat
         b.code[a].assign(tile_pixels, 0);
         b.confident[a].assign(tile_pixels, 0);
         b.edge_t[a].assign(tile_pixels, -1.0f);
-        b.edge_c[a].resize(tile_pixels);
+        b.edge_c[a].assign(tile_pixels, 0.0f);
         b.coordinate[a].assign(out_pixels, kNaN);
         b.residual[a].assign(out_pixels, kNaN);
         b.axis_mask[a].assign(out_pixels, 0);
@@ -323,44 +320,23 @@ SpaceCodeResult DecodeSpaceCode(const T* stack, int width, int height, const Pat
         const double max_coarse = options.max_coarse_disagreement_stripes * w;
         const int window = options.window_px;
         const int line_length = along_rows ? width : height;  // the whole scan line, for its ends
-        double inverse_count[2 * 32 + 1];
+        float inverse_count[2 * 32 + 1];
         inverse_count[0] = 0;
-        for (int c = 1; c <= 2 * window; ++c) inverse_count[c] = 1.0 / c;
-        b.pn.resize(std::size_t(length) + 1);
-        b.pt.resize(std::size_t(length) + 1);
-        b.pc.resize(std::size_t(length) + 1);
-        b.ptt.resize(std::size_t(length) + 1);
-        b.ptc.resize(std::size_t(length) + 1);
-        b.pcc.resize(std::size_t(length) + 1);
-        for (int line = 0; line < lines; ++line) {
-          const std::size_t start = along_rows ? std::size_t(r0 - h0 + line) * std::size_t(width) : std::size_t(line);
-          const int k_begin = along_rows ? 0 : r0 - h0, k_end = along_rows ? width : r1 - h0;
-          const int k_offset = along_rows ? 0 : h0;  // position on the whole scan line
-          b.pn[0] = 0;
-          b.pt[0] = b.pc[0] = b.ptt[0] = b.ptc[0] = b.pcc[0] = 0;
-          for (int k = 0; k < length; ++k) {
-            const std::size_t i = start + std::size_t(k) * stride;
-            const std::size_t k1 = std::size_t(k) + 1;
-            const float f = edge_t[i];
-            if (f >= 0 && k + 1 < length) {
-              const double t = k + double(f), c = edge_c[i];
-              b.pn[k1] = b.pn[k1 - 1] + 1;
-              b.pt[k1] = b.pt[k1 - 1] + t;
-              b.pc[k1] = b.pc[k1 - 1] + c;
-              b.ptt[k1] = b.ptt[k1 - 1] + t * t;
-              b.ptc[k1] = b.ptc[k1 - 1] + t * c;
-              b.pcc[k1] = b.pcc[k1 - 1] + c * c;
-            } else {
-              b.pn[k1] = b.pn[k1 - 1];
-              b.pt[k1] = b.pt[k1 - 1];
-              b.pc[k1] = b.pc[k1 - 1];
-              b.ptt[k1] = b.ptt[k1 - 1];
-              b.ptc[k1] = b.ptc[k1 - 1];
-              b.pcc[k1] = b.pcc[k1 - 1];
-            }
-          }
-
+        for (int c = 1; c <= 2 * window; ++c) inverse_count[c] = 1.0f / float(c);
+        // Columns are scanned in groups side by side, row after row, so that
+        // each row of the tile's buffers is read once per group, not once per column.
+        const int group = along_rows ? 1 : 16;
+        const int k_begin = along_rows ? 0 : r0 - h0, k_end = along_rows ? width : r1 - h0;
+        const int k_offset = along_rows ? 0 : h0;  // position on the whole scan line
+        for (int line0 = 0; line0 < lines; line0 += group) {
+          const int g = std::min(group, lines - line0);
+          auto line_start = [&](int line) {
+            return along_rows ? std::size_t(r0 - h0 + line) * std::size_t(width) : std::size_t(line);
+          };
           for (int k = k_begin; k < k_end; ++k) {
+           for (int l = 0; l < g; ++l) {
+            const int line = line0 + l;
+            const std::size_t start = line_start(line);
             const std::size_t i = start + std::size_t(k) * stride;
             if (b.mask[i]) continue;
             const std::size_t out = along_rows ? std::size_t(line) * std::size_t(width) + std::size_t(k)
@@ -371,54 +347,55 @@ SpaceCodeResult DecodeSpaceCode(const T* stack, int width, int height, const Pat
               b.axis_mask[a][out] = kDecodeImpossibleCode;
               continue;
             }
-            // The window: edges of intervals k - window .. k + window - 1 (|t - k| <= window).
+            // The window: edges of intervals k - window .. k + window - 1
+            // (|t - k| <= window). Moments relative to the pixel (u = t - k)
+            // and to its plain decode (v = c - coarse), in single precision.
             const int lo = std::max(0, k - window), hi = std::min(length - 1, k + window);
-            const int before = b.pn[std::size_t(k)] - b.pn[std::size_t(lo)];
-            const int after = b.pn[std::size_t(hi)] - b.pn[std::size_t(k)];
-            const int count = before + after;
+            const float reference = float(coarse);
+            float m = 0, su = 0, sv = 0, suu = 0, suv = 0, svv = 0, nearest = 1e30f;
+            int before = 0, after = 0;
+            // Branch-free: about half the intervals hold an edge, at random.
+            for (int j = lo; j < hi; ++j) {
+              const std::size_t e = start + std::size_t(j) * stride;
+              const float f = edge_t[e];
+              const float weight = f >= 0 ? 1.0f : 0.0f;
+              const float u = float(j - k) + f, v = (edge_c[e] - reference) * weight;
+              const float wu = u * weight;
+              m += weight;
+              su += wu;
+              sv += v;
+              suu += wu * u;
+              suv += wu * v;
+              svv += v * v;
+              const int has = f >= 0;
+              before += has & int(u <= 0);
+              after += has & int(u >= 0);
+              nearest = std::min(nearest, std::abs(u) + (1.0f - weight) * 1e30f);
+            }
             // Interpolate between edges on both sides; extrapolate only by up
             // to a pixel, at the ends of the scan line (the image border). At
             // the rims of a surface, where pixels mix surface and background,
             // extrapolation is not trusted.
             const int position = k + k_offset;
             const bool line_end = position < window || position >= line_length - window;
-            auto nearest_edge = [&]() {
-              double nearest = 1e30;
-              for (int j = lo; j < hi; ++j) {
-                const float f = edge_t[start + std::size_t(j) * stride];
-                if (f >= 0) nearest = std::min(nearest, std::abs(j + double(f) - k));
-              }
-              return nearest;
-            };
-            auto bracketed = [&](int n_before, int n_after, double nearest) {
-              if (n_before + n_after < 2) return false;
+            auto bracketed = [&](int count, int n_before, int n_after, double nearest_edge) {
+              if (count < 2) return false;
               if (n_before > 0 && n_after > 0) return true;
-              return line_end && nearest <= 1.0;
+              return line_end && nearest_edge <= 1.0;
             };
-            if (!bracketed(before, after, count >= 2 && line_end ? nearest_edge() : 1e30)) {
+            const int count = int(m);
+            if (!bracketed(count, before, after, nearest)) {
               b.axis_mask[a][out] = kDecodeUnreliable;
               continue;
             }
-            // Least-squares line c = alpha + beta * (t - k) from the window's moments.
-            const double mm = count;
-            const double St = b.pt[std::size_t(hi)] - b.pt[std::size_t(lo)];
-            const double Sc = b.pc[std::size_t(hi)] - b.pc[std::size_t(lo)];
-            const double Stt = b.ptt[std::size_t(hi)] - b.ptt[std::size_t(lo)];
-            const double Stc = b.ptc[std::size_t(hi)] - b.ptc[std::size_t(lo)];
-            const double Scc = b.pcc[std::size_t(hi)] - b.pcc[std::size_t(lo)];
-            const double Su = St - mm * k, Suu = Stt - 2 * k * St + mm * k * k, Suc = Stc - k * Sc;
-            double alpha, beta;
-            const double inverse_m = inverse_count[std::size_t(count)];
-            const double det = mm * Suu - Su * Su;
-            if (det > 1e-9) {
-              beta = (mm * Suc - Su * Sc) * (1.0 / det);
-              alpha = (Sc - beta * Su) * inverse_m;
-            } else {
-              beta = 0;
-              alpha = Sc * inverse_m;
-            }
+            // Least-squares line v = alpha + beta * u.
+            const float det = m * suu - su * su;
+            const float beta_f = det > 1e-6f ? (m * suv - su * sv) / det : 0.0f;
+            const float inverse_m = inverse_count[count];
+            const float alpha_f = (sv - beta_f * su) * inverse_m;
+            double alpha = double(reference) + double(alpha_f), beta = beta_f;
             // Mean squared residual (no square root on the common path).
-            double mean_square = (Scc - alpha * Sc - beta * Suc) * inverse_m;
+            double mean_square = double((svv - alpha_f * sv - beta_f * suv) * inverse_m);
             bool fitted = true;
             double rms = -1;  // computed below when needed
             if (mean_square > max_rms * max_rms && count > 3) {
@@ -445,7 +422,8 @@ SpaceCodeResult DecodeSpaceCode(const T* stack, int width, int height, const Pat
                 }
                 b.ft.erase(b.ft.begin() + std::ptrdiff_t(worst));
                 b.fc.erase(b.fc.begin() + std::ptrdiff_t(worst));
-                double s_t = 0, s_c = 0, s_tt = 0, s_tc = 0, nearest = 1e30;
+                double s_t = 0, s_c = 0, s_tt = 0, s_tc = 0;
+                nearest = 1e30f;
                 int nb = 0, na = 0;
                 for (std::size_t e = 0; e < b.ft.size(); ++e) {
                   s_t += b.ft[e];
@@ -454,7 +432,7 @@ SpaceCodeResult DecodeSpaceCode(const T* stack, int width, int height, const Pat
                   s_tc += b.ft[e] * b.fc[e];
                   nb += b.ft[e] <= 0;
                   na += b.ft[e] >= 0;
-                  nearest = std::min(nearest, std::abs(b.ft[e]));
+                  nearest = std::min(nearest, float(std::abs(b.ft[e])));
                 }
                 const double m2 = double(b.ft.size());
                 const double det2 = m2 * s_tt - s_t * s_t;
@@ -468,7 +446,7 @@ SpaceCodeResult DecodeSpaceCode(const T* stack, int width, int height, const Pat
                 double sum2 = 0;
                 for (std::size_t e = 0; e < b.ft.size(); ++e) sum2 += std::pow(b.fc[e] - alpha - beta * b.ft[e], 2);
                 rms = std::sqrt(sum2 / m2);
-                fitted = bracketed(nb, na, nearest);
+                fitted = bracketed(int(b.ft.size()), nb, na, nearest);
               }
               mean_square = rms * rms;
             }
@@ -490,6 +468,7 @@ SpaceCodeResult DecodeSpaceCode(const T* stack, int width, int height, const Pat
             }
             b.coordinate[a][out] = float(alpha);
             b.residual[a][out] = std::sqrt(float(std::max(0.0, mean_square)));
+           }
           }
         }
       }
