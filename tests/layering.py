@@ -14,7 +14,7 @@ LAYERS = [
     ["util", "geometry"],            # base (in order)
     ["rig", "bundle", "mesh"],       # data (in order)
     ["measure", "body"],             # shared (in order)
-    ["simulate", "decode", "calib", "fuse", "surface", "fit", "report"],  # stages (side by side)
+    ["simulate", "import", "decode", "calib", "fuse", "surface", "fit", "report"],  # stages (side by side)
 ]
 rank = {}
 for layer_index, layer in enumerate(LAYERS):

@@ -12,4 +12,5 @@ add_subdirectory(measure)
 add_subdirectory(body)
 # stages
 add_subdirectory(simulate)
+add_subdirectory(import)
 add_subdirectory(decode)

@@ -1,0 +1,1 @@
+polescan_add_tool(NAME import SOURCES main.cc DEPS polescan::import)
