@@ -31,3 +31,14 @@ add_test(NAME simulate/acquire_cli
          COMMAND ${DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/acquire_cli.py
                  $<TARGET_FILE:polescan-acquire> $<TARGET_FILE:polescan-inspect> ${PROJECT_SOURCE_DIR}/datasets/rigs)
 set_tests_properties(simulate/acquire_cli PROPERTIES TIMEOUT 300)
+
+# polescan-import on a real capture (kamino410/procam-calibration, outside the project; skipped when absent):
+# the bundle validates and decodes; the shipped calibration's figures are printed, not asserted.
+polescan_add_test(MODULE import NAME kamino410 SOURCES import_kamino410_test.cc
+                  DEPS polescan::import polescan::decode opencv_core opencv_imgproc opencv_calib3d)
+
+# polescan-import through its command line: a valid bundle, identical bytes, one-line errors with exit 2.
+add_test(NAME import/import_cli
+         COMMAND ${DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/import_cli.py
+                 $<TARGET_FILE:polescan-import> $<TARGET_FILE:polescan-inspect>)
+set_tests_properties(import/import_cli PROPERTIES TIMEOUT 300 LABELS import)
