@@ -2,4 +2,4 @@
 add_executable(polescan-decode-bench decode_benchmark.cc)
 target_link_libraries(polescan-decode-bench PRIVATE polescan::decode benchmark::benchmark TBB::tbb
                       opencv_core opencv_imgproc opencv_structured_light)
-set_target_properties(polescan-decode-bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+set_target_properties(polescan-decode-bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/benchmarks)
