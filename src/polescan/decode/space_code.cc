@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cstring>
 #include <cmath>
 #include <limits>
 #include <type_traits>
@@ -71,20 +72,42 @@ struct AxisPlan {
   long possible_stripes = 0;  // stripes whose first pixel is inside the projector
 };
 
-// Per-thread buffers of one tile of rows (with its halo).
+// Per-thread buffers of one tile of rows with its halo, padded by `pad`
+// pixels on every side so that window loops need no bounds checks (padding
+// pixels carry a nonzero mask and no edges). Index (r, x) of the tile is
+// (r + pad) * pitch + x + pad.
 struct TileBuffers {
-  std::vector<std::vector<std::uint16_t>> code, confident;  // per axis, per tile pixel
-  std::vector<std::int32_t> contrast;                        // white - black in samples
-  std::vector<std::int32_t> threshold;                       // confidence threshold of one row, in |d| units (as Wide)
-  std::vector<std::uint8_t> mask;                            // pixel-level reasons
-  // Per axis, per tile pixel: the edge in the interval from this pixel to the
-  // next one along the scan line (position in [0, 1], negative: none) and its
-  // projector coordinate.
+  std::vector<std::vector<std::int32_t>> code, confident;  // per axis: code word, bits trusted on their own
+  std::vector<std::int32_t> contrast;                       // white - black in samples
+  std::vector<std::uint8_t> mask;                           // pixel-level reasons
+  // Per axis: the edge in the interval from this pixel to the next one along
+  // the scan line (position in [0, 1], negative: none) and its projector coordinate.
   std::vector<std::vector<float>> edge_t, edge_c;
-  std::vector<std::vector<float>> coordinate, residual;  // per axis, tile rows without halo
+  std::vector<std::vector<float>> coordinate, residual;  // per axis, output rows of the tile (unpadded)
   std::vector<std::vector<std::uint8_t>> axis_mask;
-  std::vector<double> ft, fc;  // the slow path's gathered edges
+  // Row scratch of the vector loops.
+  std::vector<std::int32_t> row_threshold, row_bit, row_s0;
+  std::vector<float> row_v0, row_v1;
+  std::vector<float> m, su, sv, suu, suv, svv, nearest;
+  std::vector<std::int32_t> before, after;
+  std::vector<int> slow;          // output pixels needing the robust refit
+  std::vector<double> ft, fc;     // the robust refit's gathered edges
 };
+
+// Sets the padding (pad rows above and below, pad columns either side) of a
+// tile buffer of `rows` x `cols` interior pixels.
+template <typename V>
+void FillPadding(std::vector<V>& buffer, int rows, int cols, int pad, V value) {
+  const std::size_t pitch = std::size_t(cols + 2 * pad);
+  std::fill(buffer.begin(), buffer.begin() + std::ptrdiff_t(std::size_t(pad) * pitch), value);
+  std::fill(buffer.end() - std::ptrdiff_t(std::size_t(pad) * pitch), buffer.end(), value);
+  for (int r = 0; r < rows; ++r) {
+    const std::size_t row = std::size_t(r + pad) * pitch;
+    std::fill(buffer.begin() + std::ptrdiff_t(row), buffer.begin() + std::ptrdiff_t(row + std::size_t(pad)), value);
+    std::fill(buffer.begin() + std::ptrdiff_t(row + std::size_t(pad + cols)), buffer.begin() + std::ptrdiff_t(row + pitch),
+              value);
+  }
+}
 
 }  // namespace
 
@@ -135,357 +158,463 @@ SpaceCodeResult DecodeSpaceCode(const T* stack, int width, int height, const Pat
   const int tiles = (height + kTileRows - 1) / kTileRows;
   const int min_contrast = int(std::ceil(options.min_contrast * full_scale - 1e-9));
   const T* const frames = stack;
-  auto sample = [&](int f, std::size_t pixel) { return std::int32_t(frames[std::size_t(f) * n + pixel]); };
-  // d of a bit at a pixel, in samples (against the midpoint: doubled).
-  auto d_value = [&](const AxisPlan& plan, int bit, std::size_t pixel) -> double {
-    const int inverse = plan.inverse[std::size_t(bit)];
-    const std::int32_t p = sample(plan.plain[std::size_t(bit)], pixel);
-    if (inverse >= 0) return double(p - sample(inverse, pixel));
-    return 0.5 * double(2 * p - sample(white, pixel) - sample(black, pixel));
-  };
-
-  // Per axis: the stripe centre of every code word, NaN for impossible codes.
-  std::vector<std::vector<float>> centre(num_axes);
-  for (std::size_t a = 0; a < num_axes; ++a) {
-    const AxisPlan& plan = axes[a];
-    centre[a].resize(std::size_t(1) << plan.coding.code_bits);
-    for (std::uint32_t word = 0; word < centre[a].size(); ++word) {
-      const long stripe = long(plan.gray ? GrayToBinary(word) : word);
-      centre[a][word] = stripe < plan.possible_stripes ? float(StripeCentre(plan.coding, stripe)) : kNaN;
-    }
-  }
-
-  // Arithmetic of d: 16-bit lanes for 8-bit stacks (twice the SIMD width).
-  using Wide = std::conditional_t<sizeof(T) == 1, std::int16_t, std::int32_t>;
   const float inverse_full_scale = float(1.0 / full_scale);
   tbb::enumerable_thread_specific<TileBuffers> buffers;
   std::vector<std::array<std::int64_t, 6>> tile_counts(std::size_t(tiles), std::array<std::int64_t, 6>{});
   const std::int32_t confidence_256 = std::int32_t(std::lround(options.bit_confidence * 256));
-  const std::int32_t step_256 = std::int32_t(std::lround(options.edge_min_step * 256));
+  const float step_factor = float(options.edge_min_step * 0.5);
+  const int window = options.window_px;
+  const int pad = window + 1;
+  const int pitch = width + 2 * pad;
   tbb::parallel_for(tbb::blocked_range<int>(0, tiles, 1), [&](const tbb::blocked_range<int>& tile_range) {
     TileBuffers& b = buffers.local();
+    // Local copies: values captured by reference could alias the buffers
+    // being written, which stops the loops from vectorising.
+    const int cols = width, image_rows = height;
+    const bool reject_saturated = options.reject_saturated;
+    const std::size_t plane = n;
+    // (and the same for every scalar the loops use)
+    const int l_min_contrast = min_contrast;
+    const double l_full_scale = full_scale;
+    const std::int32_t l_confidence_256 = confidence_256;
+    const float l_step_factor = step_factor;
+    const int l_window = window, l_pitch = pitch, l_pad = pad, l_halo = halo;
+    const T* const l_frames = frames;
+    const int l_white = white, l_black = black;
+    const bool l_has_white_black = has_white_black;
+    const std::size_t l_num_axes = num_axes;
+    const float l_inverse_full_scale = inverse_full_scale;
     for (int tile = tile_range.begin(); tile != tile_range.end(); ++tile) {
-      const int r0 = tile * kTileRows, r1 = std::min(height, r0 + kTileRows);
-      const int h0 = std::max(0, r0 - halo), h1 = std::min(height, r1 + halo);
+      const int r0 = tile * kTileRows, r1 = std::min(image_rows, r0 + kTileRows);
+      const int h0 = std::max(0, r0 - l_halo), h1 = std::min(image_rows, r1 + l_halo);
       const int rows = h1 - h0;
-      const std::size_t tile_pixels = std::size_t(rows) * std::size_t(width);
-      const std::size_t out_pixels = std::size_t(r1 - r0) * std::size_t(width);
-      b.code.resize(num_axes);
-      b.confident.resize(num_axes);
-      b.edge_t.resize(num_axes);
-      b.edge_c.resize(num_axes);
-      b.coordinate.resize(num_axes);
-      b.residual.resize(num_axes);
-      b.axis_mask.resize(num_axes);
-      for (std::size_t a = 0; a < num_axes; ++a) {
-        b.code[a].assign(tile_pixels, 0);
-        b.confident[a].assign(tile_pixels, 0);
-        b.edge_t[a].assign(tile_pixels, -1.0f);
-        b.edge_c[a].assign(tile_pixels, 0.0f);
-        b.coordinate[a].assign(out_pixels, kNaN);
-        b.residual[a].assign(out_pixels, kNaN);
-        b.axis_mask[a].assign(out_pixels, 0);
+      const std::size_t padded = std::size_t(rows + 2 * l_pad) * std::size_t(l_pitch);
+      const std::size_t out_pixels = std::size_t(r1 - r0) * std::size_t(cols);
+      auto at = [&](int r, int x) { return std::size_t(r + l_pad) * std::size_t(l_pitch) + std::size_t(x + l_pad); };
+      b.code.resize(l_num_axes);
+      b.confident.resize(l_num_axes);
+      b.edge_t.resize(l_num_axes);
+      b.edge_c.resize(l_num_axes);
+      b.coordinate.resize(l_num_axes);
+      b.residual.resize(l_num_axes);
+      b.axis_mask.resize(l_num_axes);
+      for (std::size_t a = 0; a < l_num_axes; ++a) {
+        // Only the padding needs values up front; the passes write every
+        // interior element (code words and edges row by row, the outputs per pixel).
+        b.code[a].resize(padded);
+        b.confident[a].resize(padded);
+        b.edge_t[a].resize(padded);
+        b.edge_c[a].resize(padded);
+        FillPadding(b.code[a], rows, cols, l_pad, 0);
+        FillPadding(b.confident[a], rows, cols, l_pad, 0);
+        FillPadding(b.edge_t[a], rows, cols, l_pad, -1.0f);
+        FillPadding(b.edge_c[a], rows, cols, l_pad, 0.0f);
+        b.coordinate[a].resize(out_pixels);
+        b.residual[a].resize(out_pixels);
+        b.axis_mask[a].resize(out_pixels);
       }
-      b.contrast.resize(tile_pixels);
-      b.threshold.resize(std::size_t(width));
-      b.mask.resize(tile_pixels);
+      b.contrast.resize(padded);
+      b.mask.resize(padded);
+      FillPadding(b.contrast, rows, cols, l_pad, 0);
+      FillPadding(b.mask, rows, cols, l_pad, std::uint8_t(kDecodeLowContrast));
+      b.row_threshold.resize(std::size_t(cols));
+      b.row_bit.resize(std::size_t(cols));
+      b.row_s0.resize(std::size_t(cols));
+      b.row_v0.resize(std::size_t(cols));
+      b.row_v1.resize(std::size_t(cols));
+      for (auto* v : {&b.m, &b.su, &b.sv, &b.suu, &b.suv, &b.svv, &b.nearest}) v->resize(std::size_t(cols));
+      b.before.resize(std::size_t(cols));
+      b.after.resize(std::size_t(cols));
 
-      // An edge between tile pixels i0 and i1 (global p0, p1) of an axis, if any.
-      auto find_edge = [&](std::size_t a, std::size_t i0, std::size_t i1, std::size_t p0, std::size_t p1) {
-        const AxisPlan& plan = axes[a];
-        const std::uint32_t g0 = b.code[a][i0], g1 = b.code[a][i1];
-        const std::uint32_t changed = g0 ^ g1;
-        if (__builtin_expect(!changed, 1) || b.mask[i0] || b.mask[i1]) return;
-        // Only the coarsest changed bit can be a single boundary.
-        const int bit = 31 - __builtin_clz(changed);
-        const double v0 = d_value(plan, bit, p0), v1 = d_value(plan, bit, p1);
-        if (std::abs(v0 - v1) * 512 < double(step_256) * double(b.contrast[i0] + b.contrast[i1])) return;
-        const std::uint32_t prefix = g0 >> (bit + 1);
-        const std::uint32_t block = plan.gray ? GrayToBinary(prefix) : prefix;
-        const int lower = plan.gray ? int(block & 1) : 0;
-        const int direction = int((g0 >> bit) & 1) == lower ? 1 : -1;
-        if (direction != plan.scan.sign) return;
-        const long boundary = (long(block) << (bit + 1)) + (1L << bit);
-        b.edge_t[a][i0] = float(v0 / (v0 - v1));
-        b.edge_c[a][i0] = float(plan.coding.offset_px + double(boundary) * plan.coding.stripe_width_px - 0.5);
-      };
-
-      // Pass 1, row by row over the tile and its halo: contrast, code words,
-      // confident bits, and the edges to the previous row and along the row
-      // (while the row's samples are in cache).
+      // Pass 1, row by row over the tile and its l_halo: contrast, pixel
+      // masks, code words and the bits trusted on their own.
       for (int row = h0; row < h1; ++row) {
-        const std::size_t global = std::size_t(row) * std::size_t(width);
-        const std::size_t local = std::size_t(row - h0) * std::size_t(width);
+        const std::size_t global = std::size_t(row) * std::size_t(cols);
+        const std::size_t local = at(row - h0, 0);
         std::int32_t* __restrict contrast = b.contrast.data() + local;
-        Wide* __restrict threshold = reinterpret_cast<Wide*>(b.threshold.data());
+        std::int32_t* __restrict threshold = b.row_threshold.data();
         std::uint8_t* __restrict mask = b.mask.data() + local;
-        if (has_white_black) {
-          const T* __restrict wr = frames + std::size_t(white) * n + global;
-          const T* __restrict br = frames + std::size_t(black) * n + global;
-          const std::int32_t full = std::int32_t(full_scale);
-          for (int x = 0; x < width; ++x) {
+        if (l_has_white_black) {
+          const T* __restrict wr = l_frames + std::size_t(l_white) * plane + global;
+          const T* __restrict br = l_frames + std::size_t(l_black) * plane + global;
+          const std::int32_t full = std::int32_t(l_full_scale);
+          #pragma omp simd
+          for (int x = 0; x < cols; ++x) {
             const std::int32_t c = std::int32_t(wr[x]) - std::int32_t(br[x]);
             contrast[x] = c;
-            mask[x] = std::uint8_t((c < min_contrast ? kDecodeLowContrast : 0) |
-                                   (options.reject_saturated && std::int32_t(wr[x]) >= full ? kDecodeSaturated : 0));
+            const std::int32_t saturated = std::int32_t(reject_saturated) & std::int32_t(std::int32_t(wr[x]) >= full);
+            mask[x] = std::uint8_t((c < l_min_contrast ? kDecodeLowContrast : 0) | (saturated ? kDecodeSaturated : 0));
           }
         } else {
-          for (int x = 0; x < width; ++x) contrast[x] = 0;
+          for (int x = 0; x < cols; ++x) contrast[x] = 0;
           for (const AxisPlan& plan : axes) {
             for (std::size_t bit = 0; bit < plan.plain.size(); ++bit) {
-              const T* __restrict p = frames + std::size_t(plan.plain[bit]) * n + global;
-              const T* __restrict q = frames + std::size_t(plan.inverse[bit]) * n + global;
-              for (int x = 0; x < width; ++x) {
+              const T* __restrict p = l_frames + std::size_t(plan.plain[bit]) * plane + global;
+              const T* __restrict q = l_frames + std::size_t(plan.inverse[bit]) * plane + global;
+              for (int x = 0; x < cols; ++x) {
                 contrast[x] = std::max(contrast[x], std::abs(std::int32_t(p[x]) - std::int32_t(q[x])));
               }
             }
           }
-          for (int x = 0; x < width; ++x) mask[x] = contrast[x] < min_contrast ? kDecodeLowContrast : 0;
+          for (int x = 0; x < cols; ++x) mask[x] = contrast[x] < l_min_contrast ? kDecodeLowContrast : 0;
         }
         // |d| >= threshold: d trusted on its own.
-        for (int x = 0; x < width; ++x) threshold[x] = Wide((confidence_256 * contrast[x] + 255) >> 8);
-        for (std::size_t a = 0; a < num_axes; ++a) {
+        for (int x = 0; x < cols; ++x) threshold[x] = (l_confidence_256 * contrast[x] + 255) >> 8;
+        for (std::size_t a = 0; a < l_num_axes; ++a) {
           const AxisPlan& plan = axes[a];
-          std::uint16_t* __restrict code = b.code[a].data() + local;
-          std::uint16_t* __restrict confident = b.confident[a].data() + local;
+          std::int32_t* __restrict code = b.code[a].data() + local;
+          std::int32_t* __restrict confident = b.confident[a].data() + local;
+          std::fill(code, code + cols, 0);
+          std::fill(confident, confident + cols, 0);
           for (std::size_t bit = 0; bit < plan.plain.size(); ++bit) {
-            const std::uint16_t one = std::uint16_t(1u << bit);
-            const T* __restrict p = frames + std::size_t(plan.plain[bit]) * n + global;
+            const std::int32_t one = std::int32_t(1) << bit;
+            const T* __restrict p = l_frames + std::size_t(plan.plain[bit]) * plane + global;
             if (plan.inverse[bit] >= 0) {
-              const T* __restrict q = frames + std::size_t(plan.inverse[bit]) * n + global;
-              for (int x = 0; x < width; ++x) {
-                const Wide d = Wide(Wide(p[x]) - Wide(q[x]));
-                const Wide magnitude = Wide(d < 0 ? -d : d);
-                code[x] = std::uint16_t(code[x] | (d > 0 ? one : 0));
-                confident[x] = std::uint16_t(confident[x] | (magnitude >= threshold[x] ? one : 0));
+              const T* __restrict q = l_frames + std::size_t(plan.inverse[bit]) * plane + global;
+              for (int x = 0; x < cols; ++x) {
+                const std::int32_t d = std::int32_t(p[x]) - std::int32_t(q[x]);
+                const std::int32_t magnitude = d < 0 ? -d : d;
+                code[x] |= d > 0 ? one : 0;
+                confident[x] |= magnitude >= threshold[x] ? one : 0;
               }
             } else {
-              const T* __restrict wr = frames + std::size_t(white) * n + global;
-              const T* __restrict br = frames + std::size_t(black) * n + global;
-              for (int x = 0; x < width; ++x) {
+              const T* __restrict wr = l_frames + std::size_t(l_white) * plane + global;
+              const T* __restrict br = l_frames + std::size_t(l_black) * plane + global;
+              for (int x = 0; x < cols; ++x) {
                 const std::int32_t d2 = 2 * std::int32_t(p[x]) - std::int32_t(wr[x]) - std::int32_t(br[x]);
                 const std::int32_t magnitude = d2 < 0 ? -d2 : d2;
-                code[x] = std::uint16_t(code[x] | (d2 > 0 ? one : 0));
-                confident[x] = std::uint16_t(confident[x] | (magnitude >= 2 * std::int32_t(threshold[x]) ? one : 0));
+                code[x] |= d2 > 0 ? one : 0;
+                confident[x] |= magnitude >= 2 * threshold[x] ? one : 0;
               }
-            }
-          }
-          if (!options.sub_stripe) continue;
-          if (plan.scan.along_rows) {
-            for (int x = 0; x + 1 < width; ++x) {
-              find_edge(a, local + std::size_t(x), local + std::size_t(x) + 1, global + std::size_t(x),
-                        global + std::size_t(x) + 1);
-            }
-          } else if (row > h0) {
-            const std::size_t up = local - std::size_t(width), up_global = global - std::size_t(width);
-            for (int x = 0; x < width; ++x) {
-              find_edge(a, up + std::size_t(x), local + std::size_t(x), up_global + std::size_t(x), global + std::size_t(x));
             }
           }
         }
       }
 
-      // Pass 2, per axis and scan line: the per-pixel fit.
-      for (std::size_t a = 0; a < num_axes; ++a) {
+      for (std::size_t a = 0; a < l_num_axes; ++a) {
         const AxisPlan& plan = axes[a];
-        const double w = plan.coding.stripe_width_px;
-        const double inverse_w = 1.0 / w;
-        const float* coarse_centre = centre[a].data();
-        const std::uint16_t* code = b.code[a].data();
-        const std::uint16_t* confident = b.confident[a].data();
-        const float* edge_t = b.edge_t[a].data();
-        const float* edge_c = b.edge_c[a].data();
+        const int bits = plan.coding.code_bits;
+        const float w = float(plan.coding.stripe_width_px);
+        const float offset_px = float(plan.coding.offset_px);
+        const std::int32_t possible = std::int32_t(std::min<long>(plan.possible_stripes, 1L << 30));
         const bool along_rows = plan.scan.along_rows;
+        const std::size_t step = along_rows ? 1 : std::size_t(l_pitch);           // to the next pixel in the tile
+        const std::size_t global_step = along_rows ? 1 : std::size_t(cols);    // in the stack
+        const std::int32_t* __restrict code = b.code[a].data();
+        const std::int32_t* __restrict confident = b.confident[a].data();
+        float* __restrict edge_t = b.edge_t[a].data();
+        float* __restrict edge_c = b.edge_c[a].data();
+        // Branch-free Gray-or-binary: all ones for Gray code, else zero.
+        const std::uint32_t gray_mask = plan.gray ? 0xffffffffu : 0u;
+        const std::int32_t gray_mask_signed = plan.gray ? -1 : 0;
+        const std::int32_t gray_bit = plan.gray ? 1 : 0;
+        const std::int32_t rising_wanted = plan.scan.sign > 0 ? 1 : 0;
         if (!options.sub_stripe) {
           for (int row = r0; row < r1; ++row) {
-            for (int x = 0; x < width; ++x) {
-              const std::size_t i = std::size_t(row - h0) * std::size_t(width) + std::size_t(x);
-              const std::size_t out = std::size_t(row - r0) * std::size_t(width) + std::size_t(x);
-              if (b.mask[i]) continue;
-              const float c = coarse_centre[code[i]];
-              if (std::isnan(c)) {
-                b.axis_mask[a][out] = kDecodeImpossibleCode;
-              } else {
-                b.coordinate[a][out] = c;
-              }
+            const std::size_t base = at(row - h0, 0);
+            const std::size_t out_base = std::size_t(row - r0) * std::size_t(cols);
+            const std::uint8_t* __restrict pixel_mask = b.mask.data() + base;
+            const std::int32_t* __restrict word = code + base;
+            std::uint8_t* __restrict axis_mask = b.axis_mask[a].data() + out_base;
+            float* __restrict coordinate = b.coordinate[a].data() + out_base;
+            float* __restrict residual = b.residual[a].data() + out_base;
+            #pragma omp simd
+            for (int x = 0; x < cols; ++x) {
+              const std::uint32_t g = std::uint32_t(word[x]);
+              const std::int32_t stripe = std::int32_t(g ^ (gray_mask & (GrayToBinary(g) ^ g)));
+              const std::int32_t masked = pixel_mask[x] != 0;
+              const std::int32_t impossible = stripe >= possible;
+              axis_mask[x] = std::uint8_t(kDecodeImpossibleCode & -(impossible & (masked ^ 1)));
+              coordinate[x] = (masked | impossible) ? kNaN : offset_px + (float(stripe) + 0.5f) * w - 0.5f;
+              residual[x] = kNaN;
             }
           }
           continue;
         }
-        // Scan lines of this tile: rows r0..r1 (along rows) or every column over h0..h1.
-        const int lines = along_rows ? r1 - r0 : width;
-        const int length = along_rows ? width : rows;
-        const std::size_t stride = along_rows ? 1 : std::size_t(width);
-        const double max_rms = options.max_residual_stripes * w;
-        const double max_coarse = options.max_coarse_disagreement_stripes * w;
-        const int window = options.window_px;
-        const int line_length = along_rows ? width : height;  // the whole scan line, for its ends
-        float inverse_count[2 * 32 + 1];
-        inverse_count[0] = 0;
-        for (int c = 1; c <= 2 * window; ++c) inverse_count[c] = 1.0f / float(c);
-        // Columns are scanned in groups side by side, row after row, so that
-        // each row of the tile's buffers is read once per group, not once per column.
-        const int group = along_rows ? 1 : 16;
-        const int k_begin = along_rows ? 0 : r0 - h0, k_end = along_rows ? width : r1 - h0;
-        const int k_offset = along_rows ? 0 : h0;  // position on the whole scan line
-        for (int line0 = 0; line0 < lines; line0 += group) {
-          const int g = std::min(group, lines - line0);
-          auto line_start = [&](int line) {
-            return along_rows ? std::size_t(r0 - h0 + line) * std::size_t(width) : std::size_t(line);
-          };
-          for (int k = k_begin; k < k_end; ++k) {
-           for (int l = 0; l < g; ++l) {
-            const int line = line0 + l;
-            const std::size_t start = line_start(line);
-            const std::size_t i = start + std::size_t(k) * stride;
-            if (b.mask[i]) continue;
-            const std::size_t out = along_rows ? std::size_t(line) * std::size_t(width) + std::size_t(k)
-                                               : std::size_t(k - (r0 - h0)) * std::size_t(width) + std::size_t(line);
-            const std::uint32_t word = code[i];
-            const double coarse = coarse_centre[word];
-            if (std::isnan(coarse)) {
-              b.axis_mask[a][out] = kDecodeImpossibleCode;
-              continue;
-            }
-            // The window: edges of intervals k - window .. k + window - 1
-            // (|t - k| <= window). Moments relative to the pixel (u = t - k)
-            // and to its plain decode (v = c - coarse), in single precision.
-            const int lo = std::max(0, k - window), hi = std::min(length - 1, k + window);
-            const float reference = float(coarse);
-            float m = 0, su = 0, sv = 0, suu = 0, suv = 0, svv = 0, nearest = 1e30f;
-            int before = 0, after = 0;
-            // Branch-free: about half the intervals hold an edge, at random.
-            for (int j = lo; j < hi; ++j) {
-              const std::size_t e = start + std::size_t(j) * stride;
-              const float f = edge_t[e];
-              const float weight = f >= 0 ? 1.0f : 0.0f;
-              const float u = float(j - k) + f, v = (edge_c[e] - reference) * weight;
-              const float wu = u * weight;
-              m += weight;
-              su += wu;
-              sv += v;
-              suu += wu * u;
-              suv += wu * v;
-              svv += v * v;
-              const int has = f >= 0;
-              before += has & int(u <= 0);
-              after += has & int(u >= 0);
-              nearest = std::min(nearest, std::abs(u) + (1.0f - weight) * 1e30f);
-            }
-            // Interpolate between edges on both sides; extrapolate only by up
-            // to a pixel, at the ends of the scan line (the image border). At
-            // the rims of a surface, where pixels mix surface and background,
-            // extrapolation is not trusted.
-            const int position = k + k_offset;
-            const bool line_end = position < window || position >= line_length - window;
-            auto bracketed = [&](int count, int n_before, int n_after, double nearest_edge) {
-              if (count < 2) return false;
-              if (n_before > 0 && n_after > 0) return true;
-              return line_end && nearest_edge <= 1.0;
-            };
-            const int count = int(m);
-            if (!bracketed(count, before, after, nearest)) {
-              b.axis_mask[a][out] = kDecodeUnreliable;
-              continue;
-            }
-            // Least-squares line v = alpha + beta * u.
-            const float det = m * suu - su * su;
-            const float beta_f = det > 1e-6f ? (m * suv - su * sv) / det : 0.0f;
-            const float inverse_m = inverse_count[count];
-            const float alpha_f = (sv - beta_f * su) * inverse_m;
-            double alpha = double(reference) + double(alpha_f), beta = beta_f;
-            // Mean squared residual (no square root on the common path).
-            double mean_square = double((svv - alpha_f * sv - beta_f * suv) * inverse_m);
-            bool fitted = true;
-            double rms = -1;  // computed below when needed
-            if (mean_square > max_rms * max_rms && count > 3) {
-              rms = std::sqrt(std::max(0.0, mean_square));
-              // Slow path: drop the worst edge while the fit is poor (a depth
-              // edge or a stray crossing inside the window).
-              b.ft.clear();
-              b.fc.clear();
-              for (int j = lo; j < hi; ++j) {
-                const std::size_t e = start + std::size_t(j) * stride;
-                if (edge_t[e] < 0) continue;
-                b.ft.push_back(j + double(edge_t[e]) - k);
-                b.fc.push_back(edge_c[e]);
+
+        // Pass 2, the edges: between each pixel and the next along the scan
+        // line, the coarsest changed bit's boundary, when it is one.
+        const int edge_rows = along_rows ? rows : rows - 1;
+        const int edge_columns = along_rows ? cols - 1 : cols;
+        // The last pixel of each scan line has no next one.
+        if (along_rows) {
+          for (int r = 0; r < rows; ++r) edge_t[at(r, cols - 1)] = -1.0f;
+        } else {
+          std::fill(edge_t + at(rows - 1, 0), edge_t + at(rows - 1, 0) + cols, -1.0f);
+        }
+        for (int r = 0; r < edge_rows; ++r) {
+          const std::size_t base = at(r, 0);
+          const std::size_t global = std::size_t(h0 + r) * std::size_t(cols);
+          std::int32_t* __restrict hb = b.row_bit.data();
+          std::int32_t* __restrict s0 = b.row_s0.data();
+          float* __restrict v0 = b.row_v0.data();
+          float* __restrict v1 = b.row_v1.data();
+          const std::uint8_t* __restrict pixel_mask = b.mask.data();
+          #pragma omp simd
+          for (int x = 0; x < edge_columns; ++x) {
+            const std::size_t i = base + std::size_t(x);
+            const std::int32_t g0 = code[i], g1 = code[i + step];
+            const std::int32_t usable = std::int32_t(pixel_mask[i] | pixel_mask[i + step]) == 0;
+            const std::int32_t changed = (g0 ^ g1) & -usable;
+            // The highest set bit as a power of two (0 for 0), through the float exponent.
+            const float f = float(changed);
+            std::int32_t bits_of_f;
+            std::memcpy(&bits_of_f, &f, 4);
+            bits_of_f &= std::int32_t(0xff800000u);
+            float power;
+            std::memcpy(&power, &bits_of_f, 4);
+            hb[x] = std::int32_t(power);
+            s0[x] = std::int32_t(std::uint32_t(g0) ^ (gray_mask & (GrayToBinary(std::uint32_t(g0)) ^ std::uint32_t(g0))));
+            v0[x] = 0;
+            v1[x] = 0;
+          }
+          for (int bit = 0; bit < bits; ++bit) {
+            const std::int32_t one = std::int32_t(1) << bit;
+            const T* __restrict p = l_frames + std::size_t(plan.plain[std::size_t(bit)]) * plane + global;
+            if (plan.inverse[std::size_t(bit)] >= 0) {
+              const T* __restrict q = l_frames + std::size_t(plan.inverse[std::size_t(bit)]) * plane + global;
+              for (int x = 0; x < edge_columns; ++x) {
+                const bool selected = hb[x] == one;
+                const float d0 = float(std::int32_t(p[x]) - std::int32_t(q[x]));
+                const float d1 = float(std::int32_t(p[x + global_step]) - std::int32_t(q[x + global_step]));
+                v0[x] += selected ? d0 : 0.0f;
+                v1[x] += selected ? d1 : 0.0f;
               }
-              for (int attempt = 0; attempt < 2 && rms > max_rms && b.ft.size() > 3; ++attempt) {
-                std::size_t worst = 0;
-                double worst_r = -1;
-                for (std::size_t e = 0; e < b.ft.size(); ++e) {
-                  const double r = std::abs(b.fc[e] - alpha - beta * b.ft[e]);
-                  if (r > worst_r) {
-                    worst_r = r;
-                    worst = e;
-                  }
-                }
-                b.ft.erase(b.ft.begin() + std::ptrdiff_t(worst));
-                b.fc.erase(b.fc.begin() + std::ptrdiff_t(worst));
-                double s_t = 0, s_c = 0, s_tt = 0, s_tc = 0;
-                nearest = 1e30f;
-                int nb = 0, na = 0;
-                for (std::size_t e = 0; e < b.ft.size(); ++e) {
-                  s_t += b.ft[e];
-                  s_c += b.fc[e];
-                  s_tt += b.ft[e] * b.ft[e];
-                  s_tc += b.ft[e] * b.fc[e];
-                  nb += b.ft[e] <= 0;
-                  na += b.ft[e] >= 0;
-                  nearest = std::min(nearest, float(std::abs(b.ft[e])));
-                }
-                const double m2 = double(b.ft.size());
-                const double det2 = m2 * s_tt - s_t * s_t;
-                if (det2 > 1e-9) {
-                  beta = (m2 * s_tc - s_t * s_c) / det2;
-                  alpha = (s_c - beta * s_t) / m2;
-                } else {
-                  beta = 0;
-                  alpha = s_c / m2;
-                }
-                double sum2 = 0;
-                for (std::size_t e = 0; e < b.ft.size(); ++e) sum2 += std::pow(b.fc[e] - alpha - beta * b.ft[e], 2);
-                rms = std::sqrt(sum2 / m2);
-                fitted = bracketed(int(b.ft.size()), nb, na, nearest);
+            } else {
+              const T* __restrict wr = l_frames + std::size_t(l_white) * plane + global;
+              const T* __restrict br = l_frames + std::size_t(l_black) * plane + global;
+              for (int x = 0; x < edge_columns; ++x) {
+                const bool selected = hb[x] == one;
+                const float d0 = float(std::int32_t(p[x])) - 0.5f * float(std::int32_t(wr[x]) + std::int32_t(br[x]));
+                const float d1 = float(std::int32_t(p[x + global_step])) -
+                                 0.5f * float(std::int32_t(wr[x + global_step]) + std::int32_t(br[x + global_step]));
+                v0[x] += selected ? d0 : 0.0f;
+                v1[x] += selected ? d1 : 0.0f;
               }
-              mean_square = rms * rms;
             }
-            bool consistent = fitted && mean_square <= max_rms * max_rms && beta * plan.scan.sign > 0 &&
-                              std::abs(alpha - coarse) <= max_coarse;
+          }
+          const std::int32_t* __restrict contrast = b.contrast.data();
+          for (int x = 0; x < edge_columns; ++x) {
+            const std::size_t i = base + std::size_t(x);
+            const std::int32_t h = hb[x];
+            const float difference = v0[x] - v1[x];
+            const float contrast_sum = float(contrast[i] + contrast[i + step]);
+            const bool strong = std::abs(difference) >= l_step_factor * contrast_sum;
+            // Boundary index: the bits above h from the binary code, then h.
+            const std::int32_t boundary = (s0[x] & ~(2 * h - 1)) | h;
+            const std::int32_t lower = std::int32_t((s0[x] & (2 * h)) != 0) & gray_bit;
+            const std::int32_t at_k = (code[i] & h) != 0;
+            const std::int32_t rising = at_k == lower;  // the projector coordinate grows along the line
+            const bool edge = (int(h != 0) & int(strong) & int(rising == rising_wanted)) != 0;
+            edge_t[i] = edge ? v0[x] / difference : -1.0f;
+            edge_c[i] = edge ? offset_px + float(boundary) * w - 0.5f : 0.0f;
+          }
+        }
+
+        // Pass 3, per output pixel: the least-squares line through the edges
+        // of intervals k - l_window .. k + l_window - 1 along the scan line
+        // (|t - k| <= l_window), in moments relative to the pixel (u = t - k)
+        // and to its plain decode (v = c - coarse).
+        const float max_ms = float(options.max_residual_stripes * plan.coding.stripe_width_px);
+        const float max_mean_square = max_ms * max_ms;
+        const float max_coarse = float(options.max_coarse_disagreement_stripes * plan.coding.stripe_width_px);
+        const int line_length = along_rows ? cols : image_rows;
+        const float inverse_w = 1.0f / w;
+        const float sign = float(plan.scan.sign);
+        for (int row = r0; row < r1; ++row) {
+          const int r = row - h0;
+          const std::size_t base = at(r, 0);
+          float* __restrict m = b.m.data();
+          float* __restrict su = b.su.data();
+          float* __restrict sv = b.sv.data();
+          float* __restrict suu = b.suu.data();
+          float* __restrict suv = b.suv.data();
+          float* __restrict svv = b.svv.data();
+          float* __restrict nearest = b.nearest.data();
+          std::int32_t* __restrict before = b.before.data();
+          std::int32_t* __restrict after = b.after.data();
+          float* __restrict reference = b.row_v0.data();
+          std::int32_t* __restrict stripe = b.row_s0.data();
+          #pragma omp simd
+          for (int x = 0; x < cols; ++x) {
+            const std::uint32_t g = std::uint32_t(code[base + std::size_t(x)]);
+            const std::uint32_t s = g ^ (gray_mask & (GrayToBinary(g) ^ g));
+            stripe[x] = std::int32_t(s);
+            reference[x] = offset_px + (float(std::int32_t(s)) + 0.5f) * w - 0.5f;
+            m[x] = su[x] = sv[x] = suu[x] = suv[x] = svv[x] = 0;
+            nearest[x] = 1e30f;
+            before[x] = after[x] = 0;
+          }
+          for (int j = -l_window; j < l_window; ++j) {
+            const float* __restrict et = edge_t + base + std::ptrdiff_t(j) * std::ptrdiff_t(step);
+            const float* __restrict ec = edge_c + base + std::ptrdiff_t(j) * std::ptrdiff_t(step);
+            const float fj = float(j);
+            #pragma omp simd
+            for (int x = 0; x < cols; ++x) {
+              // Every load unconditional (conditional loads stop vectorisation).
+              const float f = et[x];
+              const float c = ec[x];
+              const float ref = reference[x];
+              const bool has = f >= 0;
+              const float weight = has ? 1.0f : 0.0f;
+              const float u = fj + f;
+              const float v = has ? c - ref : 0.0f;
+              const float wu = has ? u : 0.0f;
+              m[x] += weight;
+              su[x] += wu;
+              sv[x] += v;
+              suu[x] += wu * u;
+              suv[x] += wu * v;
+              svv[x] += v * v;
+              before[x] += std::int32_t(has) & std::int32_t(u <= 0);
+              after[x] += std::int32_t(has) & std::int32_t(u >= 0);
+              const float distance = has ? (u < 0 ? -u : u) : 1e30f;
+              const float so_far = nearest[x];
+              nearest[x] = distance < so_far ? distance : so_far;
+            }
+          }
+          const std::size_t out_base = std::size_t(row - r0) * std::size_t(cols);
+          std::uint8_t* __restrict axis_mask = b.axis_mask[a].data() + out_base;
+          float* __restrict coordinate = b.coordinate[a].data() + out_base;
+          float* __restrict residual = b.residual[a].data() + out_base;
+          const std::uint8_t* __restrict pixel_mask = b.mask.data() + base;
+          const std::int32_t* __restrict word = code + base;
+          const std::int32_t* __restrict trusted = confident + base;
+          const bool row_end = !along_rows && (row < l_window || row >= image_rows - l_window);
+          // Pixels within a window of the scan line's ends may extrapolate.
+          const std::int32_t row_end_flag = row_end ? 1 : 0;
+          const int first_inner = along_rows ? l_window : 0;
+          const int last_inner = along_rows ? line_length - l_window : cols;
+          #pragma omp simd
+          for (int x = 0; x < cols; ++x) {
+            const std::int32_t line_end = row_end_flag | std::int32_t(x < first_inner) | std::int32_t(x >= last_inner);
+            // Every load unconditional (conditional loads stop vectorisation).
+            const float mx = m[x], sux = su[x], svx = sv[x], suux = suu[x], suvx = suv[x], svvx = svv[x];
+            const float near = nearest[x], ref = reference[x];
+            const std::int32_t n_before = before[x], n_after = after[x], stripe_x = stripe[x];
+            const std::int32_t word_x = word[x], trusted_x = trusted[x], masked = pixel_mask[x] != 0;
+            const std::int32_t enough = mx >= 2;
+            const std::int32_t both_sides = std::int32_t(n_before > 0) & std::int32_t(n_after > 0);
+            const std::int32_t bracketed = enough & (both_sides | (line_end & std::int32_t(near <= 1.0f)));
+            const float det = mx * suux - sux * sux;
+            const float safe_det = det > 1e-6f ? det : 1.0f;
+            const float beta = det > 1e-6f ? (mx * suvx - sux * svx) / safe_det : 0.0f;
+            const float inverse_m = 1.0f / (mx > 1.0f ? mx : 1.0f);
+            const float alpha_rel = (svx - beta * sux) * inverse_m;
+            const float raw_square = (svvx - alpha_rel * svx - beta * suvx) * inverse_m;
+            const float mean_square = raw_square > 0.0f ? raw_square : 0.0f;
+            const float alpha = ref + alpha_rel;
+            // Every bit the pixel decodes with confidence must agree, up to
+            // half a stripe either side (the pixel's own footprint); stripe
+            // indices are floored through a positive shift.
+            const float shifted = (alpha + 0.5f - offset_px) * inverse_w + 65536.0f;
+            const std::int32_t s_lo = std::int32_t(shifted - 0.5f) - 65536, s_hi = std::int32_t(shifted + 0.5f) - 65536;
+            const std::int32_t word_lo = s_lo ^ (gray_mask_signed & (s_lo >> 1));
+            const std::int32_t word_hi = s_hi ^ (gray_mask_signed & (s_hi >> 1));
+            const std::int32_t bits_agree = (trusted_x & (word_lo ^ word_x) & (word_hi ^ word_x)) == 0;
+            const std::int32_t fit_ok = mean_square <= max_mean_square;
+            const std::int32_t consistent = fit_ok & std::int32_t(beta * sign > 0) &
+                                            std::int32_t(alpha_rel <= max_coarse) & std::int32_t(alpha_rel >= -max_coarse) &
+                                            bits_agree;
+            const std::int32_t impossible = stripe_x >= possible;
+            const std::int32_t refit = (fit_ok ^ 1) & std::int32_t(mx > 3);
+            // Reason, in order of precedence; 255: the robust refit decides (below).
+            // (Written with bit masks, -flag = all ones, which vectorise where selects do not.)
+            std::int32_t reason = kDecodeInconsistent & ~(-consistent);
+            reason = (255 & -refit) | (reason & ~(-refit));
+            reason = (kDecodeUnreliable & ~(-bracketed)) | (reason & -bracketed);
+            reason = (kDecodeImpossibleCode & -impossible) | (reason & ~(-impossible));
+            reason &= ~(-masked);
+            const std::int32_t valid = (masked ^ 1) & (impossible ^ 1) & bracketed & consistent;
+            axis_mask[x] = std::uint8_t(reason);
+            coordinate[x] = valid ? alpha : kNaN;
+            const float root = std::sqrt(mean_square);
+            residual[x] = valid ? root : kNaN;
+          }
+          // The robust refit, for the few pixels whose l_window fits poorly (a
+          // depth edge or a stray crossing inside it): drop the worst edge
+          // while the fit stays poor.
+          for (int x = 0; x < cols; ++x) {
+            if (axis_mask[x] != 255) continue;
+            b.ft.clear();
+            b.fc.clear();
+            for (int j = -l_window; j < l_window; ++j) {
+              const std::size_t e = base + std::size_t(x) + std::size_t(std::ptrdiff_t(j) * std::ptrdiff_t(step));
+              if (edge_t[e] < 0) continue;
+              b.ft.push_back(j + double(edge_t[e]));
+              b.fc.push_back(edge_c[e]);
+            }
+            const bool line_end = row_end || (along_rows && (x < l_window || x >= line_length - l_window));
+            double alpha = 0, beta = 0, rms = 1e30;
+            bool fitted = false;
+            for (int attempt = 0; attempt < 3 && b.ft.size() >= 2; ++attempt) {
+              const double count = double(b.ft.size());
+              double s_t = 0, s_c = 0, s_tt = 0, s_tc = 0, near = 1e30;
+              int nb = 0, na = 0;
+              for (std::size_t e = 0; e < b.ft.size(); ++e) {
+                s_t += b.ft[e];
+                s_c += b.fc[e];
+                s_tt += b.ft[e] * b.ft[e];
+                s_tc += b.ft[e] * b.fc[e];
+                nb += b.ft[e] <= 0;
+                na += b.ft[e] >= 0;
+                near = std::min(near, std::abs(b.ft[e]));
+              }
+              const double det = count * s_tt - s_t * s_t;
+              beta = det > 1e-9 ? (count * s_tc - s_t * s_c) / det : 0.0;
+              alpha = (s_c - beta * s_t) / count;
+              double sum2 = 0;
+              std::size_t worst = 0;
+              double worst_r = -1;
+              for (std::size_t e = 0; e < b.ft.size(); ++e) {
+                const double res = b.fc[e] - alpha - beta * b.ft[e];
+                sum2 += res * res;
+                if (std::abs(res) > worst_r) {
+                  worst_r = std::abs(res);
+                  worst = e;
+                }
+              }
+              rms = std::sqrt(sum2 / count);
+              fitted = (nb > 0 && na > 0) || (line_end && near <= 1.0);
+              if (rms <= max_ms || !fitted || b.ft.size() <= 3) break;
+              b.ft.erase(b.ft.begin() + std::ptrdiff_t(worst));
+              b.fc.erase(b.fc.begin() + std::ptrdiff_t(worst));
+            }
+            bool consistent = fitted && rms <= max_ms && beta * plan.scan.sign > 0 &&
+                              std::abs(alpha - reference[x]) <= max_coarse;
             if (consistent) {
-              // Every bit the pixel decodes with confidence must agree, up to
-              // half a stripe either side (the pixel's own footprint).
-              // (Stripe indices are floor()ed through a positive shift.)
-              const double s = (alpha + 0.5 - plan.coding.offset_px) * inverse_w + 65536.0;
-              const long s_lo = long(s - 0.5) - 65536, s_hi = long(s + 0.5) - 65536;
-              const std::uint32_t word_lo = std::uint32_t(plan.gray ? (s_lo ^ (s_lo >> 1)) : s_lo);
-              const std::uint32_t word_hi = std::uint32_t(plan.gray ? (s_hi ^ (s_hi >> 1)) : s_hi);
-              consistent = (confident[i] & (word_lo ^ word) & (word_hi ^ word)) == 0;
+              const double shifted = (alpha + 0.5 - offset_px) * double(inverse_w) + 65536.0;
+              const std::int32_t s_lo = std::int32_t(shifted - 0.5) - 65536, s_hi = std::int32_t(shifted + 0.5) - 65536;
+              const std::int32_t word_lo = plan.gray ? (s_lo ^ (s_lo >> 1)) : s_lo;
+              const std::int32_t word_hi = plan.gray ? (s_hi ^ (s_hi >> 1)) : s_hi;
+              consistent = (trusted[x] & (word_lo ^ word[x]) & (word_hi ^ word[x])) == 0;
             }
-            if (!consistent) {
-              b.axis_mask[a][out] = kDecodeInconsistent;
-              continue;
+            axis_mask[x] = consistent ? 0 : kDecodeInconsistent;
+            if (consistent) {
+              coordinate[x] = float(alpha);
+              residual[x] = float(rms);
             }
-            b.coordinate[a][out] = float(alpha);
-            b.residual[a][out] = std::sqrt(float(std::max(0.0, mean_square)));
-           }
           }
         }
       }
 
       // The tile's output: a pixel is valid only when every axis is.
       std::array<std::int64_t, 6>& counts = tile_counts[std::size_t(tile)];
-      const std::size_t global0 = std::size_t(r0) * std::size_t(width);
-      const std::size_t local0 = std::size_t(r0 - h0) * std::size_t(width);
+      const std::size_t global0 = std::size_t(r0) * std::size_t(cols);
       std::uint8_t* __restrict mask_out = result.mask.data() + global0;
-      for (std::size_t j = 0; j < out_pixels; ++j) mask_out[j] = b.mask[local0 + j];
-      for (std::size_t a = 0; a < num_axes; ++a) {
+      float* __restrict contrast_out = result.contrast.data() + global0;
+      for (int row = r0; row < r1; ++row) {
+        const std::size_t local = at(row - h0, 0);
+        const std::size_t out = std::size_t(row - r0) * std::size_t(cols);
+        for (int x = 0; x < cols; ++x) {
+          mask_out[out + std::size_t(x)] = b.mask[local + std::size_t(x)];
+          contrast_out[out + std::size_t(x)] = float(b.contrast[local + std::size_t(x)]) * l_inverse_full_scale;
+        }
+      }
+      for (std::size_t a = 0; a < l_num_axes; ++a) {
         for (std::size_t j = 0; j < out_pixels; ++j) mask_out[j] |= b.axis_mask[a][j];
       }
-      for (std::size_t j = 0; j < out_pixels; ++j) {
-        result.contrast[global0 + j] = float(b.contrast[local0 + j]) * inverse_full_scale;
-      }
-      for (std::size_t a = 0; a < num_axes; ++a) {
+      for (std::size_t a = 0; a < l_num_axes; ++a) {
         float* __restrict coordinate_out = result.coordinate[a].data() + global0;
         float* __restrict residual_out = result.residual_px[a].data() + global0;
         for (std::size_t j = 0; j < out_pixels; ++j) {
