@@ -24,7 +24,7 @@ bool SpaceCodeOptions::Check(std::string* why) const {
   if (!(min_contrast >= 0 && min_contrast < 1)) return fail("min_contrast must be in [0, 1)");
   if (!(bit_confidence > 0 && bit_confidence <= 1)) return fail("bit_confidence must be in (0, 1]");
   if (!(edge_min_step >= 0 && edge_min_step < 2)) return fail("edge_min_step must be in [0, 2)");
-  if (window_px < 1 || window_px > 32) return fail("window_px must be in 1..32");
+  if (window_px < 1 || window_px > 8) return fail("window_px must be in 1..8");
   if (!(max_residual_stripes > 0)) return fail("max_residual_stripes must be > 0");
   if (!(max_coarse_disagreement_stripes > 0)) return fail("max_coarse_disagreement_stripes must be > 0");
   return true;
@@ -421,58 +421,13 @@ SpaceCodeResult DecodeSpaceCode(const T* stack, int width, int height, const Pat
         const int line_length = along_rows ? cols : image_rows;
         const float inverse_w = 1.0f / w;
         const float sign = float(plan.scan.sign);
-        for (int row = r0; row < r1; ++row) {
+        // The window is a compile-time constant (1..8) so that its loop unrolls
+        // and the pixel loop vectorises with the moments in registers.
+        auto fit_row = [=, &b](int row, auto window_constant) {  // scalars by value: no escaping addresses
+          constexpr int kWindow = decltype(window_constant)::value;
           const int r = row - h0;
           const std::size_t base = at(r, 0);
-          float* __restrict m = b.m.data();
-          float* __restrict su = b.su.data();
-          float* __restrict sv = b.sv.data();
-          float* __restrict suu = b.suu.data();
-          float* __restrict suv = b.suv.data();
-          float* __restrict svv = b.svv.data();
-          float* __restrict nearest = b.nearest.data();
-          std::int32_t* __restrict before = b.before.data();
-          std::int32_t* __restrict after = b.after.data();
           float* __restrict reference = b.row_v0.data();
-          std::int32_t* __restrict stripe = b.row_s0.data();
-          #pragma omp simd
-          for (int x = 0; x < cols; ++x) {
-            const std::uint32_t g = std::uint32_t(code[base + std::size_t(x)]);
-            const std::uint32_t s = g ^ (gray_mask & (GrayToBinary(g) ^ g));
-            stripe[x] = std::int32_t(s);
-            reference[x] = offset_px + (float(std::int32_t(s)) + 0.5f) * w - 0.5f;
-            m[x] = su[x] = sv[x] = suu[x] = suv[x] = svv[x] = 0;
-            nearest[x] = 1e30f;
-            before[x] = after[x] = 0;
-          }
-          for (int j = -l_window; j < l_window; ++j) {
-            const float* __restrict et = edge_t + base + std::ptrdiff_t(j) * std::ptrdiff_t(step);
-            const float* __restrict ec = edge_c + base + std::ptrdiff_t(j) * std::ptrdiff_t(step);
-            const float fj = float(j);
-            #pragma omp simd
-            for (int x = 0; x < cols; ++x) {
-              // Every load unconditional (conditional loads stop vectorisation).
-              const float f = et[x];
-              const float c = ec[x];
-              const float ref = reference[x];
-              const bool has = f >= 0;
-              const float weight = has ? 1.0f : 0.0f;
-              const float u = fj + f;
-              const float v = has ? c - ref : 0.0f;
-              const float wu = has ? u : 0.0f;
-              m[x] += weight;
-              su[x] += wu;
-              sv[x] += v;
-              suu[x] += wu * u;
-              suv[x] += wu * v;
-              svv[x] += v * v;
-              before[x] += std::int32_t(has) & std::int32_t(u <= 0);
-              after[x] += std::int32_t(has) & std::int32_t(u >= 0);
-              const float distance = has ? (u < 0 ? -u : u) : 1e30f;
-              const float so_far = nearest[x];
-              nearest[x] = distance < so_far ? distance : so_far;
-            }
-          }
           const std::size_t out_base = std::size_t(row - r0) * std::size_t(cols);
           std::uint8_t* __restrict axis_mask = b.axis_mask[a].data() + out_base;
           float* __restrict coordinate = b.coordinate[a].data() + out_base;
@@ -480,19 +435,45 @@ SpaceCodeResult DecodeSpaceCode(const T* stack, int width, int height, const Pat
           const std::uint8_t* __restrict pixel_mask = b.mask.data() + base;
           const std::int32_t* __restrict word = code + base;
           const std::int32_t* __restrict trusted = confident + base;
-          const bool row_end = !along_rows && (row < l_window || row >= image_rows - l_window);
+          const float* __restrict et0 = edge_t + base;
+          const float* __restrict ec0 = edge_c + base;
+          const std::ptrdiff_t line_step = std::ptrdiff_t(step);
+          const bool row_end = !along_rows && (row < kWindow || row >= image_rows - kWindow);
           // Pixels within a window of the scan line's ends may extrapolate.
           const std::int32_t row_end_flag = row_end ? 1 : 0;
-          const int first_inner = along_rows ? l_window : 0;
-          const int last_inner = along_rows ? line_length - l_window : cols;
+          const int first_inner = along_rows ? kWindow : 0;
+          const int last_inner = along_rows ? line_length - kWindow : cols;
           #pragma omp simd
           for (int x = 0; x < cols; ++x) {
-            const std::int32_t line_end = row_end_flag | std::int32_t(x < first_inner) | std::int32_t(x >= last_inner);
             // Every load unconditional (conditional loads stop vectorisation).
-            const float mx = m[x], sux = su[x], svx = sv[x], suux = suu[x], suvx = suv[x], svvx = svv[x];
-            const float near = nearest[x], ref = reference[x];
-            const std::int32_t n_before = before[x], n_after = after[x], stripe_x = stripe[x];
-            const std::int32_t word_x = word[x], trusted_x = trusted[x], masked = pixel_mask[x] != 0;
+            const std::uint32_t g = std::uint32_t(word[x]);
+            const std::int32_t stripe_x = std::int32_t(g ^ (gray_mask & (GrayToBinary(g) ^ g)));
+            const float ref = offset_px + (float(stripe_x) + 0.5f) * w - 0.5f;
+            reference[x] = ref;
+            float mx = 0, sux = 0, svx = 0, suux = 0, suvx = 0, svvx = 0, near = 1e30f;
+            std::int32_t n_before = 0, n_after = 0;
+            _Pragma("GCC unroll 16") for (int j = -kWindow; j < kWindow; ++j) {
+              const float f = et0[x + j * line_step];
+              const float c = ec0[x + j * line_step];
+              // Arithmetic masking (weight 0 or 1): selects here stop vectorisation.
+              const std::int32_t has = f >= 0;
+              const float weight = float(has);
+              const float u = float(j) + f;
+              const float v = (c - ref) * weight;
+              const float wu = u * weight;
+              mx += weight;
+              sux += wu;
+              svx += v;
+              suux += wu * u;
+              suvx += wu * v;
+              svvx += v * v;
+              n_before += has & std::int32_t(u <= 0);
+              n_after += has & std::int32_t(u >= 0);
+              const float distance = std::abs(u) + (1.0f - weight) * 1e30f;
+              near = distance < near ? distance : near;
+            }
+            const std::int32_t line_end = row_end_flag | std::int32_t(x < first_inner) | std::int32_t(x >= last_inner);
+            const std::int32_t word_x = std::int32_t(g), trusted_x = trusted[x], masked = pixel_mask[x] != 0;
             const std::int32_t enough = mx >= 2;
             const std::int32_t both_sides = std::int32_t(n_before > 0) & std::int32_t(n_after > 0);
             const std::int32_t bracketed = enough & (both_sides | (line_end & std::int32_t(near <= 1.0f)));
@@ -531,6 +512,27 @@ SpaceCodeResult DecodeSpaceCode(const T* stack, int width, int height, const Pat
             const float root = std::sqrt(mean_square);
             residual[x] = valid ? root : kNaN;
           }
+        };
+        for (int row = r0; row < r1; ++row) {
+          switch (l_window) {
+            case 1: fit_row(row, std::integral_constant<int, 1>()); break;
+            case 2: fit_row(row, std::integral_constant<int, 2>()); break;
+            case 3: fit_row(row, std::integral_constant<int, 3>()); break;
+            case 4: fit_row(row, std::integral_constant<int, 4>()); break;
+            case 5: fit_row(row, std::integral_constant<int, 5>()); break;
+            case 6: fit_row(row, std::integral_constant<int, 6>()); break;
+            case 7: fit_row(row, std::integral_constant<int, 7>()); break;
+            default: fit_row(row, std::integral_constant<int, 8>()); break;
+          }
+          const std::size_t base = at(row - h0, 0);
+          const std::size_t out_base = std::size_t(row - r0) * std::size_t(cols);
+          std::uint8_t* __restrict axis_mask = b.axis_mask[a].data() + out_base;
+          float* __restrict coordinate = b.coordinate[a].data() + out_base;
+          float* __restrict residual = b.residual[a].data() + out_base;
+          const std::int32_t* __restrict word = code + base;
+          const std::int32_t* __restrict trusted = confident + base;
+          const float* __restrict reference = b.row_v0.data();
+          const bool row_end = !along_rows && (row < l_window || row >= image_rows - l_window);
           // The robust refit, for the few pixels whose l_window fits poorly (a
           // depth edge or a stray crossing inside it): drop the worst edge
           // while the fit stays poor.

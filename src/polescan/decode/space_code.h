@@ -64,8 +64,8 @@ struct SpaceCodeOptions {
   // A sign change of d is a pattern edge only when |d| steps by at least
   // edge_min_step x contrast across it (rejects noise in bits blurred flat).
   double edge_min_step = 0.15;
-  // Half length, camera pixels, of the window along the scan line whose edges
-  // fit the pixel's coordinate.
+  // Half length, camera pixels (1..8), of the window along the scan line whose
+  // edges fit the pixel's coordinate.
   int window_px = 3;
   // Largest RMS residual of the fit, in finest stripes.
   double max_residual_stripes = 0.3;
