@@ -1,0 +1,174 @@
+#include "polescan/decode/decode_capture.h"
+
+#include <chrono>
+#include <cmath>
+#include <limits>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include "polescan/bundle/capture_bundle.h"
+#include "polescan/geometry/triangulation.h"
+#include "polescan/util/error.h"
+#include "polescan/util/sha256.h"
+#include "polescan/util/version.h"
+
+namespace polescan {
+
+// The decoder's reasons are the range format's mask bits.
+static_assert(int(kDecodeValid) == int(kRangeValid) && int(kDecodeLowContrast) == int(kRangeLowContrast) &&
+                  int(kDecodeSaturated) == int(kRangeSaturated) &&
+                  int(kDecodeImpossibleCode) == int(kRangeImpossibleCode) &&
+                  int(kDecodeUnreliable) == int(kRangeUnreliableBit) &&
+                  int(kDecodeInconsistent) == int(kRangeInconsistent),
+              "decode mask bits must be the range bundle's");
+
+bool DecodeOptions::Check(std::string* why) const {
+  if (!space_code.Check(why)) return false;
+  auto fail = [&](const char* text) {
+    if (why) *why = text;
+    return false;
+  };
+  if (!(scan_distance_mm > 0)) return fail("scan_distance_mm must be > 0");
+  if (!(min_depth_mm > 0 && max_depth_mm > min_depth_mm)) return fail("need 0 < min_depth_mm < max_depth_mm");
+  if (!(max_ray_gap_mm > 0)) return fail("max_ray_gap_mm must be > 0");
+  return true;
+}
+
+nlohmann::json DecodeOptions::ToJson() const {
+  return {{"min_contrast", space_code.min_contrast},
+          {"reject_saturated", space_code.reject_saturated},
+          {"bit_confidence", space_code.bit_confidence},
+          {"edge_min_step", space_code.edge_min_step},
+          {"window_px", space_code.window_px},
+          {"max_residual_stripes", space_code.max_residual_stripes},
+          {"max_coarse_disagreement_stripes", space_code.max_coarse_disagreement_stripes},
+          {"sub_stripe", space_code.sub_stripe},
+          {"scan_distance_mm", scan_distance_mm},
+          {"min_depth_mm", min_depth_mm},
+          {"max_depth_mm", max_depth_mm},
+          {"max_ray_gap_mm", max_ray_gap_mm}};
+}
+
+void TriangulateRangeImage(const SpaceCodeResult& decoded, const DecodeOptions& options, RangeImage* image) {
+  const int width = image->width, height = image->height;
+  const std::size_t n = image->num_pixels();
+  if (decoded.width != width || decoded.height != height) throw InternalError("triangulate: sizes disagree");
+  const std::size_t axes = image->coded_axes.size();
+  const int u_axis = image->AxisIndex(PatternAxis::kU), v_axis = image->AxisIndex(PatternAxis::kV);
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  image->contrast = decoded.contrast;
+  tbb::parallel_for(tbb::blocked_range<int>(0, height, 8), [&](const tbb::blocked_range<int>& rows) {
+    for (int v = rows.begin(); v != rows.end(); ++v) {
+      for (int u = 0; u < width; ++u) {
+        const std::size_t i = std::size_t(v) * std::size_t(width) + std::size_t(u);
+        std::uint8_t mask = decoded.mask[i];
+        std::optional<Eigen::Vector3d> point;
+        if (mask == kDecodeValid) {
+          const Eigen::Vector3d ray = image->camera.PixelToRay(Eigen::Vector2d(u, v));
+          if (axes == 1) {
+            const bool is_u = image->coded_axes[0] == PatternAxis::kU;
+            const LightPlane plane = ProjectorLightPlane(image->projector.lens, image->camera_from_projector, is_u,
+                                                         decoded.coordinate[0][i]);
+            point = IntersectRayPlane(ray, plane);
+          } else {
+            double gap = 0;
+            point = TriangulateRays(ray, image->projector.lens, image->camera_from_projector,
+                                    Eigen::Vector2d(decoded.coordinate[std::size_t(u_axis)][i],
+                                                    decoded.coordinate[std::size_t(v_axis)][i]),
+                                    &gap);
+            if (point && gap > options.max_ray_gap_mm) point.reset();
+          }
+          if (!point || !(point->z() >= options.min_depth_mm && point->z() <= options.max_depth_mm)) {
+            mask = kRangeInconsistent;
+            point.reset();
+          }
+        }
+        float* xyz = image->xyz_mm.data() + 3 * i;
+        if (point) {
+          xyz[0] = float(point->x());
+          xyz[1] = float(point->y());
+          xyz[2] = float(point->z());
+        } else {
+          xyz[0] = xyz[1] = xyz[2] = nan;
+        }
+        for (std::size_t a = 0; a < axes; ++a) image->projector_px[a][i] = point ? decoded.coordinate[a][i] : nan;
+        // One residual per pixel: the largest of the axes'.
+        float residual = nan;
+        if (point) {
+          residual = 0;
+          for (std::size_t a = 0; a < axes; ++a) residual = std::max(residual, decoded.residual_px[a][i]);
+        }
+        image->residual_px[i] = residual;
+        image->mask[i] = mask;
+      }
+    }
+  });
+  (void)n;
+  image->UpdateCounts();
+}
+
+namespace {
+
+double Seconds(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+}
+
+}  // namespace
+
+RangeBundle DecodeCapture(const std::string& capture_path, const DecodeOptions& options, DecodeSummary* summary) {
+  std::string why;
+  if (!options.Check(&why)) throw InputError("decode options: " + why);
+  const auto start = std::chrono::steady_clock::now();
+  const CaptureReader capture(capture_path);
+  Provenance provenance = Provenance::ForTool("polescan-decode");
+  provenance.options = options.ToJson();
+  provenance.AddInput("capture", capture_path);
+  const std::string sha256 = provenance.inputs.back().sha256;
+  RangeBundle range =
+      MakeRangeBundleHeader(capture.metadata(), capture_path, sha256, VersionLine("decode"), provenance);
+  DecodeSummary local;
+  for (int r = 0; r < capture.num_rangefinders(); ++r) {
+    const RangefinderCapture& rf = capture.rangefinder(r);
+    RangeImage& image = range.rangefinders[std::size_t(r)];
+    RangefinderDecodeSummary s;
+    s.id = rf.id;
+    s.pixels = std::int64_t(image.num_pixels());
+    std::vector<ScanGeometry> scan;
+    for (const AxisCoding& axis : rf.sequence.axes) {
+      scan.push_back(ScanGeometryFor(rf.camera, rf.projector.lens, rf.camera_from_projector, axis.axis,
+                                     options.scan_distance_mm));
+    }
+    const double full_scale = double((1 << rf.bit_depth) - 1);
+    auto t = std::chrono::steady_clock::now();
+    SpaceCodeResult decoded;
+    if (rf.pixel_type() == PixelType::kUint8) {
+      const std::vector<std::uint8_t> stack = capture.ReadStack<std::uint8_t>(r);
+      s.read_s = Seconds(t);
+      t = std::chrono::steady_clock::now();
+      decoded = DecodeSpaceCode(stack.data(), rf.camera.width, rf.camera.height, rf.sequence, full_scale, scan,
+                                options.space_code);
+    } else {
+      const std::vector<std::uint16_t> stack = capture.ReadStack<std::uint16_t>(r);
+      s.read_s = Seconds(t);
+      t = std::chrono::steady_clock::now();
+      decoded = DecodeSpaceCode(stack.data(), rf.camera.width, rf.camera.height, rf.sequence, full_scale, scan,
+                                options.space_code);
+    }
+    s.decode_s = Seconds(t);
+    t = std::chrono::steady_clock::now();
+    TriangulateRangeImage(decoded, options, &image);
+    s.triangulate_s = Seconds(t);
+    const ImageU16 texture = capture.ReadTexture<std::uint16_t>(r);
+    image.texture = texture;
+    s.counts = image.counts;
+    local.valid_points += image.counts.valid;
+    if (image.counts.valid == 0) local.empty_rangefinders.push_back(rf.id);
+    local.rangefinders.push_back(s);
+  }
+  local.total_s = Seconds(start);
+  if (summary) *summary = local;
+  return range;
+}
+
+}  // namespace polescan

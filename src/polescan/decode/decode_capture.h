@@ -1,0 +1,65 @@
+// polescan-decode as a library call: a capture bundle in, a range bundle out.
+// Per rangefinder: the pattern stack is decoded (space_code.h) into projector
+// coordinates and triangulated in the camera frame: the camera ray against
+// the projector's light plane (one coded axis) or against the projector ray
+// (two axes), with the capture's intrinsics, distortion and camera_from_projector.
+//
+//   DecodeOptions options;
+//   DecodeSummary summary;
+//   RangeBundle range = DecodeCapture("captures/S001.h5", options, &summary);
+//   WriteRangeBundle("work/S001/range.h5", range);
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "polescan/bundle/range_bundle.h"
+#include "polescan/decode/space_code.h"
+
+namespace polescan {
+
+struct DecodeOptions {
+  SpaceCodeOptions space_code;
+  // Distance, mm, of the fronto-parallel surface from which each axis's scan
+  // direction and sign are taken (any distance in the working volume gives
+  // the same answer for a rangefinder whose baseline is not along its axis).
+  double scan_distance_mm = 1000;
+  // Points nearer or farther than these along the camera's axis are rejected
+  // as inconsistent (no rangefinder measures there), mm.
+  double min_depth_mm = 100;
+  double max_depth_mm = 20000;
+  // Two coded axes: the largest gap, mm, between the camera ray and the
+  // projector ray of the decoded projector pixel (their disagreement).
+  double max_ray_gap_mm = 5;
+  bool Check(std::string* why) const;
+  // The output-affecting options, for provenance.
+  nlohmann::json ToJson() const;
+};
+
+struct RangefinderDecodeSummary {
+  std::string id;
+  std::int64_t pixels = 0;
+  RangeMaskCounts counts;
+  double read_s = 0, decode_s = 0, triangulate_s = 0;
+};
+
+struct DecodeSummary {
+  std::vector<RangefinderDecodeSummary> rangefinders;
+  double total_s = 0;
+  std::int64_t valid_points = 0;
+  // Rangefinders with no valid pixel at all (an all-dark stack, a lens cap).
+  std::vector<std::string> empty_rangefinders;
+};
+
+// Decodes every rangefinder of the capture at `capture_path` (read-only).
+// Throws InputError naming the file and dataset for a bad capture.
+RangeBundle DecodeCapture(const std::string& capture_path, const DecodeOptions& options, DecodeSummary* summary);
+
+// One rangefinder: a decoded stack triangulated into `image` (whose models
+// and sizes are set): xyz_mm, projector_px, contrast, residual_px and mask.
+void TriangulateRangeImage(const SpaceCodeResult& decoded, const DecodeOptions& options, RangeImage* image);
+
+}  // namespace polescan

@@ -1,0 +1,1 @@
+polescan_add_tool(NAME decode SOURCES main.cc DEPS polescan::decode polescan::bundle)

@@ -1,0 +1,72 @@
+// polescan-decode CAPTURE.h5 --out RANGE.h5 [--truth DIR]: decodes every
+// rangefinder's pattern stack with sub-stripe precision, triangulates it and
+// writes a range bundle (format/range-bundle.md). With --truth (a simulated
+// capture's truth folder) it prints the error of every view against it.
+#include <filesystem>
+#include <iostream>
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include "polescan/bundle/range_bundle.h"
+#include "polescan/bundle/truth_bundle.h"
+#include "polescan/decode/decode_capture.h"
+#include "polescan/decode/truth_check.h"
+#include "polescan/util/error.h"
+#include "tools/common/cli.h"
+
+int main(int argc, char** argv) {
+  using namespace polescan;
+  cli::Tool tool("decode", "Decode a capture bundle into a range bundle (points, projector coordinates, masks).");
+  CLI::App& app = tool.app();
+  std::string capture_path, out_path, truth_dir;
+  DecodeOptions options;
+  bool whole_stripe = false;
+  app.add_option("CAPTURE", capture_path, "capture bundle (.h5), opened read-only")->required();
+  app.add_option("--out", out_path, "range bundle to write (.h5)")->required();
+  app.add_option("--truth", truth_dir, "a simulated capture's truth folder: print each view's error against it");
+  app.add_flag("--whole-stripe", whole_stripe, "plain whole-stripe decode (stripe centres), for comparison");
+  app.add_option("--min-contrast", options.space_code.min_contrast, "white - black below this fraction of full scale is masked");
+  app.add_option("--window-px", options.space_code.window_px, "half window of the sub-stripe fit, pixels (1..8)");
+  app.add_option("--max-residual-stripes", options.space_code.max_residual_stripes, "largest RMS residual of the fit, stripes");
+  app.add_option("--max-ray-gap-mm", options.max_ray_gap_mm, "two coded axes: largest camera-projector ray gap, mm");
+  app.add_option("--min-depth-mm", options.min_depth_mm, "nearest accepted point along the camera axis, mm");
+  app.add_option("--max-depth-mm", options.max_depth_mm, "farthest accepted point along the camera axis, mm");
+  return tool.Run(argc, argv, [&] {
+    options.space_code.sub_stripe = !whole_stripe;
+    std::string why;
+    if (!options.Check(&why)) throw InputError("options: " + why);
+    // Read the truth first: a bad truth folder must not leave a range bundle behind.
+    std::vector<RangefinderTruth> truth;
+    if (!truth_dir.empty()) truth = ReadRangeTruth((std::filesystem::path(truth_dir) / "range_truth.h5").string());
+    DecodeSummary summary;
+    const RangeBundle range = DecodeCapture(capture_path, options, &summary);
+    std::vector<ViewError> errors;
+    if (!truth.empty()) errors = CompareWithTruth(range, truth);
+    WriteRangeBundle(out_path, range);
+    std::cout << fmt::format("{} -> {}: {} rangefinders, {} points, {:.2f} s\n", capture_path, out_path,
+                             range.rangefinders.size(), summary.valid_points, summary.total_s);
+    std::cout << "  rangefinder      valid  low-contrast  saturated  impossible  unreliable  inconsistent   read s  decode s  "
+                 "triangulate s\n";
+    for (const RangefinderDecodeSummary& s : summary.rangefinders) {
+      std::cout << fmt::format("  {:<10} {:>10} {:>13} {:>10} {:>11} {:>11} {:>13} {:>8.3f} {:>9.3f} {:>14.3f}\n", s.id,
+                               s.counts.valid, s.counts.low_contrast, s.counts.saturated, s.counts.impossible_code,
+                               s.counts.unreliable_bit, s.counts.inconsistent, s.read_s, s.decode_s, s.triangulate_s);
+    }
+    for (const std::string& id : summary.empty_rangefinders) {
+      spdlog::warn("{}: rangefinder {} has no valid pixel (dark or unlit stack): its range image is empty", capture_path, id);
+    }
+    if (!errors.empty()) {
+      std::cout << "error against the truth (valid points on surface lit by the own projector only; mm along the ray):\n";
+      std::cout << "  rangefinder   lit px   valid on lit  RMS @0.8-1.2 m (n)      RMS    p99    max  > 5 mm   "
+                   "valid but shadowed / no surface / interfered (> 5 mm)\n";
+      for (const ViewError& e : errors) {
+        std::cout << fmt::format("  {:<10} {:>9} {:>14} {:>9.3f} ({:>7}) {:>8.3f} {:>6.3f} {:>6.2f} {:>7}   {} / {} / {} ({})\n",
+                                 e.id, e.lit, e.valid_lit, e.rms_1m_mm, e.near_1m, e.rms_mm, e.p99_mm, e.max_mm,
+                                 e.over_5mm, e.valid_shadowed, e.valid_no_surface, e.valid_interfered,
+                                 e.interfered_over_5mm);
+      }
+    }
+    return 0;
+  });
+}
