@@ -20,7 +20,8 @@ static_assert(int(kDecodeValid) == int(kRangeValid) && int(kDecodeLowContrast) =
                   int(kDecodeSaturated) == int(kRangeSaturated) &&
                   int(kDecodeImpossibleCode) == int(kRangeImpossibleCode) &&
                   int(kDecodeUnreliable) == int(kRangeUnreliableBit) &&
-                  int(kDecodeInconsistent) == int(kRangeInconsistent),
+                  int(kDecodeInconsistent) == int(kRangeInconsistent) &&
+                  int(kDecodeInterfered) == int(kRangeInterfered),
               "decode mask bits must be the range bundle's");
 
 bool DecodeOptions::Check(std::string* why) const {
@@ -43,6 +44,8 @@ nlohmann::json DecodeOptions::ToJson() const {
           {"window_px", space_code.window_px},
           {"max_residual_stripes", space_code.max_residual_stripes},
           {"max_coarse_disagreement_stripes", space_code.max_coarse_disagreement_stripes},
+          {"interference_ratio", space_code.interference_ratio},
+          {"interference_margin_stripes", space_code.interference_margin_stripes},
           {"sub_stripe", space_code.sub_stripe},
           {"scan_distance_mm", scan_distance_mm},
           {"min_depth_mm", min_depth_mm},

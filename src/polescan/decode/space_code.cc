@@ -27,6 +27,10 @@ bool SpaceCodeOptions::Check(std::string* why) const {
   if (window_px < 1 || window_px > 8) return fail("window_px must be in 1..8");
   if (!(max_residual_stripes > 0)) return fail("max_residual_stripes must be > 0");
   if (!(max_coarse_disagreement_stripes > 0)) return fail("max_coarse_disagreement_stripes must be > 0");
+  if (!(interference_ratio >= 0 && interference_ratio <= 1)) return fail("interference_ratio must be in [0, 1]");
+  if (!(interference_margin_stripes >= 1 && interference_margin_stripes <= 1000)) {
+    return fail("interference_margin_stripes must be in [1, 1000]");
+  }
   return true;
 }
 
@@ -78,6 +82,7 @@ struct AxisPlan {
 // (r + pad) * pitch + x + pad.
 struct TileBuffers {
   std::vector<std::vector<std::int32_t>> code, confident;  // per axis: code word, bits trusted on their own
+  std::vector<std::vector<std::int32_t>> strong;            // per axis: bits at full contrast (|d| >= ratio x contrast)
   std::vector<std::int32_t> contrast;                       // white - black in samples
   std::vector<std::uint8_t> mask;                           // pixel-level reasons
   // Per axis: the edge in the interval from this pixel to the next one along
@@ -86,7 +91,7 @@ struct TileBuffers {
   std::vector<std::vector<float>> coordinate, residual;  // per axis, output rows of the tile (unpadded)
   std::vector<std::vector<std::uint8_t>> axis_mask;
   // Row scratch of the vector loops.
-  std::vector<std::int32_t> row_threshold, row_bit, row_s0;
+  std::vector<std::int32_t> row_threshold, row_strong, row_bit, row_s0;
   std::vector<float> row_v0, row_v1;
   std::vector<float> m, su, sv, suu, suv, svv, nearest;
   std::vector<std::int32_t> before, after;
@@ -160,7 +165,7 @@ SpaceCodeResult DecodeSpaceCode(const T* stack, int width, int height, const Pat
   const T* const frames = stack;
   const float inverse_full_scale = float(1.0 / full_scale);
   tbb::enumerable_thread_specific<TileBuffers> buffers;
-  std::vector<std::array<std::int64_t, 6>> tile_counts(std::size_t(tiles), std::array<std::int64_t, 6>{});
+  std::vector<std::array<std::int64_t, 7>> tile_counts(std::size_t(tiles), std::array<std::int64_t, 7>{});
   const std::int32_t confidence_256 = std::int32_t(std::lround(options.bit_confidence * 256));
   const float step_factor = float(options.edge_min_step * 0.5);
   const int window = options.window_px;
@@ -177,6 +182,7 @@ SpaceCodeResult DecodeSpaceCode(const T* stack, int width, int height, const Pat
     const int l_min_contrast = min_contrast;
     const double l_full_scale = full_scale;
     const std::int32_t l_confidence_256 = confidence_256;
+    const std::int32_t l_ratio_256 = std::int32_t(std::lround(options.interference_ratio * 256));
     const float l_step_factor = step_factor;
     const int l_window = window, l_pitch = pitch, l_pad = pad, l_halo = halo;
     const T* const l_frames = frames;
@@ -193,6 +199,7 @@ SpaceCodeResult DecodeSpaceCode(const T* stack, int width, int height, const Pat
       auto at = [&](int r, int x) { return std::size_t(r + l_pad) * std::size_t(l_pitch) + std::size_t(x + l_pad); };
       b.code.resize(l_num_axes);
       b.confident.resize(l_num_axes);
+      b.strong.resize(l_num_axes);
       b.edge_t.resize(l_num_axes);
       b.edge_c.resize(l_num_axes);
       b.coordinate.resize(l_num_axes);
@@ -203,10 +210,12 @@ SpaceCodeResult DecodeSpaceCode(const T* stack, int width, int height, const Pat
         // interior element (code words and edges row by row, the outputs per pixel).
         b.code[a].resize(padded);
         b.confident[a].resize(padded);
+        b.strong[a].resize(padded);
         b.edge_t[a].resize(padded);
         b.edge_c[a].resize(padded);
         FillPadding(b.code[a], rows, cols, l_pad, 0);
         FillPadding(b.confident[a], rows, cols, l_pad, 0);
+        FillPadding(b.strong[a], rows, cols, l_pad, 0);
         FillPadding(b.edge_t[a], rows, cols, l_pad, -1.0f);
         FillPadding(b.edge_c[a], rows, cols, l_pad, 0.0f);
         b.coordinate[a].resize(out_pixels);
@@ -218,6 +227,7 @@ SpaceCodeResult DecodeSpaceCode(const T* stack, int width, int height, const Pat
       FillPadding(b.contrast, rows, cols, l_pad, 0);
       FillPadding(b.mask, rows, cols, l_pad, std::uint8_t(kDecodeLowContrast));
       b.row_threshold.resize(std::size_t(cols));
+      b.row_strong.resize(std::size_t(cols));
       b.row_bit.resize(std::size_t(cols));
       b.row_s0.resize(std::size_t(cols));
       b.row_v0.resize(std::size_t(cols));
@@ -260,12 +270,16 @@ SpaceCodeResult DecodeSpaceCode(const T* stack, int width, int height, const Pat
         }
         // |d| >= threshold: d trusted on its own.
         for (int x = 0; x < cols; ++x) threshold[x] = (l_confidence_256 * contrast[x] + 255) >> 8;
+        for (int x = 0; x < cols; ++x) b.row_strong[std::size_t(x)] = (l_ratio_256 * contrast[x] + 255) >> 8;
         for (std::size_t a = 0; a < l_num_axes; ++a) {
           const AxisPlan& plan = axes[a];
           std::int32_t* __restrict code = b.code[a].data() + local;
           std::int32_t* __restrict confident = b.confident[a].data() + local;
+          std::int32_t* __restrict strong = b.strong[a].data() + local;
+          std::int32_t* __restrict strong_threshold = b.row_strong.data();
           std::fill(code, code + cols, 0);
           std::fill(confident, confident + cols, 0);
+          std::fill(strong, strong + cols, 0);
           for (std::size_t bit = 0; bit < plan.plain.size(); ++bit) {
             const std::int32_t one = std::int32_t(1) << bit;
             const T* __restrict p = l_frames + std::size_t(plan.plain[bit]) * plane + global;
@@ -276,6 +290,7 @@ SpaceCodeResult DecodeSpaceCode(const T* stack, int width, int height, const Pat
                 const std::int32_t magnitude = d < 0 ? -d : d;
                 code[x] |= d > 0 ? one : 0;
                 confident[x] |= magnitude >= threshold[x] ? one : 0;
+                strong[x] |= magnitude >= strong_threshold[x] ? one : 0;
               }
             } else {
               const T* __restrict wr = l_frames + std::size_t(l_white) * plane + global;
@@ -285,6 +300,7 @@ SpaceCodeResult DecodeSpaceCode(const T* stack, int width, int height, const Pat
                 const std::int32_t magnitude = d2 < 0 ? -d2 : d2;
                 code[x] |= d2 > 0 ? one : 0;
                 confident[x] |= magnitude >= 2 * threshold[x] ? one : 0;
+                strong[x] |= magnitude >= 2 * strong_threshold[x] ? one : 0;
               }
             }
           }
@@ -421,6 +437,15 @@ SpaceCodeResult DecodeSpaceCode(const T* stack, int width, int height, const Pat
         const int line_length = along_rows ? cols : image_rows;
         const float inverse_w = 1.0f / w;
         const float sign = float(plan.scan.sign);
+        // The interference test's margin (stripes) and the bits it looks at:
+        // those whose runs (2^(bit+1) stripes) exceed twice the margin.
+        const float margin = float(options.interference_margin_stripes);
+        std::int32_t coarse_bits = 0;
+        if (options.interference_ratio > 0) {
+          for (int bit = 0; bit < plan.coding.code_bits; ++bit) {
+            if (double(2L << bit) > 2 * options.interference_margin_stripes) coarse_bits |= 1 << bit;
+          }
+        }
         // The window is a compile-time constant (1..8) so that its loop unrolls
         // and the pixel loop vectorises with the moments in registers.
         auto fit_row = [=, &b](int row, auto window_constant) {  // scalars by value: no escaping addresses
@@ -435,6 +460,7 @@ SpaceCodeResult DecodeSpaceCode(const T* stack, int width, int height, const Pat
           const std::uint8_t* __restrict pixel_mask = b.mask.data() + base;
           const std::int32_t* __restrict word = code + base;
           const std::int32_t* __restrict trusted = confident + base;
+          const std::int32_t* __restrict strong_row = b.strong[a].data() + base;
           const float* __restrict et0 = edge_t + base;
           const float* __restrict ec0 = edge_c + base;
           const std::ptrdiff_t line_step = std::ptrdiff_t(step);
@@ -473,7 +499,8 @@ SpaceCodeResult DecodeSpaceCode(const T* stack, int width, int height, const Pat
               near = distance < near ? distance : near;
             }
             const std::int32_t line_end = row_end_flag | std::int32_t(x < first_inner) | std::int32_t(x >= last_inner);
-            const std::int32_t word_x = std::int32_t(g), trusted_x = trusted[x], masked = pixel_mask[x] != 0;
+            const std::int32_t word_x = std::int32_t(g), trusted_x = trusted[x], strong_x = strong_row[x];
+            const std::int32_t masked = pixel_mask[x] != 0;
             const std::int32_t enough = mx >= 2;
             const std::int32_t both_sides = std::int32_t(n_before > 0) & std::int32_t(n_after > 0);
             const std::int32_t bracketed = enough & (both_sides | (line_end & std::int32_t(near <= 1.0f)));
@@ -493,6 +520,19 @@ SpaceCodeResult DecodeSpaceCode(const T* stack, int width, int height, const Pat
             const std::int32_t word_lo = s_lo ^ (gray_mask_signed & (s_lo >> 1));
             const std::int32_t word_hi = s_hi ^ (gray_mask_signed & (s_hi >> 1));
             const std::int32_t bits_agree = (trusted_x & (word_lo ^ word_x) & (word_hi ^ word_x)) == 0;
+            // Foreign light: a coarse bit far from its own edges (no boundary
+            // within the margin either side) whose pattern-inverse difference
+            // falls short of the white-black contrast. With one projector
+            // every such bit swings fully; with a second one lighting the
+            // point the swings add or cancel bit by bit.
+            const std::int32_t s_mid = std::int32_t(shifted) - 65536;
+            const std::int32_t s_before = std::int32_t(shifted - margin) - 65536;
+            const std::int32_t s_after = std::int32_t(shifted + margin) - 65536;
+            const std::int32_t g_mid = s_mid ^ (gray_mask_signed & (s_mid >> 1));
+            const std::int32_t g_before = s_before ^ (gray_mask_signed & (s_before >> 1));
+            const std::int32_t g_after = s_after ^ (gray_mask_signed & (s_after >> 1));
+            const std::int32_t far_bits = ~((g_before ^ g_mid) | (g_after ^ g_mid)) & coarse_bits;
+            const std::int32_t interfered = (far_bits & ~strong_x) != 0;
             const std::int32_t fit_ok = mean_square <= max_mean_square;
             const std::int32_t consistent = fit_ok & std::int32_t(beta * sign > 0) &
                                             std::int32_t(alpha_rel <= max_coarse) & std::int32_t(alpha_rel >= -max_coarse) &
@@ -502,11 +542,12 @@ SpaceCodeResult DecodeSpaceCode(const T* stack, int width, int height, const Pat
             // Reason, in order of precedence; 255: the robust refit decides (below).
             // (Written with bit masks, -flag = all ones, which vectorise where selects do not.)
             std::int32_t reason = kDecodeInconsistent & ~(-consistent);
+            reason = (kDecodeInterfered & -(interfered & consistent)) | (reason & ~(-(interfered & consistent)));
             reason = (255 & -refit) | (reason & ~(-refit));
             reason = (kDecodeUnreliable & ~(-bracketed)) | (reason & -bracketed);
             reason = (kDecodeImpossibleCode & -impossible) | (reason & ~(-impossible));
             reason &= ~(-masked);
-            const std::int32_t valid = (masked ^ 1) & (impossible ^ 1) & bracketed & consistent;
+            const std::int32_t valid = (masked ^ 1) & (impossible ^ 1) & bracketed & consistent & (interfered ^ 1);
             axis_mask[x] = std::uint8_t(reason);
             coordinate[x] = valid ? alpha : kNaN;
             const float root = std::sqrt(mean_square);
@@ -591,6 +632,20 @@ SpaceCodeResult DecodeSpaceCode(const T* stack, int width, int height, const Pat
               const std::int32_t word_hi = plan.gray ? (s_hi ^ (s_hi >> 1)) : s_hi;
               consistent = (trusted[x] & (word_lo ^ word[x]) & (word_hi ^ word[x])) == 0;
             }
+            if (consistent && coarse_bits) {
+              const double sh = (alpha + 0.5 - offset_px) * double(inverse_w) + 65536.0;
+              auto gray_of = [&](double v) {
+                const std::int32_t st = std::int32_t(v) - 65536;
+                return st ^ (gray_mask_signed & (st >> 1));
+              };
+              const std::int32_t g_mid = gray_of(sh);
+              const std::int32_t far_bits =
+                  ~((gray_of(sh - margin) ^ g_mid) | (gray_of(sh + margin) ^ g_mid)) & coarse_bits;
+              if (far_bits & ~b.strong[a][base + std::size_t(x)]) {
+                axis_mask[x] = kDecodeInterfered;
+                continue;
+              }
+            }
             axis_mask[x] = consistent ? 0 : kDecodeInconsistent;
             if (consistent) {
               coordinate[x] = float(alpha);
@@ -601,7 +656,7 @@ SpaceCodeResult DecodeSpaceCode(const T* stack, int width, int height, const Pat
       }
 
       // The tile's output: a pixel is valid only when every axis is.
-      std::array<std::int64_t, 6>& counts = tile_counts[std::size_t(tile)];
+      std::array<std::int64_t, 7>& counts = tile_counts[std::size_t(tile)];
       const std::size_t global0 = std::size_t(r0) * std::size_t(cols);
       std::uint8_t* __restrict mask_out = result.mask.data() + global0;
       float* __restrict contrast_out = result.contrast.data() + global0;
@@ -627,12 +682,12 @@ SpaceCodeResult DecodeSpaceCode(const T* stack, int width, int height, const Pat
       for (std::size_t j = 0; j < out_pixels; ++j) {
         const std::uint8_t m = mask_out[j] ? mask_out[j] : std::uint8_t(kDecodeValid);
         mask_out[j] = m;
-        for (int bit = 0; bit < 6; ++bit) counts[std::size_t(bit)] += (m >> bit) & 1;
+        for (int bit = 0; bit < 7; ++bit) counts[std::size_t(bit)] += (m >> bit) & 1;
       }
     }
   });
   for (const auto& counts : tile_counts) {
-    for (int bit = 0; bit < 6; ++bit) result.reason_count[bit] += counts[std::size_t(bit)];
+    for (int bit = 0; bit < 7; ++bit) result.reason_count[bit] += counts[std::size_t(bit)];
   }
   result.valid_pixels = result.reason_count[0];
   return result;

@@ -49,6 +49,7 @@ enum DecodeMask : std::uint8_t {
   kDecodeImpossibleCode = 8,  // a code outside the projector's coded range
   kDecodeUnreliable = 16,     // too few pattern edges around the pixel to measure its coordinate
   kDecodeInconsistent = 32,   // the edges disagree with each other, the geometry or the pixel's own bits
+  kDecodeInterfered = 64,     // foreign light: coarse bits swing less than the white-black contrast
 };
 
 struct SpaceCodeOptions {
@@ -72,6 +73,12 @@ struct SpaceCodeOptions {
   // Largest disagreement between the measured coordinate and the plain
   // decode, in finest stripes (the plain decode may miss the finest bits).
   double max_coarse_disagreement_stripes = 2.5;
+  // Foreign light (another projector lighting the point in the same time
+  // slot): a coarse bit whose pattern-inverse difference, at least
+  // interference_margin_stripes from the bit's own edges, stays below
+  // interference_ratio x contrast marks the pixel kDecodeInterfered. 0 disables.
+  double interference_ratio = 0.7;
+  double interference_margin_stripes = 6;
   // false: whole-stripe decode only (stripe centres), for comparison.
   bool sub_stripe = true;
   bool Check(std::string* why) const;
@@ -100,8 +107,8 @@ struct SpaceCodeResult {
   std::vector<float> contrast;      // white - black (or the largest |d|), fraction of full scale
   std::vector<std::uint8_t> mask;   // DecodeMask bits
   std::int64_t valid_pixels = 0;
-  // Pixels per mask reason (index = bit position 0..5).
-  std::int64_t reason_count[6] = {0, 0, 0, 0, 0, 0};
+  // Pixels per mask reason (index = bit position 0..6).
+  std::int64_t reason_count[7] = {0, 0, 0, 0, 0, 0, 0};
 };
 
 // `stack` holds frames x height x width samples in the sequence's frame order
