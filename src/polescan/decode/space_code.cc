@@ -261,15 +261,19 @@ SpaceCodeResult DecodeSpaceCode(const T* stack, int width, int height, const Pat
             for (std::size_t bit = 0; bit < plan.plain.size(); ++bit) {
               const T* __restrict p = l_frames + std::size_t(plan.plain[bit]) * plane + global;
               const T* __restrict q = l_frames + std::size_t(plan.inverse[bit]) * plane + global;
+              #pragma omp simd
               for (int x = 0; x < cols; ++x) {
                 contrast[x] = std::max(contrast[x], std::abs(std::int32_t(p[x]) - std::int32_t(q[x])));
               }
             }
           }
+          #pragma omp simd
           for (int x = 0; x < cols; ++x) mask[x] = contrast[x] < l_min_contrast ? kDecodeLowContrast : 0;
         }
         // |d| >= threshold: d trusted on its own.
+        #pragma omp simd
         for (int x = 0; x < cols; ++x) threshold[x] = (l_confidence_256 * contrast[x] + 255) >> 8;
+        #pragma omp simd
         for (int x = 0; x < cols; ++x) b.row_strong[std::size_t(x)] = (l_ratio_256 * contrast[x] + 255) >> 8;
         for (std::size_t a = 0; a < l_num_axes; ++a) {
           const AxisPlan& plan = axes[a];
@@ -285,6 +289,7 @@ SpaceCodeResult DecodeSpaceCode(const T* stack, int width, int height, const Pat
             const T* __restrict p = l_frames + std::size_t(plan.plain[bit]) * plane + global;
             if (plan.inverse[bit] >= 0) {
               const T* __restrict q = l_frames + std::size_t(plan.inverse[bit]) * plane + global;
+              #pragma omp simd
               for (int x = 0; x < cols; ++x) {
                 const std::int32_t d = std::int32_t(p[x]) - std::int32_t(q[x]);
                 const std::int32_t magnitude = d < 0 ? -d : d;
@@ -295,6 +300,7 @@ SpaceCodeResult DecodeSpaceCode(const T* stack, int width, int height, const Pat
             } else {
               const T* __restrict wr = l_frames + std::size_t(l_white) * plane + global;
               const T* __restrict br = l_frames + std::size_t(l_black) * plane + global;
+              #pragma omp simd
               for (int x = 0; x < cols; ++x) {
                 const std::int32_t d2 = 2 * std::int32_t(p[x]) - std::int32_t(wr[x]) - std::int32_t(br[x]);
                 const std::int32_t magnitude = d2 < 0 ? -d2 : d2;
@@ -389,6 +395,7 @@ SpaceCodeResult DecodeSpaceCode(const T* stack, int width, int height, const Pat
             const T* __restrict p = l_frames + std::size_t(plan.plain[std::size_t(bit)]) * plane + global;
             if (plan.inverse[std::size_t(bit)] >= 0) {
               const T* __restrict q = l_frames + std::size_t(plan.inverse[std::size_t(bit)]) * plane + global;
+              #pragma omp simd
               for (int x = 0; x < edge_columns; ++x) {
                 const bool selected = hb[x] == one;
                 const float d0 = float(std::int32_t(p[x]) - std::int32_t(q[x]));
@@ -399,6 +406,7 @@ SpaceCodeResult DecodeSpaceCode(const T* stack, int width, int height, const Pat
             } else {
               const T* __restrict wr = l_frames + std::size_t(l_white) * plane + global;
               const T* __restrict br = l_frames + std::size_t(l_black) * plane + global;
+              #pragma omp simd
               for (int x = 0; x < edge_columns; ++x) {
                 const bool selected = hb[x] == one;
                 const float d0 = float(std::int32_t(p[x])) - 0.5f * float(std::int32_t(wr[x]) + std::int32_t(br[x]));
@@ -410,6 +418,7 @@ SpaceCodeResult DecodeSpaceCode(const T* stack, int width, int height, const Pat
             }
           }
           const std::int32_t* __restrict contrast = b.contrast.data();
+          #pragma omp simd
           for (int x = 0; x < edge_columns; ++x) {
             const std::size_t i = base + std::size_t(x);
             const std::int32_t h = hb[x];
@@ -663,6 +672,7 @@ SpaceCodeResult DecodeSpaceCode(const T* stack, int width, int height, const Pat
       for (int row = r0; row < r1; ++row) {
         const std::size_t local = at(row - h0, 0);
         const std::size_t out = std::size_t(row - r0) * std::size_t(cols);
+        #pragma omp simd
         for (int x = 0; x < cols; ++x) {
           mask_out[out + std::size_t(x)] = b.mask[local + std::size_t(x)];
           contrast_out[out + std::size_t(x)] = float(b.contrast[local + std::size_t(x)]) * l_inverse_full_scale;
