@@ -65,3 +65,10 @@ add_test(NAME import/import_cli
          COMMAND ${DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/import_cli.py
                  $<TARGET_FILE:polescan-import> $<TARGET_FILE:polescan-inspect>)
 set_tests_properties(import/import_cli PROPERTIES TIMEOUT 300 LABELS import)
+
+# polescan-decode through its command line: same bytes at any thread count, dark stacks, bad input.
+add_test(NAME decode/decode_cli
+         COMMAND ${DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/decode_cli.py
+                 $<TARGET_FILE:polescan-decode> $<TARGET_FILE:polescan-acquire> $<TARGET_FILE:polescan-inspect>
+                 ${PROJECT_SOURCE_DIR}/datasets/rigs ${fixtures})
+set_tests_properties(decode/decode_cli PROPERTIES TIMEOUT 300)
