@@ -1,4 +1,5 @@
 """The benchmark driver behind scripts/bench (see there)."""
+import json
 import os
 import subprocess
 import sys
@@ -52,9 +53,60 @@ def bench_acquire(work):
     report("")
 
 
+def bench_decode(work):
+    """Decoding speed against OpenCV on the same stack (Google Benchmark, minimum of
+    repetitions), the memory-bandwidth bound, and whole captures through polescan-decode."""
+    report("## polescan-decode")
+    report("")
+    program = os.path.join(root, "build", "benchmarks", "polescan-decode-bench")
+    out = subprocess.run([program, "--benchmark_repetitions=8", "--benchmark_format=json"],
+                         capture_output=True, text=True, check=True).stdout
+    best = {}
+    for run in json.loads(out)["benchmarks"]:
+        if run.get("run_type") != "iteration":
+            continue
+        name = run["run_name"].replace("/real_time", "").replace("/iterations:2", "")
+        assert run["time_unit"] == "ms", run["time_unit"]
+        best[name] = min(best.get(name, 1e30), float(run["real_time"]))
+    megapixels = 1280 * 1024 / 1e6
+    opencv = best["BM_OpenCvGetProjPixel"]
+    memcpy = best["BM_MemcpyStack"]
+    report("Stack: 1280 x 1024 camera, OpenCV GrayCodePattern for a 1024 x 768 projector (10 + 10 bits with inverses,")
+    report("white, black: 42 frames, 55 MB), blurred and noisy. Minimum over 8 repetitions, ms per megapixel.")
+    report("")
+    report("| decoder | threads | ms / MP | OpenCV / this | this / memory bound |")
+    report("|---|---|---|---|---|")
+    report(f"| OpenCV 4.6 GrayCodePattern::getProjPixel, every pixel | 1 | {opencv / megapixels:.1f} | 1.0 | {opencv / memcpy:.1f} |")
+    for args, label in (("1/0", "polescan whole-stripe"), ("2/0", "polescan whole-stripe"),
+                        ("1/1", "polescan sub-stripe (default)"), ("2/1", "polescan sub-stripe (default)")):
+        t = best[f"BM_PolescanDecode/{args}"]
+        report(f"| {label} | {args[0]} | {t / megapixels:.1f} | {opencv / t:.1f} | {t / memcpy:.1f} |")
+    report(f"| memcpy of the stack (the bandwidth bound) | 1 | {memcpy / megapixels:.2f} | | 1.0 |")
+    report("")
+    report("Whole captures (read, decode, triangulate, write the range bundle):")
+    report("")
+    report("| rig | subject | rangefinders | image | decode wall s | peak MB | points | range bundle MB |")
+    report("|---|---|---|---|---|---|---|---|")
+    for rig, image in (("yamauchi2007", "640 x 480"), ("quad1280", "1280 x 1024")):
+        bundle = os.path.join(work, f"decode-{rig}.h5")
+        truth = os.path.join(work, f"decode-truth-{rig}")
+        subprocess.run([os.path.join(bin_dir, "polescan-acquire"), "--rig",
+                        os.path.join(root, "datasets", "rigs", f"{rig}.json"), "--out", bundle, "--truth", truth,
+                        "--sample", "0", "--seed", "1"], check=True, capture_output=True)
+        range_path = os.path.join(work, f"range-{rig}.h5")
+        wall, peak, text = timed([os.path.join(bin_dir, "polescan-decode"), bundle, "--out", range_path])
+        points = text.split(" points")[0].split(", ")[-1]
+        count = 12 if rig == "yamauchi2007" else 16
+        report(f"| {rig} | sampled body | {count} | {image} | {wall:.2f} | {peak:.0f} | {points} | "
+               f"{os.path.getsize(range_path) / 1e6:.1f} |")
+    report("")
+
+
 with tempfile.TemporaryDirectory() as work:
     if not only or "acquire" in only:
         bench_acquire(work)
+    if not only or "decode" in only:
+        bench_decode(work)
 
 with open(os.path.join(out_dir, "results.md"), "w") as f:
     f.write("\n".join(lines) + "\n")
