@@ -27,6 +27,7 @@ function(polescan_add_test)
   set(target test_${ARG_MODULE}_${ARG_NAME})
   add_executable(${target} ${ARG_SOURCES})
   target_link_libraries(${target} PRIVATE ${ARG_DEPS} GTest::gtest GTest::gtest_main)
+  target_include_directories(${target} PRIVATE ${PROJECT_SOURCE_DIR})  # tests/ helper headers
   target_compile_options(${target} PRIVATE ${POLESCAN_WARNINGS})
   target_compile_definitions(${target} PRIVATE
     POLESCAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

@@ -72,3 +72,7 @@ add_test(NAME decode/decode_cli
                  $<TARGET_FILE:polescan-decode> $<TARGET_FILE:polescan-acquire> $<TARGET_FILE:polescan-inspect>
                  ${PROJECT_SOURCE_DIR}/datasets/rigs ${fixtures})
 set_tests_properties(decode/decode_cli PROPERTIES TIMEOUT 300)
+
+# Sub-stripe decoding of the real kamino410 captures (outside the project; skipped when absent).
+polescan_add_test(MODULE decode NAME kamino410 SOURCES decode_kamino410_test.cc
+                  DEPS polescan::import polescan::decode opencv_core opencv_calib3d opencv_imgproc)

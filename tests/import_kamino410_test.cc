@@ -23,21 +23,12 @@
 #include "polescan/decode/whole_stripe.h"
 #include "polescan/geometry/triangulation.h"
 #include "polescan/import/import.h"
+#include "tests/kamino410.h"
 
 namespace polescan {
 namespace {
 
 namespace fs = std::filesystem;
-
-std::string FindData() {
-  for (const fs::path& candidate : {fs::path(POLESCAN_SOURCE_DIR) / ".." / "shared" / "data" / "procam-kamino410",
-                                    fs::path("/work/shared/data/procam-kamino410")}) {
-    if (fs::is_directory(candidate / "capture_0") && fs::is_regular_file(candidate / "calibration_result.xml")) {
-      return candidate.lexically_normal().string();
-    }
-  }
-  return "";
-}
 
 // Least-squares plane through points: RMS of the distances to it.
 double PlaneRms(const std::vector<Eigen::Vector3d>& points, Eigen::Vector3d* normal = nullptr) {
@@ -52,7 +43,7 @@ double PlaneRms(const std::vector<Eigen::Vector3d>& points, Eigen::Vector3d* nor
 }
 
 TEST(ImportKamino410, Capture0ImportsValidatesAndDecodes) {
-  const std::string data = FindData();
+  const std::string data = kamino410::FindData();
   if (data.empty()) {
     GTEST_SKIP() << "kamino410/procam-calibration data not found at " POLESCAN_SOURCE_DIR
                     "/../shared/data/procam-kamino410 nor /work/shared/data/procam-kamino410: real-capture import not tested";
@@ -60,15 +51,7 @@ TEST(ImportKamino410, Capture0ImportsValidatesAndDecodes) {
   const fs::path work = fs::path(::testing::TempDir()) / "import_kamino410";
   fs::remove_all(work);
   fs::create_directories(work);
-  std::ofstream(work / "opencv.json") << R"({"preset": "opencv-graycode", "projector_width": 1024, "projector_height": 768})";
-
-  ImportOptions options;
-  options.image_dir = data + "/capture_0";
-  options.sequence_path = (work / "opencv.json").string();
-  options.calibration_path = data + "/calibration_result.xml";
-  options.out_path = (work / "board0.h5").string();
-  options.kind = CaptureKind::kCalibrationTarget;
-  options.created_utc = "2019-01-01T00:00:00Z";
+  const ImportOptions options = kamino410::ImportPose(data, work, 0);
   const auto start = std::chrono::steady_clock::now();
   const ImportSummary summary = RunImport(options);
   const double import_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -94,20 +77,10 @@ TEST(ImportKamino410, Capture0ImportsValidatesAndDecodes) {
 
   // The board: its 9 x 7 inner corners in the white frame (the texture).
   const ImageU8 texture = reader.ReadTexture<std::uint8_t>(0);
-  const cv::Mat white(h, w, CV_8UC1, const_cast<std::uint8_t*>(texture.data.data()));
   std::vector<cv::Point2f> corners;
+  cv::Mat board;
   const cv::Size pattern(9, 7);
-  ASSERT_TRUE(cv::findChessboardCorners(white, pattern, corners,
-                                        cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE))
-      << "no 9 x 7 chessboard in the white frame";
-  cv::cornerSubPix(white, corners, cv::Size(5, 5), cv::Size(-1, -1),
-                   cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 30, 0.01));
-  std::vector<cv::Point> hull_in;
-  for (const cv::Point2f& p : corners) hull_in.emplace_back(int(std::lround(p.x)), int(std::lround(p.y)));
-  std::vector<cv::Point> hull;
-  cv::convexHull(hull_in, hull);
-  cv::Mat board(h, w, CV_8UC1, cv::Scalar(0));
-  cv::fillConvexPoly(board, hull, cv::Scalar(1));
+  ASSERT_TRUE(kamino410::FindBoard(texture, &corners, &board)) << "no 9 x 7 chessboard in the white frame";
 
   // Board pixels: how many decode, and are their codes plausible?
   std::int64_t board_pixels = 0, board_valid = 0;

@@ -46,6 +46,7 @@ nlohmann::json DecodeOptions::ToJson() const {
           {"max_coarse_disagreement_stripes", space_code.max_coarse_disagreement_stripes},
           {"interference_ratio", space_code.interference_ratio},
           {"interference_margin_stripes", space_code.interference_margin_stripes},
+          {"interference_max_run_stripes", space_code.interference_max_run_stripes},
           {"sub_stripe", space_code.sub_stripe},
           {"scan_distance_mm", scan_distance_mm},
           {"min_depth_mm", min_depth_mm},

@@ -28,6 +28,9 @@ bool SpaceCodeOptions::Check(std::string* why) const {
   if (!(max_residual_stripes > 0)) return fail("max_residual_stripes must be > 0");
   if (!(max_coarse_disagreement_stripes > 0)) return fail("max_coarse_disagreement_stripes must be > 0");
   if (!(interference_ratio >= 0 && interference_ratio <= 1)) return fail("interference_ratio must be in [0, 1]");
+  if (!(interference_max_run_stripes > 2 * interference_margin_stripes)) {
+    return fail("interference_max_run_stripes must exceed twice interference_margin_stripes");
+  }
   if (!(interference_margin_stripes >= 1 && interference_margin_stripes <= 1000)) {
     return fail("interference_margin_stripes must be in [1, 1000]");
   }
@@ -164,6 +167,18 @@ SpaceCodeResult DecodeSpaceCode(const T* stack, int width, int height, const Pat
   const int min_contrast = int(std::ceil(options.min_contrast * full_scale - 1e-9));
   const T* const frames = stack;
   const float inverse_full_scale = float(1.0 / full_scale);
+  // Per axis, the bits the interference test looks at: those whose runs
+  // (2^(bit+1) stripes) exceed twice its margin.
+  std::vector<std::int32_t> coarse_bits_of(num_axes, 0);
+  for (std::size_t a = 0; a < num_axes; ++a) {
+    if (options.interference_ratio <= 0) continue;
+    for (int bit = 0; bit < axes[a].coding.code_bits; ++bit) {
+      const double run = double(2L << bit);
+      if (run > 2 * options.interference_margin_stripes && run <= options.interference_max_run_stripes) {
+        coarse_bits_of[a] |= 1 << bit;
+      }
+    }
+  }
   tbb::enumerable_thread_specific<TileBuffers> buffers;
   std::vector<std::array<std::int64_t, 7>> tile_counts(std::size_t(tiles), std::array<std::int64_t, 7>{});
   const std::int32_t confidence_256 = std::int32_t(std::lround(options.bit_confidence * 256));
@@ -273,8 +288,6 @@ SpaceCodeResult DecodeSpaceCode(const T* stack, int width, int height, const Pat
         // |d| >= threshold: d trusted on its own.
         #pragma omp simd
         for (int x = 0; x < cols; ++x) threshold[x] = (l_confidence_256 * contrast[x] + 255) >> 8;
-        #pragma omp simd
-        for (int x = 0; x < cols; ++x) b.row_strong[std::size_t(x)] = (l_ratio_256 * contrast[x] + 255) >> 8;
         for (std::size_t a = 0; a < l_num_axes; ++a) {
           const AxisPlan& plan = axes[a];
           std::int32_t* __restrict code = b.code[a].data() + local;
@@ -284,6 +297,34 @@ SpaceCodeResult DecodeSpaceCode(const T* stack, int width, int height, const Pat
           std::fill(code, code + cols, 0);
           std::fill(confident, confident + cols, 0);
           std::fill(strong, strong + cols, 0);
+          // The interference test's reference: the largest swing among the
+          // coarse bits (not white - black, which also holds the scene's
+          // global light, half of which pattern and inverse each get).
+          std::fill(strong_threshold, strong_threshold + cols, 0);
+          for (std::size_t bit = 0; bit < plan.plain.size(); ++bit) {
+            if (!((coarse_bits_of[a] >> bit) & 1)) continue;
+            const T* __restrict p = l_frames + std::size_t(plan.plain[bit]) * plane + global;
+            const T* __restrict q = plan.inverse[bit] >= 0 ? l_frames + std::size_t(plan.inverse[bit]) * plane + global : nullptr;
+            const T* __restrict wr = l_has_white_black ? l_frames + std::size_t(l_white) * plane + global : nullptr;
+            const T* __restrict br = l_has_white_black ? l_frames + std::size_t(l_black) * plane + global : nullptr;
+            if (q) {
+              #pragma omp simd
+              for (int x = 0; x < cols; ++x) {
+                const std::int32_t d = std::int32_t(p[x]) - std::int32_t(q[x]);
+                const std::int32_t magnitude = d < 0 ? -d : d;
+                strong_threshold[x] = magnitude > strong_threshold[x] ? magnitude : strong_threshold[x];
+              }
+            } else {
+              #pragma omp simd
+              for (int x = 0; x < cols; ++x) {
+                const std::int32_t d2 = 2 * std::int32_t(p[x]) - std::int32_t(wr[x]) - std::int32_t(br[x]);
+                const std::int32_t magnitude = (d2 < 0 ? -d2 : d2) / 2;
+                strong_threshold[x] = magnitude > strong_threshold[x] ? magnitude : strong_threshold[x];
+              }
+            }
+          }
+          #pragma omp simd
+          for (int x = 0; x < cols; ++x) strong_threshold[x] = (l_ratio_256 * strong_threshold[x] + 255) >> 8;
           for (std::size_t bit = 0; bit < plan.plain.size(); ++bit) {
             const std::int32_t one = std::int32_t(1) << bit;
             const T* __restrict p = l_frames + std::size_t(plan.plain[bit]) * plane + global;
@@ -449,12 +490,7 @@ SpaceCodeResult DecodeSpaceCode(const T* stack, int width, int height, const Pat
         // The interference test's margin (stripes) and the bits it looks at:
         // those whose runs (2^(bit+1) stripes) exceed twice the margin.
         const float margin = float(options.interference_margin_stripes);
-        std::int32_t coarse_bits = 0;
-        if (options.interference_ratio > 0) {
-          for (int bit = 0; bit < plan.coding.code_bits; ++bit) {
-            if (double(2L << bit) > 2 * options.interference_margin_stripes) coarse_bits |= 1 << bit;
-          }
-        }
+        const std::int32_t coarse_bits = coarse_bits_of[a];
         // The window is a compile-time constant (1..8) so that its loop unrolls
         // and the pixel loop vectorises with the moments in registers.
         auto fit_row = [=, &b](int row, auto window_constant) {  // scalars by value: no escaping addresses

@@ -74,11 +74,21 @@ struct SpaceCodeOptions {
   // decode, in finest stripes (the plain decode may miss the finest bits).
   double max_coarse_disagreement_stripes = 2.5;
   // Foreign light (another projector lighting the point in the same time
-  // slot): a coarse bit whose pattern-inverse difference, at least
-  // interference_margin_stripes from the bit's own edges, stays below
-  // interference_ratio x contrast marks the pixel kDecodeInterfered. 0 disables.
+  // slot): one projector swings every coarse bit equally far from the bit's
+  // edges; a second one adds to some bits' swings and cancels others'. A
+  // coarse bit whose pattern-inverse difference, at least
+  // interference_margin_stripes from its own edges, stays below
+  // interference_ratio x the largest coarse-bit swing of the pixel marks it
+  // kDecodeInterfered. (The largest swing, not white - black: the white frame
+  // also holds the scene's global light, of which pattern and inverse each
+  // get half.) 0 disables.
+  // Only bits whose runs are at most interference_max_run_stripes take part:
+  // the coarsest patterns light half the scene at once, and the light they
+  // scatter about the scene (global light) differs between pattern and
+  // inverse, so their swings differ even under one projector.
   double interference_ratio = 0.7;
   double interference_margin_stripes = 6;
+  double interference_max_run_stripes = 64;
   // false: whole-stripe decode only (stripe centres), for comparison.
   bool sub_stripe = true;
   bool Check(std::string* why) const;
