@@ -14,6 +14,7 @@
 #include "polescan/simulate/ray_scene.h"
 #include "polescan/simulate/render.h"
 #include "polescan/simulate/subject.h"
+#include "tests/support/solo_view.h"
 
 namespace polescan {
 namespace {
@@ -28,27 +29,16 @@ struct Errors {
 };
 
 Errors DecodeScene(const std::string& id, const TriangleMesh& mesh, bool skin, bool noise, bool sub_stripe) {
-  const Rig rig = LoadRig(std::string(POLESCAN_SOURCE_DIR) + "/datasets/rigs/yamauchi2007.json");
-  CaptureHeader header;
-  header.created_utc = "2026-01-01T00:00:00Z";
-  header.writer = "decode_accuracy_test";
-  header.subject_id = "scene";
-  header.session_id = "s";
-  const CaptureMetadata metadata = MakeCaptureMetadata(rig, header, Provenance::ForTool("decode_accuracy_test"));
-  const int r = rig.FindRangefinder(id);
-  const Rangefinder& rf = rig.rangefinders[std::size_t(r)];
-  SkinOptions surface;
-  surface.subsurface = skin;
-  const std::unique_ptr<Subject> subject = MakeSkinSubject(mesh, surface, "scene");
-  const RayScene scene(subject->mesh());
-  const SoloSetup solo = SoloRangefinder(rig, metadata, r);
-  const std::vector<Rigid3d> still(std::size_t(rig.sequence.num_frames()));
   RenderOptions render;
   render.noise = noise;
-  const RenderedView view = RenderCamera(scene, *subject, solo.camera, solo.lights, still, Rigid3d(), render, 11);
+  const std::unique_ptr<testing::SoloView> v = testing::RenderSoloView("yamauchi2007", id, mesh, skin, render);
+  const Rig& rig = v->rig;
+  const Rangefinder& rf = v->rangefinder();
+  const RenderedView& view = v->view;
+  const SoloSetup& solo = v->solo;
+  const RayScene& scene = *v->scene;
   const int width = rf.camera.width, height = rf.camera.height;
-  std::vector<std::uint16_t> stack;
-  for (const ImageU16& frame : view.frames) stack.insert(stack.end(), frame.data.begin(), frame.data.end());
+  const std::vector<std::uint16_t> stack = v->Stack();
   const ScanGeometry scan =
       ScanGeometryFor(rf.camera, rf.projector.lens, rf.camera_from_projector, rig.sequence.axes[0].axis);
   SpaceCodeOptions options;

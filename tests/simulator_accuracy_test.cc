@@ -15,6 +15,7 @@
 #include "polescan/simulate/ray_scene.h"
 #include "polescan/simulate/render.h"
 #include "polescan/simulate/subject.h"
+#include "tests/support/solo_view.h"
 
 namespace polescan {
 namespace {
@@ -32,26 +33,13 @@ struct DepthError {
 
 DepthError WholeStripeErrorAtOneMetre(const std::string& rangefinder_id, bool skin) {
   const Rig rig = LoadRig(std::string(POLESCAN_SOURCE_DIR) + "/datasets/rigs/yamauchi2007.json");
-  CaptureHeader header;
-  header.created_utc = "2026-01-01T00:00:00Z";
-  header.writer = "simulator_accuracy_test";
-  header.subject_id = "wall";
-  header.session_id = "s";
-  const CaptureMetadata metadata = MakeCaptureMetadata(rig, header, Provenance::ForTool("simulator_accuracy_test"));
-  const int r = rig.FindRangefinder(rangefinder_id);
-  const Rangefinder& rf = rig.rangefinders[std::size_t(r)];
-  SkinOptions surface;
-  surface.subsurface = skin;
-  const std::unique_ptr<Subject> wall =
-      MakeSkinSubject(WallInFrontOf(rf.world_from_camera, 1000), surface, skin ? "skin wall" : "matte wall");
-  const RayScene scene(wall->mesh());
-  const SoloSetup solo = SoloRangefinder(rig, metadata, r);
-  const std::vector<Rigid3d> still(std::size_t(rig.sequence.num_frames()));
-  const RenderedView view = RenderCamera(scene, *wall, solo.camera, solo.lights, still, Rigid3d(), RenderOptions(), 11);
-
+  const Rangefinder& nominal = rig.rangefinders[std::size_t(rig.FindRangefinder(rangefinder_id))];
+  const std::unique_ptr<testing::SoloView> v = testing::RenderSoloView(
+      "yamauchi2007", rangefinder_id, WallInFrontOf(nominal.world_from_camera, 1000), skin, RenderOptions());
+  const Rangefinder& rf = v->rangefinder();
+  const RenderedView& view = v->view;
   const int width = rf.camera.width, height = rf.camera.height;
-  std::vector<std::uint16_t> stack;
-  for (const ImageU16& frame : view.frames) stack.insert(stack.end(), frame.data.begin(), frame.data.end());
+  const std::vector<std::uint16_t> stack = v->Stack();
   const WholeStripeResult decoded = DecodeWholeStripe(stack, width, height, rig.sequence, 255.0);
   std::vector<double> errors;
   for (int v = 0; v < height; ++v) {

@@ -11,38 +11,23 @@
 #include "polescan/util/atomic_file.h"
 #include "polescan/util/error.h"
 #include "polescan/util/sha256.h"
+#include "tests/support/testing.h"
+#include "tests/support/tiny_capture.h"
 
 namespace polescan {
 namespace {
 
+using testing::ErrorOf;
+
 namespace fs = std::filesystem;
 const std::string kRigs = std::string(POLESCAN_SOURCE_DIR) + "/datasets/rigs/";
 
-fs::path FreshDir(const std::string& name) {
-  const fs::path dir = fs::path(::testing::TempDir()) / ("bundle_" + name);
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
+fs::path FreshDir(const std::string& name) { return testing::FreshDir("bundle", name); }
 
 CaptureMetadata TinyMetadata() {
-  CaptureHeader header;
-  header.created_utc = "2026-12-14T10:00:00Z";
-  header.writer = "capture_bundle_test";
-  header.subject_id = "S001";
-  header.session_id = "session-1";
-  Provenance provenance = Provenance::ForTool("capture_bundle_test");
-  provenance.options = {{"a", 1}};
-  return MakeCaptureMetadata(LoadRig(kRigs + "tiny2.json"), header, provenance);
-}
-
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "(no error)";
+  CaptureMetadata m = testing::TinyCaptureMetadata("capture_bundle_test");
+  m.provenance.options = {{"a", 1}};
+  return m;
 }
 
 TEST(CaptureBundle, RoundTripMetadataAndPixels) {

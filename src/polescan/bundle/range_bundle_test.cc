@@ -14,28 +14,20 @@
 #include "polescan/bundle/test_card.h"
 #include "polescan/util/error.h"
 #include "polescan/util/sha256.h"
+#include "tests/support/testing.h"
+#include "tests/support/tiny_capture.h"
 
 namespace polescan {
 namespace {
 
+using testing::ErrorOf;
+
 namespace fs = std::filesystem;
 const std::string kRigs = std::string(POLESCAN_SOURCE_DIR) + "/datasets/rigs/";
 
-fs::path FreshDir(const std::string& name) {
-  const fs::path dir = fs::path(::testing::TempDir()) / ("range_bundle_" + name);
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
+fs::path FreshDir(const std::string& name) { return testing::FreshDir("range_bundle", name); }
 
-CaptureMetadata TinyCapture() {
-  CaptureHeader header;
-  header.created_utc = "2026-12-14T10:00:00Z";
-  header.writer = "range_bundle_test";
-  header.subject_id = "S001";
-  header.session_id = "session-1";
-  return MakeCaptureMetadata(LoadRig(kRigs + "tiny2.json"), header, Provenance::ForTool("range_bundle_test"));
-}
+CaptureMetadata TinyCapture() { return testing::TinyCaptureMetadata("range_bundle_test"); }
 
 // tiny2 with its second rangefinder coding both axes (v first, then u), a
 // 12-bit camera and a grey texture: the layout's other branches.
@@ -47,15 +39,6 @@ CaptureMetadata MixedCapture() {
   b.bit_depth = 12;
   b.texture_channels = 1;
   return m;
-}
-
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "(no error)";
 }
 
 // Bitwise equality, so that NaN equals NaN.

@@ -7,20 +7,14 @@
 
 #include "polescan/import/import_test_data.h"
 #include "polescan/util/error.h"
+#include "tests/support/testing.h"
 
 namespace polescan {
 namespace {
 
-using namespace import_testing;
+using testing::ErrorOf;
 
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
+using namespace import_testing;
 
 TEST(NaturalOrder, NumbersCompareByValue) {
   EXPECT_TRUE(NaturalLess("graycode_2.png", "graycode_10.png"));

@@ -8,23 +8,17 @@
 #include "polescan/import/import_test_data.h"
 #include "polescan/util/error.h"
 #include "polescan/util/sha256.h"
+#include "tests/support/testing.h"
 
 namespace polescan {
 namespace {
+
+using testing::ErrorOf;
 
 using namespace import_testing;
 
 constexpr int kWidth = 64, kHeight = 48;
 const char* const kOpenCv = R"({"preset": "opencv-graycode", "projector_width": 1024, "projector_height": 768})";
-
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
 
 // A folder of images, a sequence description and a calibration beside it.
 struct Capture {

@@ -16,17 +16,13 @@
 
 #include "polescan/rig/sequence.h"
 #include "polescan/util/image.h"
+#include "tests/support/testing.h"
 
 namespace polescan::import_testing {
 
 namespace fs = std::filesystem;
 
-inline fs::path FreshDir(const std::string& name) {
-  const fs::path dir = fs::path(::testing::TempDir()) / ("import_" + name);
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
+inline fs::path FreshDir(const std::string& name) { return polescan::testing::FreshDir("import", name); }
 
 // Writes samples (8- or 16-bit, `channels` interleaved) in the format its extension names.
 template <typename T>

@@ -6,20 +6,14 @@
 #include <gtest/gtest.h>
 
 #include "polescan/util/error.h"
+#include "tests/support/testing.h"
 
 namespace polescan {
 namespace {
 
-const std::string kRigs = std::string(POLESCAN_SOURCE_DIR) + "/datasets/rigs/";
+using testing::ErrorOf;
 
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
+const std::string kRigs = std::string(POLESCAN_SOURCE_DIR) + "/datasets/rigs/";
 
 TEST(Rig, PapersRig) {
   const Rig rig = LoadRig(kRigs + "yamauchi2007.json");

@@ -8,6 +8,7 @@
 #include "polescan/rig/rig.h"
 #include "polescan/simulate/ray_scene.h"
 #include "polescan/simulate/subject.h"
+#include "tests/support/solo_view.h"
 
 namespace polescan {
 namespace {
@@ -72,19 +73,6 @@ constexpr double kMeasurableViewDeg = 75;
 // blob at about 1 m), noise off, and counts lit, uninterfered pixels whose
 // plain decode gives the true stripe.
 DecodeCount NoiseFreeDecode(int bit_depth, bool optical_blur) {
-  const Rig rig = LoadRig(kRigs + "yamauchi2007.json");
-  CaptureHeader header;
-  header.created_utc = "2026-01-01T00:00:00Z";
-  header.writer = "render_test";
-  header.subject_id = "ellipsoid";
-  header.session_id = "s";
-  CaptureMetadata metadata = MakeCaptureMetadata(rig, header, Provenance::ForTool("render_test"));
-  const std::unique_ptr<Subject> subject =
-      MakeSkinSubject(MakeEllipsoid(160, 220, 450, Eigen::Vector3d(0, 0, 1150)), SkinOptions(), "ellipsoid");
-  const RayScene scene(subject->mesh());
-  const int r = rig.FindRangefinder("P1-3");
-  metadata.rangefinders[std::size_t(r)].bit_depth = bit_depth;
-  const SoloSetup solo = SoloRangefinder(rig, metadata, r);
   RenderOptions options;
   options.noise = false;
   if (!optical_blur) {
@@ -92,8 +80,12 @@ DecodeCount NoiseFreeDecode(int bit_depth, bool optical_blur) {
     options.blur.camera_psf_px = 0;
     options.blur.aperture_mm = 0;
   }
-  const std::vector<Rigid3d> still(std::size_t(rig.sequence.num_frames()));
-  const RenderedView view = RenderCamera(scene, *subject, solo.camera, solo.lights, still, Rigid3d(), options, 1);
+  const std::unique_ptr<testing::SoloView> v = testing::RenderSoloView(
+      "yamauchi2007", "P1-3", MakeEllipsoid(160, 220, 450, Eigen::Vector3d(0, 0, 1150)), true, options, 1, bit_depth);
+  const Rig& rig = v->rig;
+  const RenderedView& view = v->view;
+  const SoloSetup& solo = v->solo;
+  const RayScene& scene = *v->scene;
   DecodeCount count;
   for (std::size_t i = 0; i < view.truth.flags.size(); ++i) {
     if (!(view.truth.flags[i] & kTruthLit) || (view.truth.flags[i] & kTruthInterfered)) continue;
