@@ -3,3 +3,8 @@ add_executable(polescan-decode-bench decode_benchmark.cc)
 target_link_libraries(polescan-decode-bench PRIVATE polescan::decode benchmark::benchmark TBB::tbb
                       opencv_core opencv_imgproc opencv_structured_light)
 set_target_properties(polescan-decode-bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/benchmarks)
+
+add_executable(polescan-range-bundle-bench range_bundle_benchmark.cc)
+target_link_libraries(polescan-range-bundle-bench PRIVATE polescan::bundle polescan::rig benchmark::benchmark)
+target_compile_definitions(polescan-range-bundle-bench PRIVATE POLESCAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+set_target_properties(polescan-range-bundle-bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/benchmarks)

@@ -102,7 +102,24 @@ def bench_decode(work):
     report("")
 
 
+def bench_range_bundle():
+    report("## range bundle I/O: 12 x 640 x 480 (Google Benchmark, build/benchmarks/polescan-range-bundle-bench)")
+    report("")
+    program = os.path.join(root, "build", "benchmarks", "polescan-range-bundle-bench")
+    out = subprocess.run([program, "--benchmark_format=json"], capture_output=True, text=True, check=True).stdout
+    report("| operation | scene | ms | file MB |")
+    report("|---|---|---|---|")
+    for run in json.loads(out)["benchmarks"]:
+        name = run["run_name"].replace("/real_time", "")
+        scene = {"0": "sample (47k points per view)", "1": "worst case (every pixel, noisy)"}.get(name.split("/")[-1], "sample")
+        size = f"{run['file_MB']:.1f}" if "file_MB" in run else ""
+        report(f"| {name.split('/')[0].replace('BM_', '')} | {scene} | {run['real_time']:.0f} | {size} |")
+    report("")
+
+
 with tempfile.TemporaryDirectory() as work:
+    if not only or "range-bundle" in only:
+        bench_range_bundle()
     if not only or "acquire" in only:
         bench_acquire(work)
     if not only or "decode" in only:

@@ -2,7 +2,6 @@
 """polescan-acquire through its command line: byte-identical output for the
 same arguments at any thread count, truth beside (never inside) the bundle,
 a valid bundle, and a clear error (exit 2, nothing written) for bad input."""
-import hashlib
 import json
 import math
 import os
@@ -10,19 +9,10 @@ import subprocess
 import sys
 import tempfile
 
+from checks import check, finish, sha
+
 acquire, inspect, rigs = sys.argv[1], sys.argv[2], sys.argv[3]
 tiny = os.path.join(rigs, "tiny2.json")
-failures = []
-
-
-def check(condition, message):
-    print(("ok   " if condition else "FAIL ") + message)
-    if not condition:
-        failures.append(message)
-
-
-def sha(path):
-    return hashlib.sha256(open(path, "rb").read()).hexdigest()
 
 
 def ellipsoid_ply(path, a, b, c, z0, rings=24, sectors=48, drop_faces=0, scale=1.0):
@@ -142,5 +132,4 @@ with tempfile.TemporaryDirectory() as work:
               and not os.path.exists(out))
         check(ok, f"bad input {what!r}: exit 2, one line, nothing written" + ("" if ok else f" (got {r.returncode}: {message})"))
 
-print(f"{len(failures)} failure(s)")
-sys.exit(1 if failures else 0)
+finish()

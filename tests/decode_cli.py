@@ -3,7 +3,6 @@
 same bytes at any thread count, an all-dark stack giving an empty masked
 range image with a warning (never invented points), and bad input giving one
 line naming the file (exit 2) and nothing written."""
-import hashlib
 import os
 import shutil
 import subprocess
@@ -13,18 +12,9 @@ import tempfile
 import h5py
 import numpy as np
 
+from checks import check, finish, sha
+
 decode, acquire, inspect, rigs, fixtures = sys.argv[1:6]
-failures = []
-
-
-def check(condition, message):
-    print(("ok   " if condition else "FAIL ") + message)
-    if not condition:
-        failures.append(message)
-
-
-def sha(path):
-    return hashlib.sha256(open(path, "rb").read()).hexdigest()
 
 
 def run(*args):
@@ -99,5 +89,4 @@ with tempfile.TemporaryDirectory() as work:
     refused([capture, "--window-px", "0"], "window_px", "bad option")
     refused([capture, "--truth", os.path.join(work, "no-truth")], "no-truth", "missing truth folder")
 
-print(f"{len(failures)} failure(s)")
-sys.exit(1 if failures else 0)
+finish()

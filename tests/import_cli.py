@@ -2,7 +2,6 @@
 """polescan-import through its command line: a valid bundle with the same
 bytes at any thread count, and for bad input exit 2 with one line naming the
 file and field, and nothing written."""
-import hashlib
 import os
 import shutil
 import struct
@@ -11,19 +10,10 @@ import sys
 import tempfile
 import zlib
 
+from checks import check, finish, sha
+
 importer, inspect = sys.argv[1], sys.argv[2]
-failures = []
 W, H, PW, PH = 64, 48, 1024, 768
-
-
-def check(condition, message):
-    print(("ok   " if condition else "FAIL ") + message)
-    if not condition:
-        failures.append(message)
-
-
-def sha(path):
-    return hashlib.sha256(open(path, "rb").read()).hexdigest()
 
 
 def write_png(path, width, height, rows):
@@ -152,5 +142,4 @@ with tempfile.TemporaryDirectory() as work:
     after = sorted((n, sha(os.path.join(images, n))) for n in os.listdir(images))
     check(before == after, "the input images are unchanged")
 
-print(f"{len(failures)} failure(s)")
-sys.exit(1 if failures else 0)
+finish()

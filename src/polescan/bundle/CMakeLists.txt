@@ -10,4 +10,3 @@ polescan_add_test(MODULE bundle NAME fixtures SOURCES fixtures_test.cc DEPS pole
 polescan_add_test(MODULE bundle NAME kill_during_write SOURCES kill_during_write_test.cc DEPS polescan::bundle)
 # The range bundle test edits files with HDF5 to make ones no writer would.
 polescan_add_test(MODULE bundle NAME range_bundle SOURCES range_bundle_test.cc DEPS polescan::bundle hdf5::hdf5)
-polescan_add_test(MODULE bundle NAME range_bundle_speed SOURCES range_bundle_speed_test.cc DEPS polescan::bundle)
