@@ -76,3 +76,7 @@ set_tests_properties(decode/decode_cli PROPERTIES TIMEOUT 300)
 # Sub-stripe decoding of the real kamino410 captures (outside the project; skipped when absent).
 polescan_add_test(MODULE decode NAME kamino410 SOURCES decode_kamino410_test.cc
                   DEPS polescan::import polescan::decode opencv_core opencv_calib3d opencv_imgproc)
+
+# Procam calibration recomputed from the real kamino410 captures, and the board's flatness (skipped when absent).
+polescan_add_test(MODULE calib NAME kamino410 SOURCES calib_kamino410_test.cc
+                  DEPS polescan::calib polescan::import polescan::decode opencv_core opencv_calib3d opencv_imgproc)
