@@ -31,6 +31,8 @@ int main(int argc, char** argv) {
   app.add_option("--max-residual-stripes", options.space_code.max_residual_stripes, "largest RMS residual of the fit, stripes");
   app.add_option("--interference-ratio", options.space_code.interference_ratio,
                  "coarse-bit swing below this fraction of the contrast marks foreign light (0: off)");
+  app.add_option("--foreign-code-tolerance-mm", options.foreign_code_tolerance_mm,
+                 "mask points whose code, read as a slot-mate's, lands on its measured surface within this, mm (0: off)");
   app.add_option("--max-ray-gap-mm", options.max_ray_gap_mm, "two coded axes: largest camera-projector ray gap, mm");
   app.add_option("--min-depth-mm", options.min_depth_mm, "nearest accepted point along the camera axis, mm");
   app.add_option("--max-depth-mm", options.max_depth_mm, "farthest accepted point along the camera axis, mm");
@@ -46,15 +48,16 @@ int main(int argc, char** argv) {
     std::vector<ViewError> errors;
     if (!truth.empty()) errors = CompareWithTruth(range, truth);
     WriteRangeBundle(out_path, range);
-    std::cout << fmt::format("{} -> {}: {} rangefinders, {} points, {:.2f} s\n", capture_path, out_path,
-                             range.rangefinders.size(), summary.valid_points, summary.total_s);
-    std::cout << "  rangefinder      valid  low-contrast  saturated  impossible  unreliable  inconsistent  interfered   read s  "
+    std::cout << fmt::format("{} -> {}: {} rangefinders, {} points, {:.2f} s (foreign-code check {:.2f} s)\n",
+                             capture_path, out_path, range.rangefinders.size(), summary.valid_points, summary.total_s,
+                             summary.foreign_code_s);
+    std::cout << "  rangefinder      valid  low-contrast  saturated  impossible  unreliable  inconsistent  interfered (foreign code)   read s  "
                  "decode s  triangulate s\n";
     for (const RangefinderDecodeSummary& s : summary.rangefinders) {
-      std::cout << fmt::format("  {:<10} {:>10} {:>13} {:>10} {:>11} {:>11} {:>13} {:>11} {:>8.3f} {:>9.3f} {:>14.3f}\n",
+      std::cout << fmt::format("  {:<10} {:>10} {:>13} {:>10} {:>11} {:>11} {:>13} {:>11} ({:>6}) {:>8.3f} {:>9.3f} {:>14.3f}\n",
                                s.id, s.counts.valid, s.counts.low_contrast, s.counts.saturated, s.counts.impossible_code,
-                               s.counts.unreliable_bit, s.counts.inconsistent, s.counts.interfered, s.read_s, s.decode_s,
-                               s.triangulate_s);
+                               s.counts.unreliable_bit, s.counts.inconsistent, s.counts.interfered, s.foreign_codes,
+                               s.read_s, s.decode_s, s.triangulate_s);
     }
     for (const std::string& id : summary.empty_rangefinders) {
       spdlog::warn("{}: rangefinder {} has no valid pixel (dark or unlit stack): its range image is empty", capture_path, id);

@@ -1,5 +1,6 @@
 #include "polescan/decode/decode_capture.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -33,6 +34,7 @@ bool DecodeOptions::Check(std::string* why) const {
   if (!(scan_distance_mm > 0)) return fail("scan_distance_mm must be > 0");
   if (!(min_depth_mm > 0 && max_depth_mm > min_depth_mm)) return fail("need 0 < min_depth_mm < max_depth_mm");
   if (!(max_ray_gap_mm > 0)) return fail("max_ray_gap_mm must be > 0");
+  if (!(foreign_code_tolerance_mm >= 0)) return fail("foreign_code_tolerance_mm must be >= 0");
   return true;
 }
 
@@ -51,7 +53,8 @@ nlohmann::json DecodeOptions::ToJson() const {
           {"scan_distance_mm", scan_distance_mm},
           {"min_depth_mm", min_depth_mm},
           {"max_depth_mm", max_depth_mm},
-          {"max_ray_gap_mm", max_ray_gap_mm}};
+          {"max_ray_gap_mm", max_ray_gap_mm},
+          {"foreign_code_tolerance_mm", foreign_code_tolerance_mm}};
 }
 
 void TriangulateRangeImage(const SpaceCodeResult& decoded, const DecodeOptions& options, RangeImage* image) {
@@ -112,6 +115,77 @@ void TriangulateRangeImage(const SpaceCodeResult& decoded, const DecodeOptions& 
   image->UpdateCounts();
 }
 
+std::vector<std::int64_t> MaskForeignCodes(RangeBundle* range, double tolerance_mm) {
+  const std::size_t views = range->rangefinders.size();
+  std::vector<std::int64_t> masked(views, 0);
+  if (tolerance_mm <= 0) return masked;
+  std::vector<Rigid3d> camera_from_world(views);
+  for (std::size_t v = 0; v < views; ++v) camera_from_world[v] = range->rangefinders[v].nominal_world_from_camera.Inverse();
+  std::vector<std::vector<std::size_t>> foreign(views);
+  tbb::parallel_for(std::size_t(0), views, [&](std::size_t v) {
+    const RangeImage& image = range->rangefinders[v];
+    if (image.coded_axes.size() != 1) return;
+    const bool is_u = image.coded_axes[0] == PatternAxis::kU;
+    for (std::size_t f = 0; f < views; ++f) {
+      const RangeImage& mate = range->rangefinders[f];
+      if (f == v || mate.time_slot != image.time_slot || mate.coded_axes != image.coded_axes) continue;
+      // The mate's projector seen from this camera, at the nominal poses.
+      const Rigid3d this_from_mate_projector =
+          camera_from_world[v] * mate.nominal_world_from_camera * mate.camera_from_projector;
+      const Rigid3d mate_camera_from_this = camera_from_world[f] * image.nominal_world_from_camera;
+      const int size = is_u ? mate.projector.lens.width : mate.projector.lens.height;
+      // Light planes at whole projector pixels, interpolated between.
+      std::vector<LightPlane> planes(std::size_t(size) + 1);
+      for (int c = 0; c <= size; ++c) {
+        planes[std::size_t(c)] = ProjectorLightPlane(mate.projector.lens, this_from_mate_projector, is_u, double(c));
+      }
+      for (std::size_t i = 0; i < image.num_pixels(); ++i) {
+        if (image.mask[i] != kRangeValid) continue;
+        const double coordinate = image.projector_px[0][i];
+        if (!(coordinate >= 0 && coordinate < size)) continue;
+        const int c0 = int(coordinate);
+        const double a = coordinate - c0;
+        LightPlane plane;
+        plane.normal = ((1 - a) * planes[std::size_t(c0)].normal + a * planes[std::size_t(c0) + 1].normal);
+        plane.offset = (1 - a) * planes[std::size_t(c0)].offset + a * planes[std::size_t(c0) + 1].offset;
+        const Eigen::Vector3d ray(image.xyz_mm[3 * i], image.xyz_mm[3 * i + 1], image.xyz_mm[3 * i + 2]);
+        const std::optional<Eigen::Vector3d> as_mate = IntersectRayPlane(ray, plane);
+        if (!as_mate) continue;
+        const Eigen::Vector3d in_mate = mate_camera_from_this * *as_mate;
+        if (in_mate.z() <= 0) continue;
+        const Eigen::Vector2d q = mate.camera.Project(in_mate);
+        if (!mate.camera.Contains(q)) continue;
+        const int qx = int(std::lround(q.x())), qy = int(std::lround(q.y()));
+        bool measured = false;
+        for (int dy = -1; dy <= 1 && !measured; ++dy) {
+          for (int dx = -1; dx <= 1 && !measured; ++dx) {
+            const int x = qx + dx, y = qy + dy;
+            if (x < 0 || y < 0 || x >= mate.width || y >= mate.height) continue;
+            const std::size_t j = std::size_t(y) * std::size_t(mate.width) + std::size_t(x);
+            measured = mate.mask[j] == kRangeValid && std::abs(double(mate.xyz_mm[3 * j + 2]) - in_mate.z()) <= tolerance_mm;
+          }
+        }
+        if (measured) foreign[v].push_back(i);
+      }
+    }
+  });
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  for (std::size_t v = 0; v < views; ++v) {
+    RangeImage& image = range->rangefinders[v];
+    std::sort(foreign[v].begin(), foreign[v].end());
+    foreign[v].erase(std::unique(foreign[v].begin(), foreign[v].end()), foreign[v].end());
+    for (std::size_t i : foreign[v]) {
+      image.mask[i] = kRangeInterfered;
+      image.xyz_mm[3 * i] = image.xyz_mm[3 * i + 1] = image.xyz_mm[3 * i + 2] = nan;
+      for (auto& axis : image.projector_px) axis[i] = nan;
+      image.residual_px[i] = nan;
+    }
+    masked[v] = std::int64_t(foreign[v].size());
+    image.UpdateCounts();
+  }
+  return masked;
+}
+
 namespace {
 
 double Seconds(std::chrono::steady_clock::time_point since) {
@@ -169,6 +243,19 @@ RangeBundle DecodeCapture(const std::string& capture_path, const DecodeOptions& 
     local.valid_points += image.counts.valid;
     if (image.counts.valid == 0) local.empty_rangefinders.push_back(rf.id);
     local.rangefinders.push_back(s);
+  }
+  // Foreign codes need every view decoded; the mask is decided from the
+  // unmasked images (each view's test reads the others as decoded).
+  const auto foreign_start = std::chrono::steady_clock::now();
+  const std::vector<std::int64_t> foreign = MaskForeignCodes(&range, options.foreign_code_tolerance_mm);
+  local.foreign_code_s = Seconds(foreign_start);
+  local.valid_points = 0;
+  local.empty_rangefinders.clear();
+  for (std::size_t r = 0; r < range.rangefinders.size(); ++r) {
+    local.rangefinders[r].foreign_codes = foreign[r];
+    local.rangefinders[r].counts = range.rangefinders[r].counts;
+    local.valid_points += range.rangefinders[r].counts.valid;
+    if (range.rangefinders[r].counts.valid == 0) local.empty_rangefinders.push_back(range.rangefinders[r].id);
   }
   local.total_s = Seconds(start);
   if (summary) *summary = local;

@@ -34,6 +34,15 @@ struct DecodeOptions {
   // Two coded axes: the largest gap, mm, between the camera ray and the
   // projector ray of the decoded projector pixel (their disagreement).
   double max_ray_gap_mm = 5;
+  // Foreign codes: a rangefinder in the shadow of its own projector but lit
+  // by another projector of its time slot decodes that projector's code as
+  // its own, a consistent code, and a point in the wrong place. For each
+  // point, the same code is also read as the slot-mate's (its light plane at
+  // the rig's nominal poses, against the same camera ray); when that reading
+  // lands on the surface the slot-mate's own camera measured (within this
+  // tolerance, mm, along its ray), the point is masked as interfered. One
+  // coded axis only (laser slit scanners); 0 disables.
+  double foreign_code_tolerance_mm = 30;
   bool Check(std::string* why) const;
   // The output-affecting options, for provenance.
   nlohmann::json ToJson() const;
@@ -44,11 +53,13 @@ struct RangefinderDecodeSummary {
   std::int64_t pixels = 0;
   RangeMaskCounts counts;
   double read_s = 0, decode_s = 0, triangulate_s = 0;
+  std::int64_t foreign_codes = 0;  // points masked as a slot-mate's code
 };
 
 struct DecodeSummary {
   std::vector<RangefinderDecodeSummary> rangefinders;
   double total_s = 0;
+  double foreign_code_s = 0;
   std::int64_t valid_points = 0;
   // Rangefinders with no valid pixel at all (an all-dark stack, a lens cap).
   std::vector<std::string> empty_rangefinders;
@@ -61,5 +72,10 @@ RangeBundle DecodeCapture(const std::string& capture_path, const DecodeOptions& 
 // One rangefinder: a decoded stack triangulated into `image` (whose models
 // and sizes are set): xyz_mm, projector_px, contrast, residual_px and mask.
 void TriangulateRangeImage(const SpaceCodeResult& decoded, const DecodeOptions& options, RangeImage* image);
+
+// Masks (kRangeInterfered) the points whose code reads, as a slot-mate's, a
+// point that slot-mate's camera measured (DecodeOptions::foreign_code_tolerance_mm);
+// returns how many per rangefinder.
+std::vector<std::int64_t> MaskForeignCodes(RangeBundle* range, double tolerance_mm);
 
 }  // namespace polescan
