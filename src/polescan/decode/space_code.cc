@@ -192,6 +192,7 @@ SpaceCodeResult DecodeSpaceCode(const T* stack, int width, int height, const Pat
     // being written, which stops the loops from vectorising.
     const int cols = width, image_rows = height;
     const bool reject_saturated = options.reject_saturated;
+    const bool l_sub_stripe = options.sub_stripe;
     const std::size_t plane = n;
     // (and the same for every scalar the loops use)
     const int l_min_contrast = min_contrast;
@@ -295,6 +296,26 @@ SpaceCodeResult DecodeSpaceCode(const T* stack, int width, int height, const Pat
           std::int32_t* __restrict strong = b.strong[a].data() + local;
           std::int32_t* __restrict strong_threshold = b.row_strong.data();
           std::fill(code, code + cols, 0);
+          if (!l_sub_stripe) {
+            // Whole stripes need the code words only.
+            for (std::size_t bit = 0; bit < plan.plain.size(); ++bit) {
+              const std::int32_t one = std::int32_t(1) << bit;
+              const T* __restrict p = l_frames + std::size_t(plan.plain[bit]) * plane + global;
+              if (plan.inverse[bit] >= 0) {
+                const T* __restrict q = l_frames + std::size_t(plan.inverse[bit]) * plane + global;
+                #pragma omp simd
+                for (int x = 0; x < cols; ++x) code[x] |= p[x] > q[x] ? one : 0;
+              } else {
+                const T* __restrict wr = l_frames + std::size_t(l_white) * plane + global;
+                const T* __restrict br = l_frames + std::size_t(l_black) * plane + global;
+                #pragma omp simd
+                for (int x = 0; x < cols; ++x) {
+                  code[x] |= 2 * std::int32_t(p[x]) > std::int32_t(wr[x]) + std::int32_t(br[x]) ? one : 0;
+                }
+              }
+            }
+            continue;
+          }
           std::fill(confident, confident + cols, 0);
           std::fill(strong, strong + cols, 0);
           // The interference test's reference: the largest swing among the
