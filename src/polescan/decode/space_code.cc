@@ -736,20 +736,33 @@ SpaceCodeResult DecodeSpaceCode(const T* stack, int width, int height, const Pat
         }
       }
       for (std::size_t a = 0; a < l_num_axes; ++a) {
-        for (std::size_t j = 0; j < out_pixels; ++j) mask_out[j] |= b.axis_mask[a][j];
+        const std::uint8_t* __restrict axis_mask = b.axis_mask[a].data();
+        #pragma omp simd
+        for (std::size_t j = 0; j < out_pixels; ++j) mask_out[j] |= axis_mask[j];
       }
       for (std::size_t a = 0; a < l_num_axes; ++a) {
         float* __restrict coordinate_out = result.coordinate[a].data() + global0;
         float* __restrict residual_out = result.residual_px[a].data() + global0;
+        const float* __restrict coordinate = b.coordinate[a].data();
+        const float* __restrict residual = b.residual[a].data();
+        #pragma omp simd
         for (std::size_t j = 0; j < out_pixels; ++j) {
-          coordinate_out[j] = mask_out[j] ? kNaN : b.coordinate[a][j];
-          residual_out[j] = mask_out[j] ? kNaN : b.residual[a][j];
+          const bool masked = mask_out[j] != 0;
+          const float c = coordinate[j], r = residual[j];
+          coordinate_out[j] = masked ? kNaN : c;
+          residual_out[j] = masked ? kNaN : r;
         }
       }
+      #pragma omp simd
       for (std::size_t j = 0; j < out_pixels; ++j) {
-        const std::uint8_t m = mask_out[j] ? mask_out[j] : std::uint8_t(kDecodeValid);
-        mask_out[j] = m;
-        for (int bit = 0; bit < 7; ++bit) counts[std::size_t(bit)] += (m >> bit) & 1;
+        const std::uint8_t m = mask_out[j];
+        mask_out[j] = m ? m : std::uint8_t(kDecodeValid);
+      }
+      for (int bit = 0; bit < 7; ++bit) {
+        std::int64_t n_bit = 0;
+        #pragma omp simd reduction(+ : n_bit)
+        for (std::size_t j = 0; j < out_pixels; ++j) n_bit += (mask_out[j] >> bit) & 1;
+        counts[std::size_t(bit)] += n_bit;
       }
     }
   });
