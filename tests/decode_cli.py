@@ -71,6 +71,25 @@ with tempfile.TemporaryDirectory() as work:
         mask = f["rangefinders"][first]["mask"][...]
         check(np.all(mask != 1) and np.all(mask & 2), "the dark rangefinder has no point, every pixel low contrast")
 
+    # A calibration that does not fit the codes (the projector put below the
+    # camera instead of above): a warning naming the rangefinder, no points invented.
+    wrong = os.path.join(work, "wrong-calibration.h5")
+    shutil.copy(capture, wrong)
+    with h5py.File(wrong, "r+") as f:
+        first = f["rangefinders"].attrs["ids"][0]
+        transform = f["rangefinders"][first]["projector"]["camera_from_projector"]
+        m = transform[...]
+        m[:3, 3] = -m[:3, 3]
+        transform[...] = m
+    out = os.path.join(work, "wrong-range.h5")
+    r = run(decode, wrong, "--out", out)
+    check(r.returncode == 0, "a capture with a wrong calibration still decodes")
+    check(first in r.stderr and "does not fit the codes" in r.stderr,
+          f"a warning says the calibration of {first} does not fit: {r.stderr.strip()}")
+    with h5py.File(out, "r") as f:
+        mask = f["rangefinders"][first]["mask"][...]
+        check((mask == 1).sum() < (mask != 1).sum() // 10, "few or no points where the calibration does not fit")
+
     # Bad input: one line naming the file, exit 2, nothing written.
     def refused(args, needle, what):
         target = os.path.join(work, "never.h5")

@@ -2,6 +2,7 @@
 // rangefinder's pattern stack with sub-stripe precision, triangulates it and
 // writes a range bundle (format/range-bundle.md). With --truth (a simulated
 // capture's truth folder) it prints the error of every view against it.
+#include <algorithm>
 #include <filesystem>
 #include <iostream>
 
@@ -58,6 +59,18 @@ int main(int argc, char** argv) {
                                s.id, s.counts.valid, s.counts.low_contrast, s.counts.saturated, s.counts.impossible_code,
                                s.counts.unreliable_bit, s.counts.inconsistent, s.counts.interfered, s.foreign_codes,
                                s.read_s, s.decode_s, s.triangulate_s);
+    }
+    for (const RangefinderDecodeSummary& s : summary.rangefinders) {
+      if (std::find(summary.calibration_mismatch.begin(), summary.calibration_mismatch.end(), s.id) ==
+          summary.calibration_mismatch.end()) {
+        continue;
+      }
+      spdlog::warn("{}: rangefinder {}: {} of {} decoded pixels do not triangulate{}: the calibration (intrinsics, "
+                   "camera_from_projector) does not fit the codes",
+                   capture_path, s.id, s.not_triangulated, s.decoded,
+                   s.median_ray_gap_mm > 0 ? fmt::format(" (camera and projector rays pass a median {:.0f} mm apart, "
+                                                         "limit {:.0f} mm)", s.median_ray_gap_mm, options.max_ray_gap_mm)
+                                           : std::string());
     }
     for (const std::string& id : summary.empty_rangefinders) {
       spdlog::warn("{}: rangefinder {} has no valid pixel (dark or unlit stack): its range image is empty", capture_path, id);

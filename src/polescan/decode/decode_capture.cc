@@ -57,7 +57,8 @@ nlohmann::json DecodeOptions::ToJson() const {
           {"foreign_code_tolerance_mm", foreign_code_tolerance_mm}};
 }
 
-void TriangulateRangeImage(const SpaceCodeResult& decoded, const DecodeOptions& options, RangeImage* image) {
+void TriangulateRangeImage(const SpaceCodeResult& decoded, const DecodeOptions& options, RangeImage* image,
+                           RangefinderDecodeSummary* summary) {
   const int width = image->width, height = image->height;
   const std::size_t n = image->num_pixels();
   if (decoded.width != width || decoded.height != height) throw InternalError("triangulate: sizes disagree");
@@ -65,6 +66,9 @@ void TriangulateRangeImage(const SpaceCodeResult& decoded, const DecodeOptions& 
   const int u_axis = image->AxisIndex(PatternAxis::kU), v_axis = image->AxisIndex(PatternAxis::kV);
   const float nan = std::numeric_limits<float>::quiet_NaN();
   image->contrast = decoded.contrast;
+  // Per row: ray gaps (two axes) and rejections, gathered in row order.
+  std::vector<std::vector<float>> row_gaps(static_cast<std::size_t>(height));
+  std::vector<std::int64_t> row_rejected(static_cast<std::size_t>(height), 0);
   tbb::parallel_for(tbb::blocked_range<int>(0, height, 8), [&](const tbb::blocked_range<int>& rows) {
     for (int v = rows.begin(); v != rows.end(); ++v) {
       for (int u = 0; u < width; ++u) {
@@ -84,11 +88,13 @@ void TriangulateRangeImage(const SpaceCodeResult& decoded, const DecodeOptions& 
                                     Eigen::Vector2d(decoded.coordinate[std::size_t(u_axis)][i],
                                                     decoded.coordinate[std::size_t(v_axis)][i]),
                                     &gap);
+            if (point) row_gaps[std::size_t(v)].push_back(float(gap));
             if (point && gap > options.max_ray_gap_mm) point.reset();
           }
           if (!point || !(point->z() >= options.min_depth_mm && point->z() <= options.max_depth_mm)) {
             mask = kRangeInconsistent;
             point.reset();
+            ++row_rejected[std::size_t(v)];
           }
         }
         float* xyz = image->xyz_mm.data() + 3 * i;
@@ -113,6 +119,19 @@ void TriangulateRangeImage(const SpaceCodeResult& decoded, const DecodeOptions& 
   });
   (void)n;
   image->UpdateCounts();
+  if (summary) {
+    summary->decoded = decoded.valid_pixels;
+    summary->not_triangulated = 0;
+    std::vector<float> gaps;
+    for (int v = 0; v < height; ++v) {
+      summary->not_triangulated += row_rejected[std::size_t(v)];
+      gaps.insert(gaps.end(), row_gaps[std::size_t(v)].begin(), row_gaps[std::size_t(v)].end());
+    }
+    if (!gaps.empty()) {
+      std::nth_element(gaps.begin(), gaps.begin() + std::ptrdiff_t(gaps.size() / 2), gaps.end());
+      summary->median_ray_gap_mm = gaps[gaps.size() / 2];
+    }
+  }
 }
 
 std::vector<std::int64_t> MaskForeignCodes(RangeBundle* range, double tolerance_mm) {
@@ -235,7 +254,7 @@ RangeBundle DecodeCapture(const std::string& capture_path, const DecodeOptions& 
     }
     s.decode_s = Seconds(t);
     t = std::chrono::steady_clock::now();
-    TriangulateRangeImage(decoded, options, &image);
+    TriangulateRangeImage(decoded, options, &image, &s);
     s.triangulate_s = Seconds(t);
     const ImageU16 texture = capture.ReadTexture<std::uint16_t>(r);
     image.texture = texture;
@@ -252,10 +271,14 @@ RangeBundle DecodeCapture(const std::string& capture_path, const DecodeOptions& 
   local.valid_points = 0;
   local.empty_rangefinders.clear();
   for (std::size_t r = 0; r < range.rangefinders.size(); ++r) {
+    const RangefinderDecodeSummary& s = local.rangefinders[r];
+    if (s.decoded > 0 && 2 * s.not_triangulated > s.decoded) local.calibration_mismatch.push_back(s.id);
     local.rangefinders[r].foreign_codes = foreign[r];
     local.rangefinders[r].counts = range.rangefinders[r].counts;
     local.valid_points += range.rangefinders[r].counts.valid;
-    if (range.rangefinders[r].counts.valid == 0) local.empty_rangefinders.push_back(range.rangefinders[r].id);
+    if (range.rangefinders[r].counts.valid == 0 && local.rangefinders[r].decoded == 0) {
+      local.empty_rangefinders.push_back(range.rangefinders[r].id);
+    }
   }
   local.total_s = Seconds(start);
   if (summary) *summary = local;

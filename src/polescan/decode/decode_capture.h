@@ -54,6 +54,9 @@ struct RangefinderDecodeSummary {
   RangeMaskCounts counts;
   double read_s = 0, decode_s = 0, triangulate_s = 0;
   std::int64_t foreign_codes = 0;  // points masked as a slot-mate's code
+  std::int64_t decoded = 0;              // pixels with a decoded projector coordinate
+  std::int64_t not_triangulated = 0;     // of them, rejected by triangulation
+  double median_ray_gap_mm = 0;          // two axes: over the decoded pixels
 };
 
 struct DecodeSummary {
@@ -63,6 +66,9 @@ struct DecodeSummary {
   std::int64_t valid_points = 0;
   // Rangefinders with no valid pixel at all (an all-dark stack, a lens cap).
   std::vector<std::string> empty_rangefinders;
+  // Rangefinders where most decoded pixels do not triangulate: the
+  // calibration (intrinsics, camera_from_projector) does not fit the codes.
+  std::vector<std::string> calibration_mismatch;
 };
 
 // Decodes every rangefinder of the capture at `capture_path` (read-only).
@@ -71,7 +77,9 @@ RangeBundle DecodeCapture(const std::string& capture_path, const DecodeOptions& 
 
 // One rangefinder: a decoded stack triangulated into `image` (whose models
 // and sizes are set): xyz_mm, projector_px, contrast, residual_px and mask.
-void TriangulateRangeImage(const SpaceCodeResult& decoded, const DecodeOptions& options, RangeImage* image);
+// Fills *summary's decoded, not_triangulated and median_ray_gap_mm when given.
+void TriangulateRangeImage(const SpaceCodeResult& decoded, const DecodeOptions& options, RangeImage* image,
+                           RangefinderDecodeSummary* summary = nullptr);
 
 // Masks (kRangeInterfered) the points whose code reads, as a slot-mate's, a
 // point that slot-mate's camera measured (DecodeOptions::foreign_code_tolerance_mm);
