@@ -33,7 +33,7 @@ int main(int argc, char** argv) {
   app.add_option("--interference-ratio", options.space_code.interference_ratio,
                  "coarse-bit swing below this fraction of the contrast marks foreign light (0: off)");
   app.add_option("--foreign-code-tolerance-mm", options.foreign_code_tolerance_mm,
-                 "mask points whose code, read as a slot-mate's, lands on its measured surface within this, mm (0: off)");
+                 "experimental: mask points whose code, read as a slot-mate's, lands on its measured surface within this, mm (0: off)");
   app.add_option("--max-ray-gap-mm", options.max_ray_gap_mm, "two coded axes: largest camera-projector ray gap, mm");
   app.add_option("--min-depth-mm", options.min_depth_mm, "nearest accepted point along the camera axis, mm");
   app.add_option("--max-depth-mm", options.max_depth_mm, "farthest accepted point along the camera axis, mm");

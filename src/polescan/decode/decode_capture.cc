@@ -134,6 +134,39 @@ void TriangulateRangeImage(const SpaceCodeResult& decoded, const DecodeOptions& 
   }
 }
 
+namespace {
+
+// Whether `image`'s camera measured surface within `tolerance_mm` (along its
+// axis) at `point_in_camera` (3 x 3 pixels around its projection).
+bool MeasuredBy(const RangeImage& image, const Eigen::Vector3d& point_in_camera, double tolerance_mm) {
+  if (point_in_camera.z() <= 0) return false;
+  const Eigen::Vector2d q = image.camera.Project(point_in_camera);
+  if (!image.camera.Contains(q)) return false;
+  const int qx = int(std::lround(q.x())), qy = int(std::lround(q.y()));
+  for (int dy = -1; dy <= 1; ++dy) {
+    for (int dx = -1; dx <= 1; ++dx) {
+      const int x = qx + dx, y = qy + dy;
+      if (x < 0 || y < 0 || x >= image.width || y >= image.height) continue;
+      const std::size_t j = std::size_t(y) * std::size_t(image.width) + std::size_t(x);
+      if (image.mask[j] == kRangeValid && std::abs(double(image.xyz_mm[3 * j + 2]) - point_in_camera.z()) <= tolerance_mm) {
+        return true;
+      }
+    }
+  }
+  return false;
+}
+
+// Whether any rangefinder but `self` measured surface at `point_in_world`.
+bool MeasuredByAnother(const RangeBundle& range, std::size_t self, const std::vector<Rigid3d>& camera_from_world,
+                       const Eigen::Vector3d& point_in_world, double tolerance_mm) {
+  for (std::size_t u = 0; u < range.rangefinders.size(); ++u) {
+    if (u != self && MeasuredBy(range.rangefinders[u], camera_from_world[u] * point_in_world, tolerance_mm)) return true;
+  }
+  return false;
+}
+
+}  // namespace
+
 std::vector<std::int64_t> MaskForeignCodes(RangeBundle* range, double tolerance_mm) {
   const std::size_t views = range->rangefinders.size();
   std::vector<std::int64_t> masked(views, 0);
@@ -170,20 +203,16 @@ std::vector<std::int64_t> MaskForeignCodes(RangeBundle* range, double tolerance_
         const Eigen::Vector3d ray(image.xyz_mm[3 * i], image.xyz_mm[3 * i + 1], image.xyz_mm[3 * i + 2]);
         const std::optional<Eigen::Vector3d> as_mate = IntersectRayPlane(ray, plane);
         if (!as_mate) continue;
-        const Eigen::Vector3d in_mate = mate_camera_from_this * *as_mate;
-        if (in_mate.z() <= 0) continue;
-        const Eigen::Vector2d q = mate.camera.Project(in_mate);
-        if (!mate.camera.Contains(q)) continue;
-        const int qx = int(std::lround(q.x())), qy = int(std::lround(q.y()));
-        bool measured = false;
-        for (int dy = -1; dy <= 1 && !measured; ++dy) {
-          for (int dx = -1; dx <= 1 && !measured; ++dx) {
-            const int x = qx + dx, y = qy + dy;
-            if (x < 0 || y < 0 || x >= mate.width || y >= mate.height) continue;
-            const std::size_t j = std::size_t(y) * std::size_t(mate.width) + std::size_t(x);
-            measured = mate.mask[j] == kRangeValid && std::abs(double(mate.xyz_mm[3 * j + 2]) - in_mate.z()) <= tolerance_mm;
-          }
-        }
+        // Both readings at the same place (slot-mates whose light planes of a
+        // code coincide, as at one mount height): the point is right either way.
+        if ((*as_mate - ray).norm() <= tolerance_mm) continue;
+        // Foreign: the mate's reading is on surface the mate's camera
+        // measured, and the own reading is on surface no other camera
+        // measured (a correct point is usually seen by another view; a
+        // foreign code's point floats where nothing is).
+        const bool measured = MeasuredBy(mate, mate_camera_from_this * *as_mate, tolerance_mm) &&
+                              !MeasuredByAnother(*range, v, camera_from_world, image.nominal_world_from_camera * ray,
+                                                 tolerance_mm);
         if (measured) foreign[v].push_back(i);
       }
     }

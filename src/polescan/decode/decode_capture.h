@@ -34,15 +34,18 @@ struct DecodeOptions {
   // Two coded axes: the largest gap, mm, between the camera ray and the
   // projector ray of the decoded projector pixel (their disagreement).
   double max_ray_gap_mm = 5;
-  // Foreign codes: a rangefinder in the shadow of its own projector but lit
-  // by another projector of its time slot decodes that projector's code as
-  // its own, a consistent code, and a point in the wrong place. For each
-  // point, the same code is also read as the slot-mate's (its light plane at
-  // the rig's nominal poses, against the same camera ray); when that reading
-  // lands on the surface the slot-mate's own camera measured (within this
-  // tolerance, mm, along its ray), the point is masked as interfered. One
-  // coded axis only (laser slit scanners); 0 disables.
-  double foreign_code_tolerance_mm = 30;
+  // Foreign codes (experimental, off by default): a rangefinder in the
+  // shadow of its own projector but lit by another projector of its time
+  // slot decodes that projector's code as its own, a consistent code, and a
+  // point in the wrong place. With a tolerance > 0 (mm), each point's code is
+  // also read as each slot-mate's (its light plane at the rig's nominal
+  // poses, against the same camera ray); the point is masked as interfered
+  // when that reading lands on surface the slot-mate's camera measured while
+  // the own reading lands on surface no other camera measured. One coded axis
+  // only (laser slit scanners). Measured (docs/decode.md): on the paper's rig
+  // it masks 34 points, 32 of them such foreign codes, on quad1280 39,071,
+  // nearly all good points seen by no other view; hence off.
+  double foreign_code_tolerance_mm = 0;
   bool Check(std::string* why) const;
   // The output-affecting options, for provenance.
   nlohmann::json ToJson() const;
