@@ -43,7 +43,7 @@ struct DecodeOptions {
   // when that reading lands on surface the slot-mate's camera measured while
   // the own reading lands on surface no other camera measured. One coded axis
   // only (laser slit scanners). Measured (docs/decode.md): on the paper's rig
-  // it masks 34 points, 32 of them such foreign codes, on quad1280 39,071,
+  // it masks 34 points, 32 of them such foreign codes (no good point); on quad1280 39,071,
   // nearly all good points seen by no other view; hence off.
   double foreign_code_tolerance_mm = 0;
   bool Check(std::string* why) const;
