@@ -29,6 +29,8 @@ int main(int argc, char** argv) {
   app.add_flag("--whole-stripe", whole_stripe, "plain whole-stripe decode (stripe centres), for comparison");
   app.add_option("--min-contrast", options.space_code.min_contrast, "white - black below this fraction of full scale is masked");
   app.add_option("--window-px", options.space_code.window_px, "half window of the sub-stripe fit, pixels (1..8)");
+  app.add_option("--wide-window-px", options.space_code.wide_window_px,
+                 "wider half window for pixels with too few edges in the first (0: never; up to 8)");
   app.add_option("--max-residual-stripes", options.space_code.max_residual_stripes, "largest RMS residual of the fit, stripes");
   app.add_option("--interference-ratio", options.space_code.interference_ratio,
                  "coarse-bit swing below this fraction of the contrast marks foreign light (0: off)");

@@ -44,6 +44,7 @@ nlohmann::json DecodeOptions::ToJson() const {
           {"bit_confidence", space_code.bit_confidence},
           {"edge_min_step", space_code.edge_min_step},
           {"window_px", space_code.window_px},
+          {"wide_window_px", space_code.wide_window_px},
           {"max_residual_stripes", space_code.max_residual_stripes},
           {"max_coarse_disagreement_stripes", space_code.max_coarse_disagreement_stripes},
           {"interference_ratio", space_code.interference_ratio},

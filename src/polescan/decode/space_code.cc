@@ -25,6 +25,9 @@ bool SpaceCodeOptions::Check(std::string* why) const {
   if (!(bit_confidence > 0 && bit_confidence <= 1)) return fail("bit_confidence must be in (0, 1]");
   if (!(edge_min_step >= 0 && edge_min_step < 2)) return fail("edge_min_step must be in [0, 2)");
   if (window_px < 1 || window_px > 8) return fail("window_px must be in 1..8");
+  if (wide_window_px != 0 && (wide_window_px <= window_px || wide_window_px > 8)) {
+    return fail("wide_window_px must be 0 or in window_px+1..8");
+  }
   if (!(max_residual_stripes > 0)) return fail("max_residual_stripes must be > 0");
   if (!(max_coarse_disagreement_stripes > 0)) return fail("max_coarse_disagreement_stripes must be > 0");
   if (!(interference_ratio >= 0 && interference_ratio <= 1)) return fail("interference_ratio must be in [0, 1]");
@@ -161,7 +164,7 @@ SpaceCodeResult DecodeSpaceCode(const T* stack, int width, int height, const Pat
   result.coordinate.assign(num_axes, std::vector<float>(n));
   result.residual_px.assign(num_axes, std::vector<float>(n));
 
-  const int halo = options.window_px + 1;
+  const int halo = std::max(options.window_px, options.wide_window_px) + 1;
   constexpr int kTileRows = 64;
   const int tiles = (height + kTileRows - 1) / kTileRows;
   const int min_contrast = int(std::ceil(options.min_contrast * full_scale - 1e-9));
@@ -184,7 +187,7 @@ SpaceCodeResult DecodeSpaceCode(const T* stack, int width, int height, const Pat
   const std::int32_t confidence_256 = std::int32_t(std::lround(options.bit_confidence * 256));
   const float step_factor = float(options.edge_min_step * 0.5);
   const int window = options.window_px;
-  const int pad = window + 1;
+  const int pad = std::max(options.window_px, options.wide_window_px) + 1;
   const int pitch = width + 2 * pad;
   tbb::parallel_for(tbb::blocked_range<int>(0, tiles, 1), [&](const tbb::blocked_range<int>& tile_range) {
     TileBuffers& b = buffers.local();
@@ -193,6 +196,7 @@ SpaceCodeResult DecodeSpaceCode(const T* stack, int width, int height, const Pat
     const int cols = width, image_rows = height;
     const bool reject_saturated = options.reject_saturated;
     const bool l_sub_stripe = options.sub_stripe;
+    const int l_wide_window = options.wide_window_px;
     const std::size_t plane = n;
     // (and the same for every scalar the loops use)
     const int l_min_contrast = min_contrast;
@@ -514,7 +518,11 @@ SpaceCodeResult DecodeSpaceCode(const T* stack, int width, int height, const Pat
         const std::int32_t coarse_bits = coarse_bits_of[a];
         // The window is a compile-time constant (1..8) so that its loop unrolls
         // and the pixel loop vectorises with the moments in registers.
-        auto fit_row = [=, &b](int row, auto window_constant) {  // scalars by value: no escaping addresses
+        // wide: a second pass with a wider window, for the pixels the first
+        // left unreliable (too few edges: blurred fine bits, dense stripes);
+        // it writes only those and sends poor fits to inconsistent.
+        auto fit_row = [=, &b](int row, auto window_constant, bool wide, int x_begin,
+                               int x_end) {  // scalars by value: no escaping addresses
           constexpr int kWindow = decltype(window_constant)::value;
           const int r = row - h0;
           const std::size_t base = at(r, 0);
@@ -536,7 +544,7 @@ SpaceCodeResult DecodeSpaceCode(const T* stack, int width, int height, const Pat
           const int first_inner = along_rows ? kWindow : 0;
           const int last_inner = along_rows ? line_length - kWindow : cols;
           #pragma omp simd
-          for (int x = 0; x < cols; ++x) {
+          for (int x = x_begin; x < x_end; ++x) {
             // Every load unconditional (conditional loads stop vectorisation).
             const std::uint32_t g = std::uint32_t(word[x]);
             const std::int32_t stripe_x = std::int32_t(g ^ (gray_mask & (GrayToBinary(g) ^ g)));
@@ -604,7 +612,7 @@ SpaceCodeResult DecodeSpaceCode(const T* stack, int width, int height, const Pat
                                             std::int32_t(alpha_rel <= max_coarse) & std::int32_t(alpha_rel >= -max_coarse) &
                                             bits_agree;
             const std::int32_t impossible = stripe_x >= possible;
-            const std::int32_t refit = (fit_ok ^ 1) & std::int32_t(mx > 3);
+            const std::int32_t refit = (fit_ok ^ 1) & std::int32_t(mx > 3) & std::int32_t(!wide);
             // Reason, in order of precedence; 255: the robust refit decides (below).
             // (Written with bit masks, -flag = all ones, which vectorise where selects do not.)
             std::int32_t reason = kDecodeInconsistent & ~(-consistent);
@@ -614,26 +622,44 @@ SpaceCodeResult DecodeSpaceCode(const T* stack, int width, int height, const Pat
             reason = (kDecodeImpossibleCode & -impossible) | (reason & ~(-impossible));
             reason &= ~(-masked);
             const std::int32_t valid = (masked ^ 1) & (impossible ^ 1) & bracketed & consistent & (interfered ^ 1);
-            axis_mask[x] = std::uint8_t(reason);
-            coordinate[x] = valid ? alpha : kNaN;
             const float root = std::sqrt(mean_square);
-            residual[x] = valid ? root : kNaN;
+            // (The second pass keeps what the first decided, with bit masks.)
+            const std::int32_t previous_reason = axis_mask[x];
+            const float previous_coordinate = coordinate[x], previous_residual = residual[x];
+            const std::int32_t write = std::int32_t(!wide) | std::int32_t(previous_reason == kDecodeUnreliable);
+            axis_mask[x] = std::uint8_t((reason & -write) | (previous_reason & ~(-write)));
+            const float new_coordinate = valid ? alpha : kNaN, new_residual = valid ? root : kNaN;
+            coordinate[x] = write ? new_coordinate : previous_coordinate;
+            residual[x] = write ? new_residual : previous_residual;
+          }
+        };
+        auto fit_row_with = [&](int row, int window, bool wide, int x_begin, int x_end) {
+          switch (window) {
+            case 1: fit_row(row, std::integral_constant<int, 1>(), wide, x_begin, x_end); break;
+            case 2: fit_row(row, std::integral_constant<int, 2>(), wide, x_begin, x_end); break;
+            case 3: fit_row(row, std::integral_constant<int, 3>(), wide, x_begin, x_end); break;
+            case 4: fit_row(row, std::integral_constant<int, 4>(), wide, x_begin, x_end); break;
+            case 5: fit_row(row, std::integral_constant<int, 5>(), wide, x_begin, x_end); break;
+            case 6: fit_row(row, std::integral_constant<int, 6>(), wide, x_begin, x_end); break;
+            case 7: fit_row(row, std::integral_constant<int, 7>(), wide, x_begin, x_end); break;
+            default: fit_row(row, std::integral_constant<int, 8>(), wide, x_begin, x_end); break;
           }
         };
         for (int row = r0; row < r1; ++row) {
-          switch (l_window) {
-            case 1: fit_row(row, std::integral_constant<int, 1>()); break;
-            case 2: fit_row(row, std::integral_constant<int, 2>()); break;
-            case 3: fit_row(row, std::integral_constant<int, 3>()); break;
-            case 4: fit_row(row, std::integral_constant<int, 4>()); break;
-            case 5: fit_row(row, std::integral_constant<int, 5>()); break;
-            case 6: fit_row(row, std::integral_constant<int, 6>()); break;
-            case 7: fit_row(row, std::integral_constant<int, 7>()); break;
-            default: fit_row(row, std::integral_constant<int, 8>()); break;
-          }
+          fit_row_with(row, l_window, false, 0, cols);
           const std::size_t base = at(row - h0, 0);
           const std::size_t out_base = std::size_t(row - r0) * std::size_t(cols);
           std::uint8_t* __restrict axis_mask = b.axis_mask[a].data() + out_base;
+          if (l_wide_window > l_window) {
+            // The wider window, in runs of 64 pixels that hold an unreliable one.
+            constexpr int kRun = 64;
+            for (int x0 = 0; x0 < cols; x0 += kRun) {
+              const int x1 = std::min(cols, x0 + kRun);
+              int unreliable = 0;
+              for (int x = x0; x < x1; ++x) unreliable |= axis_mask[x] == kDecodeUnreliable;
+              if (unreliable) fit_row_with(row, l_wide_window, true, x0, x1);
+            }
+          }
           float* __restrict coordinate = b.coordinate[a].data() + out_base;
           float* __restrict residual = b.residual[a].data() + out_base;
           const std::int32_t* __restrict word = code + base;

@@ -68,6 +68,9 @@ struct SpaceCodeOptions {
   // Half length, camera pixels (1..8), of the window along the scan line whose
   // edges fit the pixel's coordinate.
   int window_px = 3;
+  // Pixels with too few edges within window_px (blurred fine bits, stripes
+  // dense in the image) are fitted again with this wider window (0: never).
+  int wide_window_px = 5;
   // Largest RMS residual of the fit, in finest stripes.
   double max_residual_stripes = 0.3;
   // Largest disagreement between the measured coordinate and the plain
