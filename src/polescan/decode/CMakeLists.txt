@@ -6,3 +6,5 @@ polescan_add_module(NAME decode
 # evaluate both sides of a select (no FP traps, no errno from sqrt), which
 # polescan never relies on; `omp simd` marks the loops (no OpenMP runtime).
 set_source_files_properties(space_code.cc PROPERTIES COMPILE_OPTIONS "-fno-trapping-math;-fno-math-errno;-fopenmp-simd")
+
+polescan_add_test(MODULE decode NAME space_code SOURCES space_code_test.cc DEPS polescan::decode)

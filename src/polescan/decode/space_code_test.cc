@@ -1,0 +1,161 @@
+// The sub-stripe decoder on synthetic stacks with exactly known projector
+// coordinates: every sequence convention (Gray or binary code, with or
+// without inverses), one or two axes, 8- and 16-bit samples.
+#include "polescan/decode/space_code.h"
+
+#include <cmath>
+#include <cstdio>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "polescan/decode/whole_stripe.h"
+
+namespace polescan {
+namespace {
+
+constexpr int kWidth = 160, kHeight = 120;
+
+// The projector coordinates of camera pixel (x, y): a tilted plane.
+double U(double x, double y) { return 3.2 + 0.8 * x + 0.05 * y; }
+double V(double x, double y) { return 5.1 + 0.02 * x + 0.7 * y; }
+
+// Renders the stack: each pixel integrates the hard pattern over its
+// footprint (8 x 8 samples), scaled between a dark and a bright level.
+template <typename T>
+std::vector<T> Render(const PatternSequence& s, double full_scale) {
+  std::vector<T> stack(std::size_t(s.num_frames()) * kWidth * kHeight);
+  const double dark = 0.05 * full_scale, bright = 0.8 * full_scale;
+  for (int f = 0; f < s.num_frames(); ++f) {
+    const FrameSpec& frame = s.frames[std::size_t(f)];
+    for (int y = 0; y < kHeight; ++y) {
+      for (int x = 0; x < kWidth; ++x) {
+        double lit = 0;
+        for (int sy = 0; sy < 8; ++sy) {
+          for (int sx = 0; sx < 8; ++sx) {
+            const double px = x - 0.5 + (sx + 0.5) / 8, py = y - 0.5 + (sy + 0.5) / 8;
+            bool on = frame.role == FrameRole::kWhite;
+            if (frame.role == FrameRole::kGrayCode || frame.role == FrameRole::kBinaryCode) {
+              const AxisCoding& axis = *s.Axis(frame.axis);
+              const double c = frame.axis == PatternAxis::kU ? U(px, py) : V(px, py);
+              const long stripe = StripeOfCoordinate(axis, c);
+              const long word = frame.role == FrameRole::kGrayCode ? (stripe ^ (stripe >> 1)) : stripe;
+              on = ((word >> frame.bit) & 1) != (frame.inverse ? 1 : 0);
+            }
+            lit += on ? 1.0 / 64 : 0.0;
+          }
+        }
+        stack[(std::size_t(f) * kHeight + std::size_t(y)) * kWidth + std::size_t(x)] =
+            T(std::lround(dark + (bright - dark) * lit));
+      }
+    }
+  }
+  return stack;
+}
+
+struct Score {
+  double valid_fraction = 0, rms = 0, max_error = 0;
+};
+
+template <typename T>
+Score Decode(const PatternSequence& s, double full_scale, bool sub_stripe) {
+  const std::vector<T> stack = Render<T>(s, full_scale);
+  std::vector<ScanGeometry> scan;
+  for (const AxisCoding& a : s.axes) scan.push_back({a.axis == PatternAxis::kU, 1, 0});
+  SpaceCodeOptions options;
+  options.sub_stripe = sub_stripe;
+  const SpaceCodeResult r = DecodeSpaceCode(stack.data(), kWidth, kHeight, s, full_scale, scan, options);
+  Score score;
+  double sum2 = 0;
+  std::int64_t n = 0, inner = 0, valid = 0;
+  for (int y = 0; y < kHeight; ++y) {
+    for (int x = 0; x < kWidth; ++x) {
+      const std::size_t i = std::size_t(y) * kWidth + std::size_t(x);
+      const bool border = x < 4 || y < 4 || x >= kWidth - 4 || y >= kHeight - 4;
+      inner += !border;
+      if (r.mask[i] != kDecodeValid) continue;
+      valid += !border;
+      for (std::size_t a = 0; a < s.axes.size(); ++a) {
+        const double truth = s.axes[a].axis == PatternAxis::kU ? U(x, y) : V(x, y);
+        const double e = r.coordinate[a][i] - truth;
+        sum2 += e * e;
+        score.max_error = std::max(score.max_error, std::abs(e));
+        ++n;
+      }
+    }
+  }
+  score.valid_fraction = double(valid) / double(inner);
+  score.rms = std::sqrt(sum2 / double(std::max<std::int64_t>(1, n)));
+  return score;
+}
+
+PatternSequence Sequence(bool two_axes, bool inverses, bool gray, WhiteBlackPlacement white_black) {
+  GrayCodeSequenceOptions o;
+  o.axes.push_back({PatternAxis::kU, 8, 1.0, 0.0});
+  if (two_axes) o.axes.push_back({PatternAxis::kV, 7, 1.0, 0.0});
+  o.inverses = inverses;
+  o.gray = gray;
+  o.white_black = white_black;
+  return MakeGrayCodeSequence(o);
+}
+
+TEST(SpaceCode, EveryConventionDecodesToSubStripePrecision) {
+  for (bool two_axes : {false, true}) {
+    for (bool inverses : {true, false}) {
+      for (bool gray : {true, false}) {
+        const PatternSequence s = Sequence(two_axes, inverses, gray, WhiteBlackPlacement::kFirst);
+        for (bool sixteen : {false, true}) {
+          const Score sub = sixteen ? Decode<std::uint16_t>(s, 4095, true) : Decode<std::uint8_t>(s, 255, true);
+          const Score whole = sixteen ? Decode<std::uint16_t>(s, 4095, false) : Decode<std::uint8_t>(s, 255, false);
+          std::printf("%s axes, %s, %s, %s: sub-stripe valid %.3f RMS %.4f max %.3f px; whole-stripe RMS %.3f px\n",
+                      two_axes ? "two" : "one", inverses ? "inverses" : "no inverses", gray ? "Gray" : "binary",
+                      sixteen ? "12-bit" : "8-bit", sub.valid_fraction, sub.rms, sub.max_error, whole.rms);
+          EXPECT_GT(sub.valid_fraction, 0.97);
+          EXPECT_LT(sub.rms, 0.05) << "sub-stripe";
+          EXPECT_LT(sub.max_error, 0.3);
+          if (gray) {
+            // Whole Gray-code stripes carry their quantisation (1 / sqrt(12) of a
+            // stripe). (Plain binary code does worse: a pixel straddling a
+            // boundary where many bits flip mixes them; the sub-stripe
+            // decoder, reading one bit's edge at a time, does not.)
+            EXPECT_GT(whole.rms, 0.25);
+            EXPECT_LT(whole.rms, 0.35);
+          }
+        }
+      }
+    }
+  }
+}
+
+TEST(SpaceCode, SameOutputAtAnyThreadCountIsBuiltIn) {
+  // The decoder's result depends only on its inputs: decoding twice gives
+  // the same bits (tiles are independent and written in place).
+  const PatternSequence s = Sequence(true, true, true, WhiteBlackPlacement::kLast);
+  const std::vector<std::uint8_t> stack = Render<std::uint8_t>(s, 255);
+  const std::vector<ScanGeometry> scan = {{true, 1, 0}, {false, 1, 0}};
+  const SpaceCodeResult a = DecodeSpaceCode(stack.data(), kWidth, kHeight, s, 255.0, scan);
+  const SpaceCodeResult b = DecodeSpaceCode(stack.data(), kWidth, kHeight, s, 255.0, scan);
+  EXPECT_EQ(a.mask, b.mask);
+  for (std::size_t k = 0; k < 2; ++k) {
+    for (std::size_t i = 0; i < a.mask.size(); ++i) {
+      if (a.mask[i] == kDecodeValid) ASSERT_EQ(a.coordinate[k][i], b.coordinate[k][i]);
+    }
+  }
+}
+
+TEST(SpaceCode, RefusesBadOptions) {
+  SpaceCodeOptions o;
+  std::string why;
+  o.window_px = 0;
+  EXPECT_FALSE(o.Check(&why));
+  EXPECT_NE(why.find("window_px"), std::string::npos);
+  o = SpaceCodeOptions();
+  o.wide_window_px = 2;
+  EXPECT_FALSE(o.Check(&why));
+  o = SpaceCodeOptions();
+  o.interference_ratio = 1.5;
+  EXPECT_FALSE(o.Check(&why));
+}
+
+}  // namespace
+}  // namespace polescan
