@@ -127,6 +127,43 @@ TEST(SpaceCode, EveryConventionDecodesToSubStripePrecision) {
   }
 }
 
+// Coordinates that fall along the scan direction (sign -1): the same stack
+// mirrored left-right and flipped top-bottom decodes to the mirrored truth.
+TEST(SpaceCode, CoordinatesFallingAlongTheScanLine) {
+  for (bool gray : {true, false}) {
+    const PatternSequence s = Sequence(true, true, gray, WhiteBlackPlacement::kLast);
+    const std::vector<std::uint8_t> stack = Render<std::uint8_t>(s, 255);
+    std::vector<std::uint8_t> mirrored(stack.size());
+    for (int f = 0; f < s.num_frames(); ++f) {
+      for (int y = 0; y < kHeight; ++y) {
+        for (int x = 0; x < kWidth; ++x) {
+          mirrored[(std::size_t(f) * kHeight + std::size_t(kHeight - 1 - y)) * kWidth + std::size_t(kWidth - 1 - x)] =
+              stack[(std::size_t(f) * kHeight + std::size_t(y)) * kWidth + std::size_t(x)];
+        }
+      }
+    }
+    const std::vector<ScanGeometry> scan = {{true, -1, 0}, {false, -1, 0}};
+    const SpaceCodeResult r = DecodeSpaceCode(mirrored.data(), kWidth, kHeight, s, 255.0, scan);
+    double sum2 = 0;
+    std::int64_t n = 0;
+    for (int y = 4; y < kHeight - 4; ++y) {
+      for (int x = 4; x < kWidth - 4; ++x) {
+        const std::size_t i = std::size_t(y) * kWidth + std::size_t(x);
+        if (r.mask[i] != kDecodeValid) continue;
+        const double ox = kWidth - 1 - x, oy = kHeight - 1 - y;
+        sum2 += std::pow(r.coordinate[0][i] - U(ox, oy), 2) + std::pow(r.coordinate[1][i] - V(ox, oy), 2);
+        n += 2;
+      }
+    }
+    const double inner = double(kWidth - 8) * double(kHeight - 8);
+    EXPECT_GT(double(n / 2), 0.97 * inner) << (gray ? "Gray" : "binary");
+    EXPECT_LT(std::sqrt(sum2 / double(n)), 0.05) << (gray ? "Gray" : "binary");
+    // With the wrong sign every edge runs against the geometry: nothing decodes.
+    const std::vector<ScanGeometry> wrong = {{true, 1, 0}, {false, 1, 0}};
+    EXPECT_LT(DecodeSpaceCode(mirrored.data(), kWidth, kHeight, s, 255.0, wrong).valid_pixels, std::int64_t(inner / 100));
+  }
+}
+
 TEST(SpaceCode, SameOutputAtAnyThreadCountIsBuiltIn) {
   // The decoder's result depends only on its inputs: decoding twice gives
   // the same bits (tiles are independent and written in place).
