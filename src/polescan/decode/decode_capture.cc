@@ -61,7 +61,6 @@ nlohmann::json DecodeOptions::ToJson() const {
 void TriangulateRangeImage(const SpaceCodeResult& decoded, const DecodeOptions& options, RangeImage* image,
                            RangefinderDecodeSummary* summary) {
   const int width = image->width, height = image->height;
-  const std::size_t n = image->num_pixels();
   if (decoded.width != width || decoded.height != height) throw InternalError("triangulate: sizes disagree");
   const std::size_t axes = image->coded_axes.size();
   const int u_axis = image->AxisIndex(PatternAxis::kU), v_axis = image->AxisIndex(PatternAxis::kV);
@@ -118,7 +117,6 @@ void TriangulateRangeImage(const SpaceCodeResult& decoded, const DecodeOptions& 
       }
     }
   });
-  (void)n;
   image->UpdateCounts();
   if (summary) {
     summary->decoded = decoded.valid_pixels;
@@ -288,9 +286,6 @@ RangeBundle DecodeCapture(const std::string& capture_path, const DecodeOptions& 
     s.triangulate_s = Seconds(t);
     const ImageU16 texture = capture.ReadTexture<std::uint16_t>(r);
     image.texture = texture;
-    s.counts = image.counts;
-    local.valid_points += image.counts.valid;
-    if (image.counts.valid == 0) local.empty_rangefinders.push_back(rf.id);
     local.rangefinders.push_back(s);
   }
   // Foreign codes need every view decoded; the mask is decided from the
@@ -298,8 +293,7 @@ RangeBundle DecodeCapture(const std::string& capture_path, const DecodeOptions& 
   const auto foreign_start = std::chrono::steady_clock::now();
   const std::vector<std::int64_t> foreign = MaskForeignCodes(&range, options.foreign_code_tolerance_mm);
   local.foreign_code_s = Seconds(foreign_start);
-  local.valid_points = 0;
-  local.empty_rangefinders.clear();
+  // The summary's counts, after every mask is final.
   for (std::size_t r = 0; r < range.rangefinders.size(); ++r) {
     const RangefinderDecodeSummary& s = local.rangefinders[r];
     if (s.decoded > 0 && 2 * s.not_triangulated > s.decoded) local.calibration_mismatch.push_back(s.id);

@@ -99,8 +99,6 @@ struct TileBuffers {
   // Row scratch of the vector loops.
   std::vector<std::int32_t> row_threshold, row_strong, row_bit, row_s0;
   std::vector<float> row_v0, row_v1;
-  std::vector<float> m, su, sv, suu, suv, svv, nearest;
-  std::vector<std::int32_t> before, after;
   std::vector<int> slow;          // output pixels needing the robust refit
   std::vector<double> ft, fc;     // the robust refit's gathered edges
 };
@@ -252,9 +250,6 @@ SpaceCodeResult DecodeSpaceCode(const T* stack, int width, int height, const Pat
       b.row_s0.resize(std::size_t(cols));
       b.row_v0.resize(std::size_t(cols));
       b.row_v1.resize(std::size_t(cols));
-      for (auto* v : {&b.m, &b.su, &b.sv, &b.suu, &b.suv, &b.svv, &b.nearest}) v->resize(std::size_t(cols));
-      b.before.resize(std::size_t(cols));
-      b.after.resize(std::size_t(cols));
 
       // Pass 1, row by row over the tile and its l_halo: contrast, pixel
       // masks, code words and the bits trusted on their own.
