@@ -54,7 +54,7 @@ TEST(CalibKamino410, RecomputedProcamCalibrationAndBoardFlatness) {
   fs::create_directories(work);
   const ChessboardSpec board;  // 9 x 7 inner corners, 75 mm
   const BoardCalibrationOptions options;
-  const std::vector<ScanGeometry> scan = {{true, 1, 1024}, {false, 1, 768}};
+  const std::vector<ScanGeometry> scan = kamino410::ScanGeometries();
   struct Pose {
     std::unique_ptr<CaptureReader> reader;
     SpaceCodeResult sub, whole;

@@ -7,7 +7,6 @@
 #include <gtest/gtest.h>
 
 #include "polescan/decode/space_code.h"
-#include "polescan/decode/whole_stripe.h"
 #include "polescan/geometry/triangulation.h"
 #include "polescan/mesh/primitives.h"
 #include "polescan/rig/rig.h"

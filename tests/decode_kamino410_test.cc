@@ -74,8 +74,7 @@ TEST(DecodeKamino410, SubStripeBoardResidualIsClearlyBelowWholeStripe) {
     cv::Mat board;
     ASSERT_TRUE(kamino410::FindBoard(reader.ReadTexture<std::uint8_t>(0), &corners, &board)) << "pose " << pose;
     const std::vector<std::uint8_t> stack = reader.ReadStack<std::uint8_t>(0);
-    // The scan directions of OpenCV's patterns: columns code u (along rows), rows code v.
-    const std::vector<ScanGeometry> scan = {{true, 1, 1024}, {false, 1, 768}};
+    const std::vector<ScanGeometry> scan = kamino410::ScanGeometries();
     SpaceCodeOptions whole, sub;
     whole.sub_stripe = false;
     const BoardFit a = FitBoard(

@@ -20,7 +20,6 @@
 #include <opencv2/imgproc.hpp>
 
 #include "polescan/bundle/capture_bundle.h"
-#include "polescan/decode/whole_stripe.h"
 #include "polescan/geometry/triangulation.h"
 #include "polescan/import/import.h"
 #include "tests/kamino410.h"
@@ -67,8 +66,11 @@ TEST(ImportKamino410, Capture0ImportsValidatesAndDecodes) {
   const RangefinderCapture& rf = reader.rangefinder(0);
   const int w = rf.camera.width, h = rf.camera.height;
   const auto decode_start = std::chrono::steady_clock::now();
-  const WholeStripeResult decoded =
-      DecodeWholeStripe(reader.ReadStack<std::uint16_t>(0), w, h, rf.sequence, 255.0);
+  SpaceCodeOptions whole_stripe;
+  whole_stripe.sub_stripe = false;
+  const std::vector<std::uint8_t> stack = reader.ReadStack<std::uint8_t>(0);
+  const SpaceCodeResult decoded =
+      DecodeSpaceCode(stack.data(), w, h, rf.sequence, 255.0, kamino410::ScanGeometries(), whole_stripe);
   const double decode_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - decode_start).count();
   ASSERT_EQ(decoded.coordinate.size(), 2u);  // u, then v
   const std::vector<float>& u = decoded.coordinate[0];
@@ -90,7 +92,7 @@ TEST(ImportKamino410, Capture0ImportsValidatesAndDecodes) {
       if (!board.at<std::uint8_t>(y, x)) continue;
       ++board_pixels;
       const std::size_t i = std::size_t(y) * w + x;
-      if (!decoded.valid[i]) continue;
+      if (decoded.mask[i] != kDecodeValid) continue;
       ++board_valid;
       samples.push_back({double(x), double(y), double(u[i]), double(v[i])});
     }
@@ -109,7 +111,7 @@ TEST(ImportKamino410, Capture0ImportsValidatesAndDecodes) {
       for (int x = 0; x + 1 < w; ++x) {
         const int x2 = along_rows ? x + 1 : x, y2 = along_rows ? y : y + 1;
         const std::size_t a = std::size_t(y) * w + x, b = std::size_t(y2) * w + x2;
-        if (!board.at<std::uint8_t>(y, x) || !board.at<std::uint8_t>(y2, x2) || !decoded.valid[a] || !decoded.valid[b]) continue;
+        if (!board.at<std::uint8_t>(y, x) || !board.at<std::uint8_t>(y2, x2) || decoded.mask[a] != kDecodeValid || decoded.mask[b] != kDecodeValid) continue;
         up += c[b] > c[a];
         down += c[b] < c[a];
       }
@@ -166,7 +168,7 @@ TEST(ImportKamino410, Capture0ImportsValidatesAndDecodes) {
   auto corner_points = [&](const cv::Point2f& c) -> std::pair<std::optional<Eigen::Vector3d>, std::optional<Eigen::Vector3d>> {
     const int x = int(std::lround(c.x)), y = int(std::lround(c.y));
     const std::size_t i = std::size_t(y) * w + x;
-    if (!decoded.valid[i]) return {};
+    if (decoded.mask[i] != kDecodeValid) return {};
     const Eigen::Vector3d ray = rf.camera.PixelToRay(Eigen::Vector2d(c.x, c.y));
     return {TriangulateRays(ray, projector, rf.camera_from_projector, Eigen::Vector2d(u[i], v[i])),
             IntersectRayPlane(ray, ProjectorLightPlane(projector, rf.camera_from_projector, false, v[i]))};

@@ -12,6 +12,7 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "polescan/decode/space_code.h"
 #include "polescan/import/import.h"
 #include "polescan/util/image.h"
 
@@ -42,6 +43,10 @@ inline ImportOptions ImportPose(const std::string& data, const std::filesystem::
   options.created_utc = "2019-01-01T00:00:00Z";
   return options;
 }
+
+// OpenCV's patterns on this projector: columns code u (along camera rows),
+// rows code v (along camera columns), both growing.
+inline std::vector<ScanGeometry> ScanGeometries() { return {{true, 1, 1024}, {false, 1, 768}}; }
 
 // The 9 x 7 inner corners of the chessboard in the white frame (sub-pixel), and
 // the mask (1 inside their convex hull) of the board's pixels. False when not found.

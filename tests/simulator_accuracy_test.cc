@@ -8,7 +8,7 @@
 
 #include <gtest/gtest.h>
 
-#include "polescan/decode/whole_stripe.h"
+#include "polescan/decode/space_code.h"
 #include "polescan/geometry/triangulation.h"
 #include "polescan/mesh/primitives.h"
 #include "polescan/rig/rig.h"
@@ -40,12 +40,16 @@ DepthError WholeStripeErrorAtOneMetre(const std::string& rangefinder_id, bool sk
   const RenderedView& view = v->view;
   const int width = rf.camera.width, height = rf.camera.height;
   const std::vector<std::uint16_t> stack = v->Stack();
-  const WholeStripeResult decoded = DecodeWholeStripe(stack, width, height, rig.sequence, 255.0);
+  SpaceCodeOptions whole_stripe;
+  whole_stripe.sub_stripe = false;
+  const SpaceCodeResult decoded = DecodeSpaceCode(
+      stack.data(), width, height, rig.sequence, 255.0,
+      {ScanGeometryFor(rf.camera, rf.projector.lens, rf.camera_from_projector, rig.sequence.axes[0].axis)}, whole_stripe);
   std::vector<double> errors;
   for (int v = 0; v < height; ++v) {
     for (int u = 0; u < width; ++u) {
       const std::size_t i = std::size_t(v) * width + u;
-      if (!decoded.valid[i] || !(view.truth.flags[i] & kTruthLit)) continue;
+      if (decoded.mask[i] != kDecodeValid || !(view.truth.flags[i] & kTruthLit)) continue;
       const LightPlane plane = ProjectorLightPlane(rf.projector.lens, rf.camera_from_projector, false,
                                                    decoded.coordinate[0][i]);
       const auto point = IntersectRayPlane(rf.camera.PixelToRay(Eigen::Vector2d(u, v)), plane);

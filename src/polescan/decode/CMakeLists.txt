@@ -1,5 +1,5 @@
 polescan_add_module(NAME decode
-  SOURCES whole_stripe.cc space_code.cc decode_capture.cc truth_check.cc
+  SOURCES space_code.cc decode_capture.cc truth_check.cc
   DEPS polescan::bundle polescan::rig polescan::geometry polescan::util TBB::tbb)
 
 # The decoder's loops are written to vectorise; that needs the compiler free to

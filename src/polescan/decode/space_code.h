@@ -1,6 +1,7 @@
 // Space-code decoding with sub-stripe precision.
 //
-// A plain decoder (whole_stripe.h) gives each pixel the centre of its stripe,
+// A plain decoder (sub_stripe = false below, the way OpenCV's, SLStudio's and
+// 3DUNDERWORLD's decoders work) gives each pixel the centre of its stripe,
 // so its error is the stripe's width; worse, where the finest stripes are
 // narrower than the camera resolves, their bit is blurred into a coin toss.
 // This decoder keeps the plain decode only as a coarse guess and measures the

@@ -9,7 +9,6 @@
 
 #include <gtest/gtest.h>
 
-#include "polescan/decode/whole_stripe.h"
 
 namespace polescan {
 namespace {

@@ -255,4 +255,12 @@ PatternSequence ParsePatternSequence(const JsonField& field) {
   return s;
 }
 
+long StripeOfCoordinate(const AxisCoding& axis, double coordinate) {
+  return long(std::floor((coordinate + 0.5 - axis.offset_px) / axis.stripe_width_px));
+}
+
+double StripeCentre(const AxisCoding& axis, long stripe) {
+  return axis.offset_px + (double(stripe) + 0.5) * axis.stripe_width_px - 0.5;
+}
+
 }  // namespace polescan

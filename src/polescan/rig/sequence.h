@@ -46,6 +46,11 @@ struct AxisCoding {
   bool operator==(const AxisCoding& o) const;
 };
 
+// The stripe index of a projector coordinate on an axis (pixel-centre convention).
+long StripeOfCoordinate(const AxisCoding& axis, double coordinate);
+// The projector coordinate of a stripe's centre.
+double StripeCentre(const AxisCoding& axis, long stripe);
+
 struct PatternSequence {
   std::vector<FrameSpec> frames;
   std::vector<AxisCoding> axes;
