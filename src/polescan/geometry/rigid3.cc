@@ -37,8 +37,11 @@ bool Rigid3d::FromMatrix(const Eigen::Matrix4d& m, Rigid3d* out, std::string* wh
 }
 
 double Rigid3d::RotationAngle() const {
-  const double c = std::clamp((rotation.trace() - 1.0) / 2.0, -1.0, 1.0);
-  return std::acos(c);
+  // atan2 of sine and cosine: exact near 0 and pi, where acos of the trace
+  // alone cannot resolve angles below about 1e-8 rad.
+  const Eigen::Vector3d axis_times_sine(rotation(2, 1) - rotation(1, 2), rotation(0, 2) - rotation(2, 0),
+                                        rotation(1, 0) - rotation(0, 1));
+  return std::atan2(0.5 * axis_times_sine.norm(), 0.5 * (rotation.trace() - 1.0));
 }
 
 nlohmann::json MatrixRowsJson(const Rigid3d& transform) {

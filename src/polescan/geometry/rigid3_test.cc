@@ -14,7 +14,12 @@ TEST(Rigid3d, ComposeAndInvert) {
   EXPECT_LT(((a * b) * x - a * (b * x)).norm(), 1e-12);
   EXPECT_LT((a.Inverse() * (a * x) - x).norm(), 1e-12);
   EXPECT_NEAR(a.RotationAngle(), 0.3, 1e-12);
-  EXPECT_NEAR(RotationAngleBetween(a.rotation, a.rotation), 0.0, 1e-7);
+  EXPECT_NEAR(RotationAngleBetween(a.rotation, a.rotation), 0.0, 1e-15);
+  // Tiny and near-half-turn angles are resolved (calibration compares poses to 1e-9 rad).
+  for (double angle : {1e-10, 3e-8, M_PI - 1e-7}) {
+    const Rigid3d r(Eigen::AngleAxisd(angle, Eigen::Vector3d(-2, 1, 0.5).normalized()).toRotationMatrix(), Eigen::Vector3d::Zero());
+    EXPECT_NEAR(r.RotationAngle(), angle, 1e-15 + 1e-12 * angle) << angle;
+  }
 }
 
 TEST(Rigid3d, MatrixRoundTripAndRejection) {
