@@ -1,5 +1,18 @@
-# Calibration: intrinsics from board captures (and, to come, the rig from the cylinder).
+# Calibration: intrinsics from board captures, the rig from the cylinder target.
 polescan_add_module(NAME calib
   SOURCES board_calibration.cc
-  DEPS polescan::bundle polescan::geometry polescan::util
-  PRIVATE_DEPS opencv_core opencv_imgproc opencv_calib3d)
+          calibration_file.cc
+          cylinder_target.cc
+          pose_parameters.cc
+          rig_calibration.cc
+          rigid_fit.cc
+          surface_point.cc
+          target_corners.cc
+          texture_grey.cc
+  DEPS polescan::bundle polescan::geometry polescan::util Ceres::ceres
+  PRIVATE_DEPS opencv_core opencv_imgproc opencv_calib3d opencv_aruco fmt::fmt)
+
+polescan_add_test(MODULE calib NAME cost_functors SOURCES cost_functors_test.cc DEPS polescan::calib)
+polescan_add_test(MODULE calib NAME rigid_fit SOURCES rigid_fit_test.cc DEPS polescan::calib)
+polescan_add_test(MODULE calib NAME cylinder_target SOURCES cylinder_target_test.cc DEPS polescan::calib)
+polescan_add_test(MODULE calib NAME surface_point SOURCES surface_point_test.cc DEPS polescan::calib)

@@ -6,6 +6,7 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "polescan/calib/texture_grey.h"
 #include "polescan/util/error.h"
 
 namespace polescan {
@@ -56,19 +57,7 @@ BoardView MeasureBoard(const RangeImage& image, const ChessboardSpec& board, con
   if (u_axis < 0 || v_axis < 0) throw InputError("rangefinder " + image.id + ": board calibration needs both projector axes coded");
   BoardView view;
   view.id = image.id;
-  // The texture as 8-bit grey.
-  cv::Mat grey(image.height, image.width, CV_8UC1);
-  const int channels = image.texture_channels;
-  const double scale = 255.0 / image.full_scale();
-  for (int y = 0; y < image.height; ++y) {
-    for (int x = 0; x < image.width; ++x) {
-      double sum = 0;
-      for (int c = 0; c < channels; ++c) {
-        sum += image.texture.data[(std::size_t(y) * std::size_t(image.width) + std::size_t(x)) * std::size_t(channels) + std::size_t(c)];
-      }
-      grey.at<std::uint8_t>(y, x) = cv::saturate_cast<std::uint8_t>(sum / channels * scale);
-    }
-  }
+  const cv::Mat grey = GreyTexture(image);
   std::vector<cv::Point2f> corners;
   const cv::Size pattern(board.inner_columns, board.inner_rows);
   view.found = cv::findChessboardCorners(grey, pattern, corners, cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE);

@@ -1,0 +1,49 @@
+// Calibration files (format/calibration.md): what polescan-calibrate writes
+// and polescan-fuse reads. JSON, the same bytes for the same inputs.
+//
+//   WriteFileAtomically("calibration/S1.json", CalibrationJson(c, range, provenance, nullptr).dump(2) + "\n");
+//   const CalibrationFile f = ReadCalibration("calibration/S1.json");
+//   const Rigid3d& world_from_camera = f.rangefinders[f.Find("P1-1")].world_from_camera;
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "polescan/bundle/range_bundle.h"
+#include "polescan/calib/rig_calibration.h"
+#include "polescan/geometry/camera_model.h"
+#include "polescan/geometry/rigid3.h"
+#include "polescan/util/provenance.h"
+
+namespace polescan {
+
+constexpr const char* kCalibrationFormatName = "polescan-calibration";
+constexpr const char* kCalibrationFormatVersion = "1.0.0";
+
+struct CalibratedRangefinder {
+  std::string id;
+  Rigid3d world_from_camera;
+  CameraModel camera;
+  ProjectorModel projector;
+  Rigid3d camera_from_projector;
+};
+
+struct CalibrationFile {
+  std::string rig_id, session_id, target_id;
+  std::vector<CalibratedRangefinder> rangefinders;
+  int Find(const std::string& id) const;  // index or -1
+};
+
+// The whole record: poses, models, detection counts, residuals, Table 1
+// before and after bundle adjustment, the solver summary, the pose errors
+// when `truth` is given, provenance. No timings (they would break
+// byte-identical re-runs): tools print those.
+nlohmann::json CalibrationJson(const RigCalibration& calibration, const RangeBundle& range,
+                               const Provenance& provenance, const std::vector<PoseError>* truth);
+
+// Reads and checks a calibration file: InputError "<file>: <field>: <problem>".
+CalibrationFile ReadCalibration(const std::string& path);
+
+}  // namespace polescan

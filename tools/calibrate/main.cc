@@ -1,0 +1,135 @@
+// polescan-calibrate RANGE.h5 --target TARGET.json --out calibration/SESSION.json
+// [--truth DIR] [--colmap DIR]: the rig's extrinsics from a decoded capture
+// of the calibration cylinder (src/polescan/calib/rig_calibration.h):
+// equation 1 per rangefinder, then one bundle adjustment over all of them.
+// Prints the paper's Table 1 before and after, per-rangefinder residuals,
+// and with --truth (a simulated capture's truth folder) the pose errors.
+#include <filesystem>
+#include <iostream>
+#include <map>
+
+#include <fmt/format.h>
+
+#include "polescan/bundle/range_bundle.h"
+#include "polescan/bundle/truth_bundle.h"
+#include "polescan/calib/calibration_file.h"
+#include "polescan/calib/rig_calibration.h"
+#include "polescan/util/atomic_file.h"
+#include "polescan/util/error.h"
+#include "polescan/util/json.h"
+#include "polescan/util/provenance.h"
+#include "polescan/util/sha256.h"
+#include "tools/common/cli.h"
+
+namespace {
+
+using namespace polescan;
+
+// True world_from_camera per rangefinder, in the target's frame.
+std::map<std::string, Rigid3d> ReadTruePoses(const std::string& dir) {
+  const std::string json_path = (std::filesystem::path(dir) / "truth.json").string();
+  const JsonDocument doc = JsonDocument::Load(json_path);
+  const JsonField m = doc.root()["subject"]["world_from_target"];
+  Eigen::Matrix4d matrix;
+  if (m.Size() != 4) m.Fail("expected a 4 x 4 matrix");
+  for (int r = 0; r < 4; ++r) {
+    const std::vector<double> row = m.At(std::size_t(r)).Numbers(4);
+    for (int q = 0; q < 4; ++q) matrix(r, q) = row[std::size_t(q)];
+  }
+  Rigid3d world_from_target;
+  std::string why;
+  if (!Rigid3d::FromMatrix(matrix, &world_from_target, &why)) m.Fail(why);
+  std::map<std::string, Rigid3d> out;
+  for (const RangefinderTruth& t : ReadRangeTruth((std::filesystem::path(dir) / "range_truth.h5").string())) {
+    out[t.id] = world_from_target.Inverse() * t.world_from_camera;
+  }
+  return out;
+}
+
+void PrintTable(const char* title, const DisagreementTable& t) {
+  std::cout << fmt::format("{}: {} points measured by two rangefinders, disagreement mean {:.3f} mm, s.d. {:.3f} mm, "
+                           "max {:.3f} mm\n",
+                           title, t.total.points, t.total.mean_mm, t.total.sd_mm, t.total.max_mm);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  cli::Tool tool("calibrate", "Calibrate the rig from a decoded capture of the cylinder target.");
+  CLI::App& app = tool.app();
+  std::string range_path, target_path, out_path, truth_dir;
+  RigCalibrationOptions options;
+  bool no_bundle_adjustment = false, tables = false;
+  app.add_option("RANGE", range_path, "range bundle of the cylinder capture (.h5, from polescan-decode)")->required();
+  app.add_option("--target", target_path, "target description (.json, format/calibration.md)")->required();
+  app.add_option("--out", out_path, "calibration file to write (.json)")->required();
+  app.add_option("--truth", truth_dir, "a simulated capture's truth folder: report every pose's error against it");
+  app.add_option("--min-corners", options.min_corners, "fewest consistent corners a rangefinder must show");
+  app.add_flag("--no-bundle-adjustment", no_bundle_adjustment, "stop at the least-squares poses (equation 1)");
+  app.add_flag("--pairs", tables, "print Table 1 per pair of rangefinders");
+  return tool.Run(argc, argv, [&] {
+    options.bundle_adjust = !no_bundle_adjustment;
+    std::string why;
+    if (!options.Check(&why)) throw InputError("options: " + why);
+    const CylinderTarget target = LoadCylinderTarget(target_path);
+    std::map<std::string, Rigid3d> truth;
+    if (!truth_dir.empty()) truth = ReadTruePoses(truth_dir);
+    const RangeBundle range = ReadRangeBundle(range_path);
+    RigCalibration c = CalibrateRig(range, range_path, target, options);
+    c.source_range = std::filesystem::path(range_path).filename().string();
+    c.source_range_sha256 = Sha256OfFile(range_path);
+    Provenance provenance = Provenance::ForTool("polescan-calibrate");
+    provenance.AddInput("range", range_path);
+    provenance.AddInput("target", target_path);
+    provenance.options = {{"min_corners", options.min_corners}, {"bundle_adjustment", options.bundle_adjust}};
+    std::vector<PoseError> errors;
+    DisagreementTable at_truth;
+    if (!truth.empty()) {
+      errors = PoseErrors(c, truth);
+      std::vector<Rigid3d> poses;
+      for (const RangefinderCalibration& r : c.rangefinders) {
+        const auto it = truth.find(r.id);
+        if (it == truth.end()) throw InputError(truth_dir + ": range_truth.h5: no rangefinder " + r.id);
+        poses.push_back(it->second);
+      }
+      at_truth = Disagreement(c, poses);
+    }
+    const nlohmann::json json = CalibrationJson(c, range, provenance, truth.empty() ? nullptr : &errors);
+    WriteFileAtomically(out_path, json.dump(2) + "\n");
+
+    std::cout << fmt::format("{} -> {}: {} rangefinders; detection and equation 1 {:.2f} s, bundle adjustment {:.2f} s "
+                             "({} solves, {} iterations, {} residual blocks, {} observations dropped, {})\n",
+                             range_path, out_path, c.rangefinders.size(), c.detect_s, c.bundle_adjust_s,
+                             c.solver.solves, c.solver.iterations, c.solver.residual_blocks,
+                             c.solver.dropped_observations, c.solver.termination);
+    std::cout << "  rangefinder  markers  corners (markers/pose/3D/eq.1/used)  surface px   eq.1 RMS mm  reproj px  "
+                 "3D mm  surface mm\n";
+    for (const RangefinderCalibration& r : c.rangefinders) {
+      std::cout << fmt::format("  {:<10} {:>8}   {:>5} {:>5} {:>5} {:>5} {:>5}            {:>8}   {:>11.3f}  {:>9.3f}  "
+                               "{:>5.3f}  {:>10.3f}\n",
+                               r.id, r.markers_found, r.corners_from_markers, r.corners_detected, r.corners_measured,
+                               r.corners_inlier, r.corners_used, r.surface_points, r.least_squares_rms_mm,
+                               r.reprojection_rms_px, r.point_rms_mm, r.surface_rms_mm);
+    }
+    PrintTable("Table 1, least squares (equation 1)", c.least_squares_table);
+    PrintTable("Table 1, bundle adjusted", c.bundle_adjusted_table);
+    if (!truth.empty()) PrintTable("Table 1, true poses (the measurement's own floor)", at_truth);
+    if (tables) {
+      for (std::size_t k = 0; k < c.bundle_adjusted_table.pairs.size(); ++k) {
+        const DisagreementRow& a = c.least_squares_table.pairs[k];
+        const DisagreementRow& b = c.bundle_adjusted_table.pairs[k];
+        std::cout << fmt::format("  {:<6} {:<6} {:>4} points  least squares {:.3f} +- {:.3f} mm  adjusted {:.3f} +- {:.3f} mm\n",
+                                 b.a, b.b, b.points, a.mean_mm, a.sd_mm, b.mean_mm, b.sd_mm);
+      }
+    }
+    if (!errors.empty()) {
+      std::cout << "pose error against the truth (rotation deg, camera centre mm):\n"
+                   "  rangefinder   least squares        bundle adjusted\n";
+      for (const PoseError& e : errors) {
+        std::cout << fmt::format("  {:<10}  {:>7.4f} {:>7.3f}      {:>7.4f} {:>7.3f}\n", e.id, e.least_squares_deg,
+                                 e.least_squares_mm, e.bundle_adjusted_deg, e.bundle_adjusted_mm);
+      }
+    }
+    return 0;
+  });
+}
