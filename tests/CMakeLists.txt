@@ -80,3 +80,7 @@ polescan_add_test(MODULE decode NAME kamino410 SOURCES decode_kamino410_test.cc
 # Procam calibration recomputed from the real kamino410 captures, and the board's flatness (skipped when absent).
 polescan_add_test(MODULE calib NAME kamino410 SOURCES calib_kamino410_test.cc
                   DEPS polescan::calib polescan::import polescan::decode opencv_core opencv_calib3d opencv_imgproc)
+
+# The COLMAP text export of the paper's rig converted by `colmap model_converter` to binary and back:
+# poses, lenses, points and tracks survive (fails, not skips, when colmap is missing).
+polescan_add_test(MODULE calib NAME colmap_roundtrip SOURCES colmap_roundtrip_test.cc DEPS polescan::calib polescan::rig)
