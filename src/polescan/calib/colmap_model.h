@@ -38,7 +38,7 @@ struct ColmapObservation {
 
 // One registered image with a camera of its own.
 struct ColmapImage {
-  std::string name;   // unique; no whitespace (COLMAP's text format splits on spaces)
+  std::string name;  // unique; no whitespace (COLMAP's text format splits on spaces)
   CameraModel camera;
   Rigid3d world_from_camera;  // mm
   // In order: an observation's index here is its POINT2D_IDX in tracks.
@@ -71,7 +71,7 @@ struct ColmapModel {
 // parameter) or an invalid camera, a pose that is not a rigid transform, a
 // name that is empty, repeated or contains whitespace, a non-finite pixel or
 // an unknown point_id; naming the point for a repeated or negative id or a
-// non-finite position.
+// non-finite position or error.
 void WriteColmapTextModel(const std::string& folder, const ColmapModel& model);
 
 // Reads the text model in `folder` as COLMAP or WriteColmapTextModel wrote it:
