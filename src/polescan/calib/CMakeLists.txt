@@ -1,7 +1,8 @@
-# Calibration: intrinsics from board captures, the rig from the cylinder target.
+# Calibration: intrinsics from board captures, the rig from the cylinder target, COLMAP export.
 polescan_add_module(NAME calib
   SOURCES board_calibration.cc
           calibration_file.cc
+          colmap_model.cc
           cylinder_target.cc
           pose_parameters.cc
           rig_calibration.cc
@@ -12,6 +13,7 @@ polescan_add_module(NAME calib
   DEPS polescan::bundle polescan::geometry polescan::util Ceres::ceres
   PRIVATE_DEPS opencv_core opencv_imgproc opencv_calib3d opencv_aruco fmt::fmt)
 
+polescan_add_test(MODULE calib NAME colmap_model SOURCES colmap_model_test.cc DEPS polescan::calib)
 polescan_add_test(MODULE calib NAME cost_functors SOURCES cost_functors_test.cc DEPS polescan::calib)
 polescan_add_test(MODULE calib NAME rigid_fit SOURCES rigid_fit_test.cc DEPS polescan::calib)
 polescan_add_test(MODULE calib NAME cylinder_target SOURCES cylinder_target_test.cc DEPS polescan::calib)
