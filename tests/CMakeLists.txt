@@ -84,3 +84,8 @@ polescan_add_test(MODULE calib NAME kamino410 SOURCES calib_kamino410_test.cc
 # The COLMAP text export of the paper's rig converted by `colmap model_converter` to binary and back:
 # poses, lenses, points and tracks survive (fails, not skips, when colmap is missing).
 polescan_add_test(MODULE calib NAME colmap_roundtrip SOURCES colmap_roundtrip_test.cc DEPS polescan::calib polescan::rig)
+
+# The rig calibrated from a simulated cylinder capture against the true poses: the issue's targets on the
+# paper's rig and with its poles moved by 10 cm and 10 degrees; misread and occluded markers rejected.
+polescan_add_test(MODULE calib NAME cylinder SOURCES calib_cylinder_test.cc
+                  DEPS polescan::calib polescan::simulate polescan::decode opencv_core opencv_imgproc opencv_aruco)

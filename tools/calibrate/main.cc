@@ -57,13 +57,14 @@ void PrintTable(const char* title, const DisagreementTable& t) {
 int main(int argc, char** argv) {
   cli::Tool tool("calibrate", "Calibrate the rig from a decoded capture of the cylinder target.");
   CLI::App& app = tool.app();
-  std::string range_path, target_path, out_path, truth_dir;
+  std::string range_path, target_path, out_path, truth_dir, colmap_dir;
   RigCalibrationOptions options;
   bool no_bundle_adjustment = false, tables = false;
   app.add_option("RANGE", range_path, "range bundle of the cylinder capture (.h5, from polescan-decode)")->required();
   app.add_option("--target", target_path, "target description (.json, format/calibration.md)")->required();
   app.add_option("--out", out_path, "calibration file to write (.json)")->required();
   app.add_option("--truth", truth_dir, "a simulated capture's truth folder: report every pose's error against it");
+  app.add_option("--colmap", colmap_dir, "also write the calibrated rig as a COLMAP text model into this folder");
   app.add_option("--min-corners", options.min_corners, "fewest consistent corners a rangefinder must show");
   app.add_flag("--no-bundle-adjustment", no_bundle_adjustment, "stop at the least-squares poses (equation 1)");
   app.add_flag("--pairs", tables, "print Table 1 per pair of rangefinders");
@@ -95,6 +96,8 @@ int main(int argc, char** argv) {
       at_truth = Disagreement(c, poses);
     }
     const nlohmann::json json = CalibrationJson(c, range, provenance, truth.empty() ? nullptr : &errors);
+    // The COLMAP model first: its writer refuses what COLMAP cannot hold (skew) before writing anything.
+    if (!colmap_dir.empty()) WriteColmapTextModel(colmap_dir, CalibrationColmapModel(c, range));
     WriteFileAtomically(out_path, json.dump(2) + "\n");
 
     std::cout << fmt::format("{} -> {}: {} rangefinders; detection and equation 1 {:.2f} s, bundle adjustment {:.2f} s "

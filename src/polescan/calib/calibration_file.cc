@@ -1,5 +1,7 @@
 #include "polescan/calib/calibration_file.h"
 
+#include <map>
+
 #include "polescan/util/error.h"
 #include "polescan/util/json.h"
 
@@ -81,7 +83,8 @@ nlohmann::json CalibrationJson(const RigCalibration& c, const RangeBundle& range
     nlohmann::json corners = nlohmann::json::array();
     for (const CornerMeasurement& m : r.corners) {
       nlohmann::json j = {{"id", m.corner.id}, {"pixel", {m.corner.pixel.x(), m.corner.pixel.y()}},
-                          {"markers", m.corner.markers}, {"used", m.used}};
+                          {"markers", m.corner.markers}, {"used", m.used},
+                          {"reprojected", m.reprojected}};
       if (m.measured) j["in_camera_mm"] = {m.in_camera.x(), m.in_camera.y(), m.in_camera.z()};
       corners.push_back(j);
     }
@@ -138,6 +141,29 @@ nlohmann::json CalibrationJson(const RigCalibration& c, const RangeBundle& range
     j["pose_error_against_truth"] = errors;
   }
   return j;
+}
+
+ColmapModel CalibrationColmapModel(const RigCalibration& c, const RangeBundle& range) {
+  ColmapModel model;
+  std::map<int, std::pair<double, int>> error;  // corner id -> sum of reprojection errors, observations
+  for (std::size_t k = 0; k < c.rangefinders.size(); ++k) {
+    const RangefinderCalibration& r = c.rangefinders[k];
+    const CameraModel& camera = range.rangefinders[k].camera;
+    ColmapImage image{r.id, camera, r.world_from_camera, {}};
+    const Rigid3d camera_from_world = r.world_from_camera.Inverse();
+    for (const CornerMeasurement& m : r.corners) {
+      if (!m.reprojected) continue;
+      image.observations.push_back({m.corner.pixel, m.corner.id});
+      auto& e = error[m.corner.id];
+      e.first += (camera.Project(camera_from_world * c.target.CornerPoint(m.corner.id)) - m.corner.pixel).norm();
+      ++e.second;
+    }
+    model.images.push_back(std::move(image));
+  }
+  for (const auto& [id, e] : error) {
+    model.points.push_back({id, c.target.CornerPoint(id), {255, 255, 255}, e.first / e.second});
+  }
+  return model;
 }
 
 CalibrationFile ReadCalibration(const std::string& path) {

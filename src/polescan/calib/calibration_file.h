@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "polescan/bundle/range_bundle.h"
+#include "polescan/calib/colmap_model.h"
 #include "polescan/calib/rig_calibration.h"
 #include "polescan/geometry/camera_model.h"
 #include "polescan/geometry/rigid3.h"
@@ -42,6 +43,11 @@ struct CalibrationFile {
 // byte-identical re-runs): tools print those.
 nlohmann::json CalibrationJson(const RigCalibration& calibration, const RangeBundle& range,
                                const Provenance& provenance, const std::vector<PoseError>* truth);
+
+// The calibrated rig as a COLMAP model (colmap_model.h): one image per
+// rangefinder at its adjusted pose, the target corners it kept as
+// observations, and the corners as points with their known positions.
+ColmapModel CalibrationColmapModel(const RigCalibration& calibration, const RangeBundle& range);
 
 // Reads and checks a calibration file: InputError "<file>: <field>: <problem>".
 CalibrationFile ReadCalibration(const std::string& path);

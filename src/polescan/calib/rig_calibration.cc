@@ -308,7 +308,8 @@ RigCalibration CalibrateRig(const RangeBundle& range, const std::string& range_n
     double reprojection = 0, point = 0, surface_sum = 0;
     int n2 = 0, n3 = 0, ns = 0;
     for (std::size_t j = 0; j < r.corners.size(); ++j) {
-      const CornerMeasurement& m = r.corners[j];
+      CornerMeasurement& m = r.corners[j];
+      m.reprojected = seen_used[k][j];
       const Eigen::Vector3d x = target.CornerPoint(m.corner.id);
       if (seen_used[k][j]) {
         reprojection += (camera.Project(camera_from_world * x) - m.corner.pixel).squaredNorm();

@@ -65,7 +65,8 @@ struct CornerMeasurement {
   Eigen::Vector3d in_camera = Eigen::Vector3d::Zero();
   double fit_rms_mm = 0;         // of the range fit at the corner
   bool inlier = false;           // consistent with equation 1's transform
-  bool used = false;             // kept by the bundle adjustment (not dropped as an outlier)
+  bool used = false;             // 3D term kept by the bundle adjustment (not dropped as an outlier)
+  bool reprojected = false;      // image term kept by the bundle adjustment
 };
 
 struct RangefinderCalibration {
