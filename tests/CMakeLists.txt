@@ -89,3 +89,11 @@ polescan_add_test(MODULE calib NAME colmap_roundtrip SOURCES colmap_roundtrip_te
 # paper's rig and with its poles moved by 10 cm and 10 degrees; misread and occluded markers rejected.
 polescan_add_test(MODULE calib NAME cylinder SOURCES calib_cylinder_test.cc
                   DEPS polescan::calib polescan::simulate polescan::decode opencv_core opencv_imgproc opencv_aruco)
+
+# polescan-calibrate through its command line: the calibration file, same bytes on a re-run, the COLMAP export
+# through `colmap model_converter` and back, one-line errors with nothing written.
+add_test(NAME calib/calibrate_cli
+         COMMAND ${DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/calibrate_cli.py
+                 $<TARGET_FILE:polescan-calibrate> $<TARGET_FILE:polescan-decode> $<TARGET_FILE:polescan-acquire>
+                 ${PROJECT_SOURCE_DIR}/datasets/rigs ${PROJECT_SOURCE_DIR}/datasets/targets/yamauchi2007-cylinder.json)
+set_tests_properties(calib/calibrate_cli PROPERTIES TIMEOUT 300 LABELS calib)
