@@ -32,6 +32,7 @@ const std::string kRig = std::string(POLESCAN_SOURCE_DIR) + "/datasets/rigs/yama
 const std::string kTarget = std::string(POLESCAN_SOURCE_DIR) + "/datasets/targets/yamauchi2007-cylinder.json";
 
 struct Scene {
+  std::filesystem::path dir;
   RangeBundle range;
   std::map<std::string, Rigid3d> truth;  // world (= target) from camera
 };
@@ -62,6 +63,7 @@ Scene Capture(const std::string& name, const std::string& physical_rig) {
   RunAcquire(described, physical, *cylinder, options, Provenance::ForTool("test"), (dir / "cylinder.h5").string(),
              (dir / "truth").string());
   Scene scene;
+  scene.dir = dir;
   DecodeSummary summary;
   scene.range = DecodeCapture((dir / "cylinder.h5").string(), DecodeOptions{}, &summary);
   for (const RangefinderTruth& t : ReadRangeTruth((dir / "truth" / "range_truth.h5").string())) {
@@ -105,6 +107,25 @@ void ExpectTargetsMet(const RigCalibration& c, const Scene& scene) {
                            c.bundle_adjusted_table.total.sd_mm, ls_deg, ls_mm, ba_deg, ba_mm);
 }
 
+TEST(CalibrateCylinder, TheSimulatorPrintsTheTargetFilesChart) {
+  const CylinderTarget target = LoadCylinderTarget(kTarget);
+  const CylinderTargetOptions printed;
+  EXPECT_EQ(printed.diameter_mm, target.diameter_mm);
+  EXPECT_EQ(printed.height_mm, target.height_mm);
+  EXPECT_EQ(printed.columns, target.columns);
+  EXPECT_EQ(printed.rows, target.rows);
+  EXPECT_EQ(ChartLayout().marker_fraction, target.marker_fraction);
+  // Every true corner is where the target description puts it.
+  const nlohmann::json truth = nlohmann::json::parse(std::ifstream(Nominal().dir / "truth" / "truth.json"));
+  int points = 0;
+  for (const nlohmann::json& p : truth["subject"]["points"]) {
+    const std::vector<double> x = p["point_in_world_mm"].get<std::vector<double>>();
+    EXPECT_LT((target.CornerPoint(p["id"].get<int>()) - Eigen::Vector3d(x[0], x[1], x[2])).norm(), 1e-9);
+    ++points;
+  }
+  EXPECT_EQ(points, (target.rows - 1) * target.columns);
+}
+
 TEST(CalibrateCylinder, PapersRigMeetsTheTargets) {
   const CylinderTarget target = LoadCylinderTarget(kTarget);
   const RigCalibration c = CalibrateRig(Nominal().range, "nominal", target, {});
@@ -129,11 +150,11 @@ TEST(CalibrateCylinder, PolesMovedTenCentimetresAndTenDegreesConverge) {
 }
 
 TEST(CalibrateCylinder, ARangefinderThatCannotSeeTheTargetIsNamed) {
-  // Turned the other way, P1-2 (aimed at the subject's side) no longer sees the cylinder at all.
-  const std::string moved = MovedRig("away", {{"P1", {-70, 70, -10}}, {"P2", {0, 0, 0}}, {"P3", {0, 0, 0}}});
+  // Turned 30 degrees away, P1's rangefinders no longer see the cylinder at all: the first is named.
+  const std::string moved = MovedRig("away", {{"P1", {0, 0, -30}}, {"P2", {0, 0, 0}}, {"P3", {0, 0, 0}}});
   const Scene scene = Capture("away", moved);
   const std::string error = testing::ErrorOf([&] { CalibrateRig(scene.range, "away.h5", LoadCylinderTarget(kTarget), {}); });
-  EXPECT_NE(error.find("away.h5: rangefinder P1-2: 0 target corners"), std::string::npos) << error;
+  EXPECT_NE(error.find("away.h5: rangefinder P1-1: 0 target corners"), std::string::npos) << error;
 }
 
 TEST(CalibrateCylinder, BlankTextureIsTooFewCorners) {
@@ -254,7 +275,7 @@ TEST(CalibrateCylinder, OccludedCornersAreRejectedNotAveragedIn) {
     const double y = m->corner.pixel.y();
     const auto it = after.find(m->corner.id);
     const bool still_used = it != after.end() && it->second->used;
-    if (std::abs(y - top_row) < 1) {
+    if (std::abs(y - top_row) < 3) {  // the rod covers the top of its range disc
       ++under_rod;
       // Either refused, or measured without the rod's pixels: within 0.3 mm of where it was.
       if (still_used) {

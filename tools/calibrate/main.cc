@@ -66,6 +66,10 @@ int main(int argc, char** argv) {
   app.add_option("--truth", truth_dir, "a simulated capture's truth folder: report every pose's error against it");
   app.add_option("--colmap", colmap_dir, "also write the calibrated rig as a COLMAP text model into this folder");
   app.add_option("--min-corners", options.min_corners, "fewest consistent corners a rangefinder must show");
+  app.add_option("--sigma-px", options.sigma_px, "weight of the corner reprojection term: its standard deviation, px");
+  app.add_option("--sigma-point-mm", options.sigma_point_mm, "... of a corner's 3D measurement, mm");
+  app.add_option("--sigma-shared-mm", options.sigma_shared_mm, "... of two rangefinders' measurements of a corner, mm");
+  app.add_option("--sigma-surface-mm", options.sigma_surface_mm, "... of a range point on the cylinder, mm");
   app.add_flag("--no-bundle-adjustment", no_bundle_adjustment, "stop at the least-squares poses (equation 1)");
   app.add_flag("--pairs", tables, "print Table 1 per pair of rangefinders");
   return tool.Run(argc, argv, [&] {
@@ -82,7 +86,9 @@ int main(int argc, char** argv) {
     Provenance provenance = Provenance::ForTool("polescan-calibrate");
     provenance.AddInput("range", range_path);
     provenance.AddInput("target", target_path);
-    provenance.options = {{"min_corners", options.min_corners}, {"bundle_adjustment", options.bundle_adjust}};
+    provenance.options = {{"min_corners", options.min_corners}, {"bundle_adjustment", options.bundle_adjust},
+                          {"sigma_px", options.sigma_px}, {"sigma_point_mm", options.sigma_point_mm},
+                          {"sigma_shared_mm", options.sigma_shared_mm}, {"sigma_surface_mm", options.sigma_surface_mm}};
     std::vector<PoseError> errors;
     DisagreementTable at_truth;
     if (!truth.empty()) {

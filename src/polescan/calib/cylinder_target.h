@@ -27,8 +27,8 @@ struct CylinderTarget {
   double diameter_mm = 415;
   double height_mm = 1800;
   std::string dictionary = "DICT_4X4_1000";
-  int columns = 16;  // squares around
-  int rows = 22;     // squares up
+  int columns = 26;  // squares around
+  int rows = 36;     // squares up
   double marker_fraction = 0.7;  // marker side / the smaller side of a square
 
   double radius_mm() const { return 0.5 * diameter_mm; }

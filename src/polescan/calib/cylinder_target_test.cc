@@ -19,10 +19,10 @@ TEST(CylinderTarget, ThePapersCylinderLoads) {
   EXPECT_EQ(t.target_id, "yamauchi2007-cylinder");
   EXPECT_DOUBLE_EQ(t.diameter_mm, 415);
   EXPECT_DOUBLE_EQ(t.height_mm, 1800);
-  EXPECT_EQ(t.columns, 16);
-  EXPECT_EQ(t.rows, 22);
-  EXPECT_NEAR(t.square_s_mm(), 81.485, 1e-3);
-  EXPECT_NEAR(t.square_t_mm(), 81.818, 1e-3);
+  EXPECT_EQ(t.columns, 26);
+  EXPECT_EQ(t.rows, 36);
+  EXPECT_NEAR(t.square_s_mm(), 50.144, 1e-3);
+  EXPECT_NEAR(t.square_t_mm(), 50.0, 1e-9);
 }
 
 TEST(CylinderTarget, EveryWhiteSquareHasOneMarker) {

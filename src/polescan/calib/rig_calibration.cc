@@ -160,7 +160,8 @@ RigCalibration CalibrateRig(const RangeBundle& range, const std::string& range_n
       throw InputError(fmt::format("{}: rangefinder {}: {} target corners {} ({} markers found), at least {} needed",
                                    range_name, image.id, found, what, r.markers_found, o.min_corners));
     };
-    if (!fit.ok || fit.inliers < o.min_corners) too_few(fit.ok ? fit.inliers : 0, "measured consistently");
+    // A pose needs a few consistent corners; the count that matters is the final one.
+    if (!fit.ok || fit.inliers < std::min(o.min_corners, 6)) too_few(fit.ok ? fit.inliers : 0, "measured consistently");
     // Again with every corner the pose predicts.
     const CornerDetection from_pose = DetectCornersFromPose(image, target, fit.q_from_p, o.corners);
     r.corners_detected = int(from_pose.corners.size());

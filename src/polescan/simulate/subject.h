@@ -90,8 +90,8 @@ struct ChartLayout {
 struct CylinderTargetOptions {
   double diameter_mm = 415;
   double height_mm = 1800;
-  int columns = 16;            // chart squares around (81.5 mm arcs)
-  int rows = 22;               // chart squares up (81.8 mm)
+  int columns = 26;            // chart squares around (50.1 mm arcs)
+  int rows = 36;               // chart squares up (50.0 mm)
   int facets = 720;            // mesh facets around (chord error 0.002 mm)
   Eigen::Vector2d position_mm = Eigen::Vector2d::Zero();
   double rotation_deg = 0;     // about +Z
