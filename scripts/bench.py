@@ -102,6 +102,38 @@ def bench_decode(work):
     report("")
 
 
+def bench_calibrate(work):
+    """polescan-calibrate on a decoded capture of the cylinder: wall time (minimum of 5 runs), peak memory,
+    Table 1 and the worst pose error against the truth."""
+    report("## polescan-calibrate: the rig from one capture of the cylinder (2 cores)")
+    report("")
+    report("| rig | rangefinders | wall s (min of 5) | peak MB | shared points | Table 1 mean mm (eq. 1 / adjusted) | "
+           "worst pose error eq. 1 | worst pose error adjusted |")
+    report("|---|---|---|---|---|---|---|---|")
+    for rig in ("yamauchi2007", "quad1280"):
+        bundle, truth = os.path.join(work, f"cyl-{rig}.h5"), os.path.join(work, f"cyl-truth-{rig}")
+        range_path, out = os.path.join(work, f"cyl-range-{rig}.h5"), os.path.join(work, f"cal-{rig}.json")
+        subprocess.run([os.path.join(bin_dir, "polescan-acquire"), "--rig",
+                        os.path.join(root, "datasets", "rigs", f"{rig}.json"), "--out", bundle, "--truth", truth,
+                        "--cylinder", "--seed", "1"], check=True, capture_output=True)
+        subprocess.run([os.path.join(bin_dir, "polescan-decode"), bundle, "--out", range_path], check=True,
+                       capture_output=True)
+        runs = [timed([os.path.join(bin_dir, "polescan-calibrate"), range_path, "--target",
+                       os.path.join(root, "datasets", "targets", "yamauchi2007-cylinder.json"), "--out", out,
+                       "--truth", truth]) for _ in range(5)]
+        cal = json.load(open(out))
+        t1 = cal["table1"]
+        errors = cal["pose_error_against_truth"]
+        worst = {k: (max(e[k]["rotation_deg"] for e in errors), max(e[k]["position_mm"] for e in errors))
+                 for k in ("least_squares", "bundle_adjusted")}
+        report(f"| {rig} | {len(cal['rangefinders'])} | {min(r[0] for r in runs):.2f} | {max(r[1] for r in runs):.0f} | "
+               f"{t1['bundle_adjusted']['points']} | {t1['least_squares']['mean_mm']:.3f} / "
+               f"{t1['bundle_adjusted']['mean_mm']:.3f} | {worst['least_squares'][0]:.4f} deg, "
+               f"{worst['least_squares'][1]:.3f} mm | {worst['bundle_adjusted'][0]:.4f} deg, "
+               f"{worst['bundle_adjusted'][1]:.3f} mm |")
+    report("")
+
+
 def bench_range_bundle():
     report("## range bundle I/O: 12 x 640 x 480 (Google Benchmark, build/benchmarks/polescan-range-bundle-bench)")
     report("")
@@ -124,6 +156,8 @@ with tempfile.TemporaryDirectory() as work:
         bench_acquire(work)
     if not only or "decode" in only:
         bench_decode(work)
+    if not only or "calibrate" in only:
+        bench_calibrate(work)
 
 with open(os.path.join(out_dir, "results.md"), "w") as f:
     f.write("\n".join(lines) + "\n")

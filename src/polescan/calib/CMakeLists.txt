@@ -18,3 +18,4 @@ polescan_add_test(MODULE calib NAME cost_functors SOURCES cost_functors_test.cc 
 polescan_add_test(MODULE calib NAME rigid_fit SOURCES rigid_fit_test.cc DEPS polescan::calib)
 polescan_add_test(MODULE calib NAME cylinder_target SOURCES cylinder_target_test.cc DEPS polescan::calib)
 polescan_add_test(MODULE calib NAME surface_point SOURCES surface_point_test.cc DEPS polescan::calib)
+polescan_add_test(MODULE calib NAME calibration_file SOURCES calibration_file_test.cc DEPS polescan::calib)
