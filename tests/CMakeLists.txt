@@ -95,5 +95,10 @@ polescan_add_test(MODULE calib NAME cylinder SOURCES calib_cylinder_test.cc
 add_test(NAME calib/calibrate_cli
          COMMAND ${DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/calibrate_cli.py
                  $<TARGET_FILE:polescan-calibrate> $<TARGET_FILE:polescan-decode> $<TARGET_FILE:polescan-acquire>
-                 ${PROJECT_SOURCE_DIR}/datasets/rigs ${PROJECT_SOURCE_DIR}/datasets/targets/yamauchi2007-cylinder.json)
+                 ${PROJECT_SOURCE_DIR}/datasets/rigs ${PROJECT_SOURCE_DIR}/datasets/targets/yamauchi2007-cylinder.json
+                 ${PROJECT_SOURCE_DIR}/datasets/targets/charuco-8x6-60mm.json)
 set_tests_properties(calib/calibrate_cli PROPERTIES TIMEOUT 300 LABELS calib)
+
+# Camera and projector intrinsics from simulated ChArUco board captures, against the rig's true models.
+polescan_add_test(MODULE calib NAME boards SOURCES calib_boards_test.cc
+                  DEPS polescan::calib polescan::simulate polescan::decode)

@@ -221,7 +221,7 @@ TEST(CalibrateCylinder, MisreadMarkersAreRejectedNotAveragedIn) {
   for (const CornerMeasurement& m : r.corners) {
     for (int id : foreign) {
       int row = 0, column = 0;
-      ASSERT_TRUE(target.SquareOfMarker(id, &row, &column));
+      ASSERT_TRUE(target.chart().SquareOfMarker(id, &row, &column));
       for (int a = 0; a < 2; ++a) {
         for (int b = 0; b < 2; ++b) {
           if (m.corner.id == target.CornerId(row + a, column + b)) {

@@ -78,7 +78,7 @@ TEST(CalibKamino410, RecomputedProcamCalibrationAndBoardFlatness) {
     ASSERT_TRUE(p.view.found) << "pose " << k;
     views.push_back(p.view);
   }
-  const BoardProcamCalibration c = CalibrateProcam(views, board, {1280, 1024}, {1024, 768}, options);
+  const BoardProcamCalibration c = CalibrateProcam(views, {1280, 1024}, {1024, 768}, options);
   std::printf("recomputed calibration from %d views, %d corners: camera RMS %.3f px, projector RMS %.3f px, "
               "stereo RMS %.3f px; camera f %.1f %.1f c %.1f %.1f; projector f %.1f %.1f c %.1f %.1f; baseline %.1f mm\n",
               c.views, c.corners, c.camera_rms_px, c.projector_rms_px, c.stereo_rms_px, c.camera.fx, c.camera.fy,

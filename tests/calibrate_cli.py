@@ -16,7 +16,7 @@ import numpy as np
 
 from checks import check, finish, sha
 
-calibrate, decode, acquire, rigs, target = sys.argv[1:6]
+calibrate, decode, acquire, rigs, target, board = sys.argv[1:7]
 
 
 def run(*args):
@@ -137,5 +137,27 @@ with tempfile.TemporaryDirectory() as work:
     r = run(calibrate, subject_range, "--target", target, "--out", bad_out)
     check(one_line_error(r, "s-range.h5", "not a calibration target") and nothing_written(bad_out),
           "a subject's range bundle is refused")
+
+    # Intrinsics from three board captures in front of P1-2 (a laser slit scanner: the camera alone).
+    boards = []
+    for k in range(3):
+        b, b_range = os.path.join(work, f"board-{k}.h5"), os.path.join(work, f"board-{k}-range.h5")
+        run(acquire, "--rig", os.path.join(rigs, "yamauchi2007.json"), "--board", f"P1-2:{k}", "--seed", "1", "--out", b,
+            "--truth", os.path.join(work, f"board-{k}-truth"))
+        run(decode, b, "--out", b_range)
+        boards.append(b_range)
+    intrinsics = os.path.join(work, "intrinsics.json")
+    r = run(calibrate, "--intrinsics", *boards, "--rangefinder", "P1-2", "--target", board, "--out", intrinsics)
+    check(r.returncode == 0, "intrinsics from three boards exit 0")
+    print(r.stdout)
+    i = json.load(open(intrinsics)) if os.path.exists(intrinsics) else {}
+    check(i.get("format_name") == "polescan-intrinsics" and i.get("views_used") == 3 and i.get("camera_rms_px", 1) < 0.2
+          and not i.get("projector_calibrated", True), "the camera's intrinsics, the slit scanner left to its factory values")
+    fx = i.get("camera", {}).get("K", [[0]])[0][0]
+    check(abs(fx / 811.0 - 1) < 0.01, f"focal length {fx:.1f} px within 1% of the true 811 px from three views")
+    r = run(calibrate, "--intrinsics", *boards[:2], "--rangefinder", "P1-2", "--target", board, "--out", bad_out)
+    check(one_line_error(r, "2 usable views", "board-0-range.h5") and nothing_written(bad_out), "two boards are too few")
+    r = run(calibrate, "--intrinsics", *boards, "--rangefinder", "P9-9", "--target", board, "--out", bad_out)
+    check(one_line_error(r, "board-0-range.h5", "P9-9") and nothing_written(bad_out), "an unknown rangefinder is named")
 
 finish()

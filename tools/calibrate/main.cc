@@ -4,6 +4,12 @@
 // equation 1 per rangefinder, then one bundle adjustment over all of them.
 // Prints the paper's Table 1 before and after, per-rangefinder residuals,
 // and with --truth (a simulated capture's truth folder) the pose errors.
+//
+// polescan-calibrate --intrinsics BOARD1.h5 BOARD2.h5 ... --rangefinder ID
+// --target BOARD.json --out intrinsics.json: camera (and, with both projector
+// axes coded, projector and camera_from_projector) intrinsics of one
+// rangefinder from decoded captures of a ChArUco board
+// (src/polescan/calib/board_calibration.h).
 #include <filesystem>
 #include <iostream>
 #include <map>
@@ -12,6 +18,7 @@
 
 #include "polescan/bundle/range_bundle.h"
 #include "polescan/bundle/truth_bundle.h"
+#include "polescan/calib/board_calibration.h"
 #include "polescan/calib/calibration_file.h"
 #include "polescan/calib/rig_calibration.h"
 #include "polescan/util/atomic_file.h"
@@ -52,15 +59,66 @@ void PrintTable(const char* title, const DisagreementTable& t) {
                            title, t.total.points, t.total.mean_mm, t.total.sd_mm, t.total.max_mm);
 }
 
+int RunIntrinsics(const std::vector<std::string>& paths, const std::string& id, const std::string& target_path,
+                  const std::string& out_path) {
+  if (id.empty()) throw InputError("--intrinsics needs --rangefinder");
+  const CharucoBoardSpec board = LoadBoardTarget(target_path);
+  std::vector<BoardView> views;
+  RangeImage factory;
+  Provenance provenance = Provenance::ForTool("polescan-calibrate");
+  provenance.AddInput("target", target_path);
+  provenance.options = {{"intrinsics", true}, {"rangefinder", id}};
+  for (const std::string& path : paths) {
+    const RangeBundle range = ReadRangeBundle(path);
+    const int k = range.FindRangefinder(id);
+    if (k < 0) throw InputError(path + ": /rangefinders: no rangefinder " + id);
+    const RangeImage& image = range.rangefinders[std::size_t(k)];
+    if (factory.id.empty()) factory = image;
+    views.push_back(MeasureCharucoBoard(image, board, BoardCalibrationOptions{}));
+    views.back().id = std::filesystem::path(path).filename().string();
+    provenance.AddInput("board", path);
+  }
+  const BoardProcamCalibration c =
+      CalibrateProcam(views, {factory.camera.width, factory.camera.height},
+                      {factory.projector.lens.width, factory.projector.lens.height}, BoardCalibrationOptions{});
+  WriteFileAtomically(out_path, IntrinsicsJson(c, factory, views, provenance).dump(2) + "\n");
+  const auto lens = [](const char* what, const CameraModel& m, const CameraModel& f) {
+    std::cout << fmt::format("  {:<9} fx {:.2f} fy {:.2f} cx {:.2f} cy {:.2f} k1 {:.4f} k2 {:.4f}   (factory {:.2f} {:.2f} "
+                             "{:.2f} {:.2f} {:.4f} {:.4f})\n",
+                             what, m.fx, m.fy, m.cx, m.cy, m.distortion[0], m.distortion[1], f.fx, f.fy, f.cx, f.cy,
+                             f.distortion[0], f.distortion[1]);
+  };
+  std::cout << fmt::format("{} board views of {} -> {}: {} used, {} corners, camera RMS {:.3f} px\n", paths.size(), id,
+                           out_path, c.views, c.corners, c.camera_rms_px);
+  lens("camera", c.camera, factory.camera);
+  if (c.has_projector) {
+    lens("projector", c.projector, factory.projector.lens);
+    const Rigid3d d = c.camera_from_projector.Inverse() * factory.camera_from_projector;
+    std::cout << fmt::format("  projector RMS {:.3f} px, stereo {:.3f} px; camera_from_projector {:.3f} deg and {:.2f} mm "
+                             "from the factory's\n",
+                             c.projector_rms_px, c.stereo_rms_px, d.RotationAngle() * 180 / M_PI,
+                             (c.camera_from_projector.translation - factory.camera_from_projector.translation).norm());
+  } else {
+    std::cout << "  projector not calibrated: too few corners decoded in both projector axes (a laser slit scanner "
+                 "codes one)\n";
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   cli::Tool tool("calibrate", "Calibrate the rig from a decoded capture of the cylinder target.");
   CLI::App& app = tool.app();
-  std::string range_path, target_path, out_path, truth_dir, colmap_dir;
+  std::vector<std::string> range_paths;
+  std::string target_path, out_path, truth_dir, colmap_dir, rangefinder;
+  bool intrinsics = false;
   RigCalibrationOptions options;
   bool no_bundle_adjustment = false, tables = false;
-  app.add_option("RANGE", range_path, "range bundle of the cylinder capture (.h5, from polescan-decode)")->required();
+  app.add_option("RANGE", range_paths, "range bundle of the cylinder capture (.h5, from polescan-decode); with "
+                 "--intrinsics, those of the board captures")->required();
+  app.add_flag("--intrinsics", intrinsics, "calibrate one rangefinder's intrinsics from board captures instead");
+  app.add_option("--rangefinder", rangefinder, "--intrinsics: the rangefinder the boards were held in front of");
   app.add_option("--target", target_path, "target description (.json, format/calibration.md)")->required();
   app.add_option("--out", out_path, "calibration file to write (.json)")->required();
   app.add_option("--truth", truth_dir, "a simulated capture's truth folder: report every pose's error against it");
@@ -73,6 +131,9 @@ int main(int argc, char** argv) {
   app.add_flag("--no-bundle-adjustment", no_bundle_adjustment, "stop at the least-squares poses (equation 1)");
   app.add_flag("--pairs", tables, "print Table 1 per pair of rangefinders");
   return tool.Run(argc, argv, [&] {
+    if (intrinsics) return RunIntrinsics(range_paths, rangefinder, target_path, out_path);
+    if (range_paths.size() != 1) throw InputError("give one range bundle of the cylinder (or --intrinsics with boards)");
+    const std::string& range_path = range_paths[0];
     options.bundle_adjust = !no_bundle_adjustment;
     std::string why;
     if (!options.Check(&why)) throw InputError("options: " + why);

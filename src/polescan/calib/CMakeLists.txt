@@ -2,6 +2,7 @@
 polescan_add_module(NAME calib
   SOURCES board_calibration.cc
           calibration_file.cc
+          chart.cc
           colmap_model.cc
           cylinder_target.cc
           pose_parameters.cc

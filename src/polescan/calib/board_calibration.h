@@ -18,6 +18,8 @@
 #include <Eigen/Core>
 
 #include "polescan/bundle/range_bundle.h"
+#include "polescan/calib/chart.h"
+#include "polescan/calib/target_corners.h"
 #include "polescan/geometry/camera_model.h"
 #include "polescan/geometry/rigid3.h"
 
@@ -44,37 +46,66 @@ struct BoardCalibrationOptions {
   double max_window_residual_px = 0.5;
   // Distortion terms estimated: k1 k2 p1 p2 always, k3 when true.
   bool estimate_k3 = false;
+  // A view counts when it shows at least this many corners (in the camera; usable in the projector).
+  int min_view_corners = 8;
   bool Check(std::string* why) const;
 };
 
-// One pose of the board: its corners in the camera (sub-pixel) and in the
-// projector (local homographies); `usable[k]` when corner k has both.
+// A planar ChArUco board (the simulator's --board; chart.h's conventions,
+// s along the board's x, t along its y, the chart in its z = 0 plane).
+struct CharucoBoardSpec {
+  std::string target_id;
+  int columns = 8, rows = 6;    // squares
+  double square_mm = 60;
+  double marker_fraction = 0.7;
+  bool Check(std::string* why) const;
+  ChartSpec chart() const;
+  Eigen::Vector3d CornerPoint(int id) const;  // board frame, mm
+};
+
+// Reads a target description of kind "board" (format/calibration.md).
+CharucoBoardSpec LoadBoardTarget(const std::string& path);
+
+// One pose of the board: the corners found, each in the camera (sub-pixel),
+// on the board (mm) and in the projector (local homographies); `usable[k]`
+// when corner k has a projector position too.
 struct BoardView {
   std::string id;
-  bool found = false;  // the chessboard was found in the texture
+  bool found = false;  // the board was found in the texture
   std::vector<Eigen::Vector2d> camera_px, projector_px;
+  std::vector<Eigen::Vector3d> object_mm;
   std::vector<bool> usable;
   std::vector<double> window_residual_px;  // per corner, NaN when not fitted
   int usable_count() const;
 };
 
-// Finds the board in `image`'s texture and measures its corners. The range
-// image must code both projector axes (u and v).
+// Finds the chessboard in `image`'s texture and measures its corners. The
+// range image must code both projector axes (u and v).
 BoardView MeasureBoard(const RangeImage& image, const ChessboardSpec& board, const BoardCalibrationOptions& options);
 
+// The same for a ChArUco board, its corners found by their markers
+// (target_corners.h; a partly visible board gives the corners it shows).
+// With a single coded axis (a laser slit scanner) no corner is usable in the
+// projector: only the camera can be calibrated from it.
+BoardView MeasureCharucoBoard(const RangeImage& image, const CharucoBoardSpec& board,
+                              const BoardCalibrationOptions& options, const CornerDetectionOptions& corners = {});
+
 struct BoardProcamCalibration {
+  bool has_projector = false;   // false: too few corners decoded in the projector (or one coded axis)
   CameraModel camera, projector;
   Rigid3d camera_from_projector;
   double camera_rms_px = 0;     // reprojection RMS of the camera calibration
   double projector_rms_px = 0;  // of the projector calibration
   double stereo_rms_px = 0;     // of the joint (stereo) refinement with intrinsics fixed
-  int views = 0, corners = 0;   // used
+  int views = 0, corners = 0;   // used for the camera
+  int projector_corners = 0;    // used for the projector
 };
 
-// Needs at least 3 views with all corners usable in the camera and enough in
-// the projector; throws InputError otherwise, naming the views.
-BoardProcamCalibration CalibrateProcam(const std::vector<BoardView>& views, const ChessboardSpec& board,
-                                  const Eigen::Vector2i& camera_size, const Eigen::Vector2i& projector_size,
-                                  const BoardCalibrationOptions& options);
+// Needs at least 3 views with at least min_view_corners corners found in
+// the camera (InputError naming the views otherwise); calibrates the
+// projector and camera_from_projector too when at least 3 of them have that
+// many usable in the projector.
+BoardProcamCalibration CalibrateProcam(const std::vector<BoardView>& views, const Eigen::Vector2i& camera_size,
+                                       const Eigen::Vector2i& projector_size, const BoardCalibrationOptions& options);
 
 }  // namespace polescan

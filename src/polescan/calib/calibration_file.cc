@@ -143,6 +143,37 @@ nlohmann::json CalibrationJson(const RigCalibration& c, const RangeBundle& range
   return j;
 }
 
+nlohmann::json IntrinsicsJson(const BoardProcamCalibration& c, const RangeImage& factory,
+                              const std::vector<BoardView>& views, const Provenance& provenance) {
+  nlohmann::json per_view = nlohmann::json::array();
+  for (const BoardView& v : views) {
+    per_view.push_back({{"id", v.id}, {"found", v.found}, {"corners", int(v.camera_px.size())},
+                        {"corners_in_projector", v.usable_count()}});
+  }
+  nlohmann::json j = {
+      {"format_name", "polescan-intrinsics"},
+      {"format_version", kCalibrationFormatVersion},
+      {"rangefinder", factory.id},
+      {"camera", CameraJson(c.camera)},
+      {"camera_rms_px", c.camera_rms_px},
+      {"views_used", c.views},
+      {"corners_used", c.corners},
+      {"projector_calibrated", c.has_projector},
+      {"views", per_view},
+      {"factory", {{"camera", CameraJson(factory.camera)}, {"projector", CameraJson(factory.projector.lens)},
+                   {"camera_from_projector", MatrixRowsJson(factory.camera_from_projector)}}},
+      {"provenance", provenance.ToJson()},
+  };
+  if (c.has_projector) {
+    j["projector"] = CameraJson(c.projector);
+    j["projector_rms_px"] = c.projector_rms_px;
+    j["stereo_rms_px"] = c.stereo_rms_px;
+    j["projector_corners_used"] = c.projector_corners;
+    j["camera_from_projector"] = MatrixRowsJson(c.camera_from_projector);
+  }
+  return j;
+}
+
 ColmapModel CalibrationColmapModel(const RigCalibration& c, const RangeBundle& range) {
   ColmapModel model;
   std::map<int, std::pair<double, int>> error;  // corner id -> sum of reprojection errors, observations

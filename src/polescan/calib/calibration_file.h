@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "polescan/bundle/range_bundle.h"
+#include "polescan/calib/board_calibration.h"
 #include "polescan/calib/colmap_model.h"
 #include "polescan/calib/rig_calibration.h"
 #include "polescan/geometry/camera_model.h"
@@ -48,6 +49,12 @@ nlohmann::json CalibrationJson(const RigCalibration& calibration, const RangeBun
 // rangefinder at its adjusted pose, the target corners it kept as
 // observations, and the corners as points with their known positions.
 ColmapModel CalibrationColmapModel(const RigCalibration& calibration, const RangeBundle& range);
+
+// Intrinsics from board captures (board_calibration.h), with the factory
+// models of the rangefinder's bundle beside them for comparison
+// (format/calibration.md, "Intrinsics file").
+nlohmann::json IntrinsicsJson(const BoardProcamCalibration& calibration, const RangeImage& factory,
+                              const std::vector<BoardView>& views, const Provenance& provenance);
 
 // Reads and checks a calibration file: InputError "<file>: <field>: <problem>".
 CalibrationFile ReadCalibration(const std::string& path);

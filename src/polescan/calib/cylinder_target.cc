@@ -9,7 +9,16 @@ namespace polescan {
 
 double CylinderTarget::square_s_mm() const { return 2 * M_PI * radius_mm() / columns; }
 
-double CylinderTarget::marker_side_mm() const { return marker_fraction * std::min(square_s_mm(), square_t_mm()); }
+ChartSpec CylinderTarget::chart() const {
+  ChartSpec c;
+  c.columns = columns;
+  c.rows = rows;
+  c.square_s_mm = square_s_mm();
+  c.square_t_mm = square_t_mm();
+  c.marker_fraction = marker_fraction;
+  c.wraps = true;
+  return c;
+}
 
 bool CylinderTarget::Check(std::string* why) const {
   if (!(diameter_mm > 0) || !(height_mm > 0)) {
@@ -35,11 +44,6 @@ bool CylinderTarget::Check(std::string* why) const {
   return true;
 }
 
-int CylinderTarget::CornerId(int row, int column) const {
-  const int j = ((column % columns) + columns) % columns;
-  return row * columns + j;
-}
-
 Eigen::Vector3d CylinderTarget::CornerPoint(int id) const {
   const double angle = 2 * M_PI * CornerColumn(id) / columns;
   return Eigen::Vector3d(radius_mm() * std::cos(angle), radius_mm() * std::sin(angle), CornerRow(id) * square_t_mm());
@@ -58,25 +62,11 @@ Eigen::Vector2d CylinderTarget::ChartCoordinates(const Eigen::Vector3d& point) c
   return Eigen::Vector2d(radius_mm() * angle, point.z());
 }
 
-bool CylinderTarget::SquareOfMarker(int marker_id, int* row, int* column) const {
-  if (marker_id < 0 || marker_id >= num_markers()) return false;
-  // White squares in row-major order: square (i, j) is white when i + j is
-  // odd, and its id is (i * columns + j) / 2 (columns is even).
-  const int index = 2 * marker_id;
-  const int i = index / columns;
-  int j = index % columns;
-  if ((i + j) % 2 == 0) ++j;
-  *row = i;
-  *column = j;
-  return true;
-}
-
-std::vector<Eigen::Vector2d> CylinderTarget::MarkerCornersOnChart(int marker_id) const {
-  int i = 0, j = 0;
-  if (!SquareOfMarker(marker_id, &i, &j)) return {};
-  const double sc = (j + 0.5) * square_s_mm(), tc = (i + 0.5) * square_t_mm(), h = 0.5 * marker_side_mm();
-  return {Eigen::Vector2d(sc - h, tc + h), Eigen::Vector2d(sc + h, tc + h), Eigen::Vector2d(sc + h, tc - h),
-          Eigen::Vector2d(sc - h, tc - h)};
+void CheckTargetFormat(const JsonField& root, const char* kind) {
+  if (root["format_name"].String() != "polescan-target") root["format_name"].Fail("expected \"polescan-target\"");
+  const std::string version = root["format_version"].String();
+  if (version.rfind("1.", 0) != 0) root["format_version"].Fail("major version " + version + " is not 1");
+  if (root["kind"].String() != kind) root["kind"].Fail(std::string("expected \"") + kind + "\"");
 }
 
 CylinderTarget LoadCylinderTarget(const std::string& path) {
@@ -84,10 +74,7 @@ CylinderTarget LoadCylinderTarget(const std::string& path) {
   const JsonField root = doc.root();
   root.RejectUnknownKeys({"format_name", "format_version", "target_id", "description", "kind", "diameter_mm",
                           "height_mm", "chart"});
-  if (root["format_name"].String() != "polescan-target") root["format_name"].Fail("expected \"polescan-target\"");
-  const std::string version = root["format_version"].String();
-  if (version.rfind("1.", 0) != 0) root["format_version"].Fail("major version " + version + " is not 1");
-  root["kind"].OneOf({"cylinder"});
+  CheckTargetFormat(root, "cylinder");
   CylinderTarget t;
   t.target_id = root["target_id"].String();
   t.diameter_mm = root["diameter_mm"].NumberIn(1, 1e5);

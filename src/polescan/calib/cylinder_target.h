@@ -20,6 +20,8 @@
 
 #include <Eigen/Core>
 
+#include "polescan/calib/chart.h"
+
 namespace polescan {
 
 struct CylinderTarget {
@@ -34,11 +36,12 @@ struct CylinderTarget {
   double radius_mm() const { return 0.5 * diameter_mm; }
   double square_s_mm() const;  // arc length of a square around
   double square_t_mm() const { return height_mm / rows; }
-  double marker_side_mm() const;
   bool Check(std::string* why) const;
+  // The chart wrapped around it (wraps: column `columns` is column 0).
+  ChartSpec chart() const;
 
   int num_corners() const { return rows * columns; }  // ids 0 .. rows * columns - 1; rows 1 .. rows - 1 are points
-  int CornerId(int row, int column) const;             // column taken modulo columns
+  int CornerId(int row, int column) const { return chart().CornerId(row, column); }  // column taken modulo columns
   bool IsCorner(int id) const { return id >= columns && id < rows * columns; }
   int CornerRow(int id) const { return id / columns; }
   int CornerColumn(int id) const { return id % columns; }
@@ -47,14 +50,13 @@ struct CylinderTarget {
   Eigen::Vector3d NormalAt(const Eigen::Vector3d& point) const;
   // Chart coordinates (s along the arc from column 0, t up) of a target-frame point.
   Eigen::Vector2d ChartCoordinates(const Eigen::Vector3d& point) const;
-
-  // Marker m sits in white square (row, column); false when no white square has id m.
-  bool SquareOfMarker(int marker_id, int* row, int* column) const;
   int num_markers() const { return rows * columns / 2; }
-  // The four marker corners of marker m in ArUco's order (top-left, top-right,
-  // bottom-right, bottom-left of its bitmap) as chart coordinates (s, t), mm.
-  std::vector<Eigen::Vector2d> MarkerCornersOnChart(int marker_id) const;
 };
+
+class JsonField;
+// The header every target description shares: format_name "polescan-target",
+// major version 1, and `kind` equal to the one expected.
+void CheckTargetFormat(const JsonField& root, const char* kind);
 
 // Reads a target description (format_name "polescan-target"); InputError
 // naming the file and field on anything malformed.

@@ -30,15 +30,15 @@ TEST(CylinderTarget, EveryWhiteSquareHasOneMarker) {
   std::set<std::pair<int, int>> squares;
   for (int m = 0; m < t.num_markers(); ++m) {
     int i = -1, j = -1;
-    ASSERT_TRUE(t.SquareOfMarker(m, &i, &j));
+    ASSERT_TRUE(t.chart().SquareOfMarker(m, &i, &j));
     EXPECT_EQ((i + j) % 2, 1) << "marker " << m << " is not on a white square";
     EXPECT_EQ((i * t.columns + j) / 2, m);
     squares.insert({i, j});
   }
   EXPECT_EQ(int(squares.size()), t.rows * t.columns / 2);
   int i = 0, j = 0;
-  EXPECT_FALSE(t.SquareOfMarker(t.num_markers(), &i, &j));
-  EXPECT_FALSE(t.SquareOfMarker(-1, &i, &j));
+  EXPECT_FALSE(t.chart().SquareOfMarker(t.num_markers(), &i, &j));
+  EXPECT_FALSE(t.chart().SquareOfMarker(-1, &i, &j));
 }
 
 TEST(CylinderTarget, CornersLieOnTheCylinderInChartOrder) {
@@ -54,11 +54,11 @@ TEST(CylinderTarget, CornersLieOnTheCylinderInChartOrder) {
   EXPECT_EQ(t.CornerId(3, t.columns), t.CornerId(3, 0));  // the chart wraps
   EXPECT_FALSE(t.IsCorner(t.columns - 1));                // row 0 is the chart's edge, not a corner
   // A marker's corners lie inside its square, top-left first (t up, s right).
-  const std::vector<Eigen::Vector2d> c = t.MarkerCornersOnChart(0);
+  const std::vector<Eigen::Vector2d> c = t.chart().MarkerCornersOnChart(0);
   ASSERT_EQ(c.size(), 4u);
   EXPECT_LT(c[0].x(), c[1].x());
   EXPECT_GT(c[0].y(), c[3].y());
-  EXPECT_NEAR((c[1] - c[0]).norm(), t.marker_side_mm(), 1e-9);
+  EXPECT_NEAR((c[1] - c[0]).norm(), t.chart().marker_side_mm(), 1e-9);
 }
 
 TEST(CylinderTarget, BadFilesNameTheField) {

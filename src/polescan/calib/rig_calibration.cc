@@ -149,7 +149,7 @@ RigCalibration CalibrateRig(const RangeBundle& range, const std::string& range_n
     RangefinderCalibration& r = c.rangefinders[k];
     r.id = image.id;
     r.nominal_world_from_camera = image.nominal_world_from_camera;
-    const CornerDetection from_markers = DetectCornersFromMarkers(image, target, o.corners);
+    const CornerDetection from_markers = DetectCornersFromMarkers(image, target.chart(), o.corners);
     r.markers_found = from_markers.markers_found;
     r.markers_rejected = from_markers.markers_rejected;
     r.corners_from_markers = int(from_markers.corners.size());

@@ -44,10 +44,10 @@ double Bilinear(const cv::Mat& grey, const Eigen::Vector2d& p) {
 enum class Refined { kOk, kTooSmall, kBadPattern };
 
 // Refines the corner (row, column) of the chart predicted by `map`; fills `pixel`.
-Refined RefineCorner(const cv::Mat& grey, const CylinderTarget& target, int row, int column, const ChartToImage& map,
+Refined RefineCorner(const cv::Mat& grey, const ChartSpec& chart, int row, int column, const ChartToImage& map,
                      const CornerDetectionOptions& o, Eigen::Vector2d* pixel) {
   const Eigen::Vector2d predicted = map(0, 0);
-  const double margin = 0.5 * (std::min(target.square_s_mm(), target.square_t_mm()) - target.marker_side_mm());
+  const double margin = chart.margin_mm();
   double margin_px = 1e9;
   for (const auto& d : {Eigen::Vector2d(margin, 0), Eigen::Vector2d(-margin, 0), Eigen::Vector2d(0, margin),
                         Eigen::Vector2d(0, -margin)}) {
@@ -80,18 +80,21 @@ Refined RefineCorner(const cv::Mat& grey, const CylinderTarget& target, int row,
   return Refined::kOk;
 }
 
-void CheckInputs(const RangeImage& image, const CylinderTarget& target, const CornerDetectionOptions& options) {
+void CheckInputs(const RangeImage& image, const CornerDetectionOptions& options) {
   std::string why;
-  if (!target.Check(&why)) throw InputError("target: " + why);
   if (!options.Check(&why)) throw InputError("corner detection options: " + why);
   if (image.texture.empty()) throw InputError("rangefinder " + image.id + ": no texture");
 }
 
 }  // namespace
 
-CornerDetection DetectCornersFromMarkers(const RangeImage& image, const CylinderTarget& target,
+CornerDetection DetectCornersFromMarkers(const RangeImage& image, const ChartSpec& chart,
                                          const CornerDetectionOptions& options) {
-  CheckInputs(image, target, options);
+  CheckInputs(image, options);
+  if (chart.columns < 2 || chart.rows < 2 || !(chart.square_s_mm > 0) || !(chart.square_t_mm > 0) ||
+      chart.num_markers() > 1000) {
+    throw InputError("chart: at least 2 x 2 squares of positive size and at most 1000 markers");
+  }
   const cv::Mat grey = GreyTexture(image);
   const cv::Ptr<cv::aruco::Dictionary> dictionary = cv::aruco::getPredefinedDictionary(cv::aruco::DICT_4X4_1000);
   cv::Ptr<cv::aruco::DetectorParameters> parameters = cv::aruco::DetectorParameters::create();
@@ -105,23 +108,23 @@ CornerDetection DetectCornersFromMarkers(const RangeImage& image, const Cylinder
   std::map<int, std::vector<Eigen::Vector2d>> candidates;  // corner id -> refined positions, one per marker
   for (std::size_t k = 0; k < ids.size(); ++k) {
     int row = 0, column = 0;
-    if (times_seen[ids[k]] != 1 || !target.SquareOfMarker(ids[k], &row, &column)) {
+    if (times_seen[ids[k]] != 1 || !chart.SquareOfMarker(ids[k], &row, &column)) {
       ++out.markers_rejected;
       continue;
     }
     ++out.markers_found;
-    const std::vector<Eigen::Vector2d> chart = target.MarkerCornersOnChart(ids[k]);
+    const std::vector<Eigen::Vector2d> on_chart = chart.MarkerCornersOnChart(ids[k]);
     std::vector<cv::Point2f> from, to;
     for (int c = 0; c < 4; ++c) {
-      from.emplace_back(float(chart[std::size_t(c)].x()), float(chart[std::size_t(c)].y()));
+      from.emplace_back(float(on_chart[std::size_t(c)].x()), float(on_chart[std::size_t(c)].y()));
       to.push_back(marker_corners[k][std::size_t(c)]);
     }
     const cv::Mat h = cv::getPerspectiveTransform(from, to);  // CV_64F
     for (int a = 0; a < 2; ++a) {
       for (int b = 0; b < 2; ++b) {
         const int corner_row = row + a, corner_column = column + b;  // column may equal `columns`: it wraps
-        if (corner_row <= 0 || corner_row >= target.rows) continue;
-        const double s0 = corner_column * target.square_s_mm(), t0 = corner_row * target.square_t_mm();
+        if (!chart.IsCorner(corner_row, corner_column)) continue;
+        const double s0 = corner_column * chart.square_s_mm, t0 = corner_row * chart.square_t_mm;
         const ChartToImage map = [&h, s0, t0](double ds, double dt) {
           const double s = s0 + ds, t = t0 + dt;
           const double x = h.at<double>(0, 0) * s + h.at<double>(0, 1) * t + h.at<double>(0, 2);
@@ -130,9 +133,9 @@ CornerDetection DetectCornersFromMarkers(const RangeImage& image, const Cylinder
           return Eigen::Vector2d(x / w, y / w);
         };
         Eigen::Vector2d pixel;
-        const Refined r = RefineCorner(grey, target, corner_row, corner_column, map, options, &pixel);
+        const Refined r = RefineCorner(grey, chart, corner_row, corner_column, map, options, &pixel);
         if (r == Refined::kOk) {
-          candidates[target.CornerId(corner_row, corner_column)].push_back(pixel);
+          candidates[chart.CornerId(corner_row, corner_column)].push_back(pixel);
         } else if (r == Refined::kBadPattern) {
           ++out.rejected_pattern;
         }
@@ -156,8 +159,11 @@ CornerDetection DetectCornersFromMarkers(const RangeImage& image, const Cylinder
 
 CornerDetection DetectCornersFromPose(const RangeImage& image, const CylinderTarget& target,
                                       const Rigid3d& target_from_camera, const CornerDetectionOptions& options) {
-  CheckInputs(image, target, options);
+  CheckInputs(image, options);
+  std::string why;
+  if (!target.Check(&why)) throw InputError("target: " + why);
   const cv::Mat grey = GreyTexture(image);
+  const ChartSpec chart = target.chart();
   const Rigid3d camera_from_target = target_from_camera.Inverse();
   const Eigen::Vector3d centre = target_from_camera.translation;
   const double cos_max = std::cos(options.max_view_angle_deg * M_PI / 180);
@@ -179,7 +185,7 @@ CornerDetection DetectCornersFromPose(const RangeImage& image, const CylinderTar
         return image.camera.Project(camera_from_target * p);
       };
       Eigen::Vector2d pixel;
-      const Refined result = RefineCorner(grey, target, row, column, map, options, &pixel);
+      const Refined result = RefineCorner(grey, chart, row, column, map, options, &pixel);
       if (result == Refined::kOk) {
         out.corners.push_back({id, pixel, 0});
       } else if (result == Refined::kBadPattern) {

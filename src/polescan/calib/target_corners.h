@@ -23,6 +23,7 @@
 #include <Eigen/Core>
 
 #include "polescan/bundle/range_bundle.h"
+#include "polescan/calib/chart.h"
 #include "polescan/calib/cylinder_target.h"
 #include "polescan/geometry/camera_model.h"
 #include "polescan/geometry/rigid3.h"
@@ -64,8 +65,8 @@ struct CornerDetection {
   int rejected_pattern = 0;       // corners without the chart's quadrants, or refinement that ran off
 };
 
-// Step 1: from markers alone.
-CornerDetection DetectCornersFromMarkers(const RangeImage& image, const CylinderTarget& target,
+// Step 1: from markers alone, on any chart (the cylinder's: target.chart()).
+CornerDetection DetectCornersFromMarkers(const RangeImage& image, const ChartSpec& chart,
                                          const CornerDetectionOptions& options);
 
 // Step 2: every corner the camera at `target_from_camera` should see
