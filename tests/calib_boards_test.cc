@@ -140,10 +140,8 @@ TEST(CalibrateBoards, LaserSlitScannerCalibratesTheCameraOnly) {
 
 TEST(CalibrateBoards, TooFewViewsAreNamed) {
   const Boards b = Capture("few", false, 2);
-  const Rangefinder& rf = b.rig.rangefinders[0];
   const std::string error = testing::ErrorOf([&] { CalibrateProcam(b.views, {640, 480}, {1194, 1024}, {}); });
-  EXPECT_NE(error.find("2 usable views, at least 3 needed"), std::string::npos) << error;
-  (void)rf;
+  EXPECT_NE(error.find("2 usable views (pose 0, pose 1), at least 3 needed"), std::string::npos) << error;
 }
 
 }  // namespace

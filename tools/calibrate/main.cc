@@ -21,6 +21,7 @@
 #include "polescan/calib/board_calibration.h"
 #include "polescan/calib/calibration_file.h"
 #include "polescan/calib/rig_calibration.h"
+#include "polescan/rig/calibration.h"
 #include "polescan/util/atomic_file.h"
 #include "polescan/util/error.h"
 #include "polescan/util/json.h"
@@ -36,16 +37,7 @@ using namespace polescan;
 std::map<std::string, Rigid3d> ReadTruePoses(const std::string& dir) {
   const std::string json_path = (std::filesystem::path(dir) / "truth.json").string();
   const JsonDocument doc = JsonDocument::Load(json_path);
-  const JsonField m = doc.root()["subject"]["world_from_target"];
-  Eigen::Matrix4d matrix;
-  if (m.Size() != 4) m.Fail("expected a 4 x 4 matrix");
-  for (int r = 0; r < 4; ++r) {
-    const std::vector<double> row = m.At(std::size_t(r)).Numbers(4);
-    for (int q = 0; q < 4; ++q) matrix(r, q) = row[std::size_t(q)];
-  }
-  Rigid3d world_from_target;
-  std::string why;
-  if (!Rigid3d::FromMatrix(matrix, &world_from_target, &why)) m.Fail(why);
+  const Rigid3d world_from_target = RigidFromJson(doc.root()["subject"]["world_from_target"]);
   std::map<std::string, Rigid3d> out;
   for (const RangefinderTruth& t : ReadRangeTruth((std::filesystem::path(dir) / "range_truth.h5").string())) {
     out[t.id] = world_from_target.Inverse() * t.world_from_camera;

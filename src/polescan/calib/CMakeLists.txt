@@ -11,7 +11,7 @@ polescan_add_module(NAME calib
           surface_point.cc
           target_corners.cc
           texture_grey.cc
-  DEPS polescan::bundle polescan::geometry polescan::util Ceres::ceres
+  DEPS polescan::bundle polescan::rig polescan::geometry polescan::util Ceres::ceres
   PRIVATE_DEPS opencv_core opencv_imgproc opencv_calib3d opencv_aruco fmt::fmt)
 
 polescan_add_test(MODULE calib NAME colmap_model SOURCES colmap_model_test.cc DEPS polescan::calib)

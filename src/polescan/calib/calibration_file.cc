@@ -7,22 +7,7 @@
 
 namespace polescan {
 
-int CalibrationFile::Find(const std::string& id) const {
-  for (std::size_t k = 0; k < rangefinders.size(); ++k) {
-    if (rangefinders[k].id == id) return int(k);
-  }
-  return -1;
-}
-
 namespace {
-
-nlohmann::json CameraJson(const CameraModel& c) {
-  const Eigen::Matrix3d k = c.K();
-  nlohmann::json rows = nlohmann::json::array();
-  for (int r = 0; r < 3; ++r) rows.push_back({k(r, 0), k(r, 1), k(r, 2)});
-  return {{"width", c.width}, {"height", c.height}, {"K", rows},
-          {"distortion", {c.distortion[0], c.distortion[1], c.distortion[2], c.distortion[3], c.distortion[4]}}};
-}
 
 nlohmann::json RowJson(const DisagreementRow& r) {
   nlohmann::json j = {{"points", r.points}, {"mean_mm", r.mean_mm}, {"sd_mm", r.sd_mm}, {"max_mm", r.max_mm}};
@@ -36,40 +21,6 @@ nlohmann::json TableJson(const DisagreementTable& t) {
   nlohmann::json j = RowJson(t.total);
   j["pairs"] = pairs;
   return j;
-}
-
-CameraModel ReadCamera(const JsonField& f) {
-  f.RejectUnknownKeys({"width", "height", "K", "distortion"});
-  CameraModel c;
-  c.width = int(f["width"].IntegerIn(1, 100000));
-  c.height = int(f["height"].IntegerIn(1, 100000));
-  Eigen::Matrix3d k;
-  const JsonField rows = f["K"];
-  if (rows.Size() != 3) rows.Fail("expected 3 rows");
-  for (int r = 0; r < 3; ++r) {
-    const std::vector<double> row = rows.At(std::size_t(r)).Numbers(3);
-    for (int q = 0; q < 3; ++q) k(r, q) = row[std::size_t(q)];
-  }
-  std::string why;
-  if (!c.SetK(k, &why)) f["K"].Fail(why);
-  const std::vector<double> d = f["distortion"].Numbers(5);
-  for (int q = 0; q < 5; ++q) c.distortion[std::size_t(q)] = d[std::size_t(q)];
-  why = c.Validate();
-  if (!why.empty()) f.Fail(why);
-  return c;
-}
-
-Rigid3d ReadRigid(const JsonField& f) {
-  if (f.Size() != 4) f.Fail("expected a 4 x 4 matrix");
-  Eigen::Matrix4d m;
-  for (int r = 0; r < 4; ++r) {
-    const std::vector<double> row = f.At(std::size_t(r)).Numbers(4);
-    for (int q = 0; q < 4; ++q) m(r, q) = row[std::size_t(q)];
-  }
-  Rigid3d out;
-  std::string why;
-  if (!Rigid3d::FromMatrix(m, &out, &why)) f.Fail(why);
-  return out;
 }
 
 }  // namespace
@@ -93,9 +44,9 @@ nlohmann::json CalibrationJson(const RigCalibration& c, const RangeBundle& range
         {"world_from_camera", MatrixRowsJson(r.world_from_camera)},
         {"least_squares_world_from_camera", MatrixRowsJson(r.least_squares_world_from_camera)},
         {"nominal_world_from_camera", MatrixRowsJson(r.nominal_world_from_camera)},
-        {"camera", CameraJson(image.camera)},
+        {"camera", CameraModelJson(image.camera)},
         {"projector", {{"kind", ToString(image.projector.kind)}, {"coded_axes", ToString(image.projector.coded_axes)},
-                       {"lens", CameraJson(image.projector.lens)}}},
+                       {"lens", CameraModelJson(image.projector.lens)}}},
         {"camera_from_projector", MatrixRowsJson(image.camera_from_projector)},
         {"intrinsics_refined", false},
         {"detection", {{"markers_found", r.markers_found}, {"markers_rejected", r.markers_rejected},
@@ -154,18 +105,18 @@ nlohmann::json IntrinsicsJson(const BoardProcamCalibration& c, const RangeImage&
       {"format_name", "polescan-intrinsics"},
       {"format_version", kCalibrationFormatVersion},
       {"rangefinder", factory.id},
-      {"camera", CameraJson(c.camera)},
+      {"camera", CameraModelJson(c.camera)},
       {"camera_rms_px", c.camera_rms_px},
       {"views_used", c.views},
       {"corners_used", c.corners},
       {"projector_calibrated", c.has_projector},
       {"views", per_view},
-      {"factory", {{"camera", CameraJson(factory.camera)}, {"projector", CameraJson(factory.projector.lens)},
+      {"factory", {{"camera", CameraModelJson(factory.camera)}, {"projector", CameraModelJson(factory.projector.lens)},
                    {"camera_from_projector", MatrixRowsJson(factory.camera_from_projector)}}},
       {"provenance", provenance.ToJson()},
   };
   if (c.has_projector) {
-    j["projector"] = CameraJson(c.projector);
+    j["projector"] = CameraModelJson(c.projector);
     j["projector_rms_px"] = c.projector_rms_px;
     j["stereo_rms_px"] = c.stereo_rms_px;
     j["projector_corners_used"] = c.projector_corners;
@@ -195,35 +146,6 @@ ColmapModel CalibrationColmapModel(const RigCalibration& c, const RangeBundle& r
     model.points.push_back({id, c.target.CornerPoint(id), {255, 255, 255}, e.first / e.second});
   }
   return model;
-}
-
-CalibrationFile ReadCalibration(const std::string& path) {
-  const JsonDocument doc = JsonDocument::Load(path);
-  const JsonField root = doc.root();
-  if (root["format_name"].String() != kCalibrationFormatName) {
-    root["format_name"].Fail(std::string("expected \"") + kCalibrationFormatName + "\"");
-  }
-  const std::string version = root["format_version"].String();
-  if (version.rfind("1.", 0) != 0) root["format_version"].Fail("major version " + version + " is not 1");
-  CalibrationFile f;
-  f.rig_id = root["rig_id"].String();
-  f.session_id = root["session_id"].String();
-  f.target_id = root["target"]["target_id"].String();
-  for (const JsonField& r : root["rangefinders"].Items()) {
-    CalibratedRangefinder c;
-    c.id = r["id"].String();
-    if (f.Find(c.id) >= 0) r["id"].Fail("rangefinder " + c.id + " appears twice");
-    c.world_from_camera = ReadRigid(r["world_from_camera"]);
-    c.camera = ReadCamera(r["camera"]);
-    const JsonField p = r["projector"];
-    if (!ProjectorKindFromString(p["kind"].String(), &c.projector.kind)) p["kind"].Fail("unknown projector kind");
-    if (!CodedAxesFromString(p["coded_axes"].String(), &c.projector.coded_axes)) p["coded_axes"].Fail("expected u, v or uv");
-    c.projector.lens = ReadCamera(p["lens"]);
-    c.camera_from_projector = ReadRigid(r["camera_from_projector"]);
-    f.rangefinders.push_back(c);
-  }
-  if (f.rangefinders.empty()) root["rangefinders"].Fail("no rangefinder");
-  return f;
 }
 
 }  // namespace polescan

@@ -1,5 +1,6 @@
 // Calibration files (format/calibration.md): what polescan-calibrate writes
-// and polescan-fuse reads. JSON, the same bytes for the same inputs.
+// (JSON, the same bytes for the same inputs). The reader lives in
+// rig/calibration.h, where the later stages find it.
 //
 //   WriteFileAtomically("calibration/S1.json", CalibrationJson(c, range, provenance, nullptr).dump(2) + "\n");
 //   const CalibrationFile f = ReadCalibration("calibration/S1.json");
@@ -17,26 +18,10 @@
 #include "polescan/calib/rig_calibration.h"
 #include "polescan/geometry/camera_model.h"
 #include "polescan/geometry/rigid3.h"
+#include "polescan/rig/calibration.h"
 #include "polescan/util/provenance.h"
 
 namespace polescan {
-
-constexpr const char* kCalibrationFormatName = "polescan-calibration";
-constexpr const char* kCalibrationFormatVersion = "1.0.0";
-
-struct CalibratedRangefinder {
-  std::string id;
-  Rigid3d world_from_camera;
-  CameraModel camera;
-  ProjectorModel projector;
-  Rigid3d camera_from_projector;
-};
-
-struct CalibrationFile {
-  std::string rig_id, session_id, target_id;
-  std::vector<CalibratedRangefinder> rangefinders;
-  int Find(const std::string& id) const;  // index or -1
-};
 
 // The whole record: poses, models, detection counts, residuals, Table 1
 // before and after bundle adjustment, the solver summary, the pose errors
@@ -55,8 +40,5 @@ ColmapModel CalibrationColmapModel(const RigCalibration& calibration, const Rang
 // (format/calibration.md, "Intrinsics file").
 nlohmann::json IntrinsicsJson(const BoardProcamCalibration& calibration, const RangeImage& factory,
                               const std::vector<BoardView>& views, const Provenance& provenance);
-
-// Reads and checks a calibration file: InputError "<file>: <field>: <problem>".
-CalibrationFile ReadCalibration(const std::string& path);
 
 }  // namespace polescan

@@ -1,5 +1,5 @@
 polescan_add_module(NAME rig
-  SOURCES rig.cc sequence.cc
+  SOURCES calibration.cc rig.cc sequence.cc
   DEPS polescan::geometry polescan::util)
 
 polescan_add_test(MODULE rig NAME sequence SOURCES sequence_test.cc DEPS polescan::rig)
