@@ -1,6 +1,8 @@
 #include "polescan/mesh/mesh_io.h"
+#include "polescan/mesh/point_cloud.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <fstream>
 #include <sstream>
@@ -97,16 +99,20 @@ class PlyValueReader {
   const std::string& path_;
 };
 
-}  // namespace
 
-TriangleMesh ReadPly(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError::At(path, "", "cannot open for reading");
+struct PlyHeader {
+  bool ascii = false, big_endian = false;
+  std::vector<PlyElement> elements;
+};
+
+// Reads the header up to end_header; `in` is left at the body.
+PlyHeader ReadPlyHeader(std::istream& in, const std::string& path) {
   std::string line;
   std::getline(in, line);
   if (line.rfind("ply", 0) != 0) throw InputError::At(path, "header", "not a PLY file (no \"ply\" magic)");
-  bool ascii = false, big_endian = false, have_format = false;
-  std::vector<PlyElement> elements;
+  PlyHeader h;
+  bool have_format = false;
+  std::vector<PlyElement>& elements = h.elements;
   while (std::getline(in, line)) {
     if (!line.empty() && line.back() == '\r') line.pop_back();
     std::istringstream words(line);
@@ -117,8 +123,8 @@ TriangleMesh ReadPly(const std::string& path) {
     if (keyword == "format") {
       std::string format;
       words >> format;
-      if (format == "ascii") ascii = true;
-      else if (format == "binary_big_endian") big_endian = true;
+      if (format == "ascii") h.ascii = true;
+      else if (format == "binary_big_endian") h.big_endian = true;
       else if (format != "binary_little_endian") throw InputError::At(path, "header", "unknown format " + format);
       have_format = true;
     } else if (keyword == "element") {
@@ -150,8 +156,32 @@ TriangleMesh ReadPly(const std::string& path) {
     }
   }
   if (!have_format) throw InputError::At(path, "header", "no format line");
+  return h;
+}
+
+// Skips one element's items.
+void SkipElement(const PlyElement& e, PlyValueReader& reader) {
+  for (std::size_t item = 0; item < e.count; ++item) {
+    for (const PlyProperty& p : e.properties) {
+      if (p.is_list) {
+        const int n = int(reader.Read(p.count_type));
+        for (int k = 0; k < n; ++k) reader.Read(p.type);
+      } else {
+        reader.Read(p.type);
+      }
+    }
+  }
+}
+
+}  // namespace
+
+TriangleMesh ReadPly(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError::At(path, "", "cannot open for reading");
+  const PlyHeader header = ReadPlyHeader(in, path);
+  const std::vector<PlyElement>& elements = header.elements;
   TriangleMesh mesh;
-  PlyValueReader reader(in, ascii, big_endian, path);
+  PlyValueReader reader(in, header.ascii, header.big_endian, path);
   for (const PlyElement& e : elements) {
     if (e.name == "vertex") {
       int ix = -1, iy = -1, iz = -1, ilabel = -1;
@@ -215,17 +245,7 @@ TriangleMesh ReadPly(const std::string& path) {
         }
       }
     } else {
-      // Skip other elements.
-      for (std::size_t item = 0; item < e.count; ++item) {
-        for (const PlyProperty& p : e.properties) {
-          if (p.is_list) {
-            const int n = int(reader.Read(p.count_type));
-            for (int k = 0; k < n; ++k) reader.Read(p.type);
-          } else {
-            reader.Read(p.type);
-          }
-        }
-      }
+      SkipElement(e, reader);  // other elements
     }
   }
   if (!mesh.vertex_labels.empty() && mesh.vertex_labels.size() != mesh.vertices.size()) mesh.vertex_labels.clear();
@@ -307,6 +327,117 @@ void WritePly(const std::string& path, const TriangleMesh& mesh, const PlyWriteO
     append(indices, 12);
   }
   WriteFileAtomically(path, bytes);
+}
+
+
+void PointCloud::Reserve(std::size_t n) {
+  positions.reserve(n);
+  normals.reserve(n);
+  colors.reserve(n);
+  views.reserve(n);
+  quality.reserve(n);
+}
+
+void PointCloud::Add(const Eigen::Vector3f& position, const Eigen::Vector3f& normal,
+                     const std::array<std::uint8_t, 3>& color, std::uint8_t view, float quality_value) {
+  positions.push_back(position);
+  normals.push_back(normal);
+  colors.push_back(color);
+  views.push_back(view);
+  quality.push_back(quality_value);
+}
+
+std::string PointCloud::Validate() const {
+  const std::size_t n = positions.size();
+  if (!normals.empty() && normals.size() != n) return "normals and positions differ in count";
+  if (!colors.empty() && colors.size() != n) return "colours and positions differ in count";
+  if (!views.empty() && views.size() != n) return "views and positions differ in count";
+  if (!quality.empty() && quality.size() != n) return "quality and positions differ in count";
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!positions[i].allFinite()) return "point " + std::to_string(i) + " is not finite";
+  }
+  return "";
+}
+
+void WriteCloudPly(const std::string& path, const PointCloud& cloud, const std::string& comment) {
+  const std::string why = cloud.Validate();
+  if (!why.empty()) throw InternalError(path + ": " + why);
+  std::string header = "ply\nformat binary_little_endian 1.0\n";
+  if (!comment.empty()) header += "comment " + comment + "\n";
+  header += "element vertex " + std::to_string(cloud.size()) + "\nproperty float x\nproperty float y\nproperty float z\n";
+  if (!cloud.normals.empty()) header += "property float nx\nproperty float ny\nproperty float nz\n";
+  if (!cloud.colors.empty()) header += "property uchar red\nproperty uchar green\nproperty uchar blue\n";
+  if (!cloud.views.empty()) header += "property uchar view\n";
+  if (!cloud.quality.empty()) header += "property float quality\n";
+  header += "end_header\n";
+  const std::size_t stride = 12 + (cloud.normals.empty() ? 0 : 12) + (cloud.colors.empty() ? 0 : 3) +
+                             (cloud.views.empty() ? 0 : 1) + (cloud.quality.empty() ? 0 : 4);
+  std::string body(stride * cloud.size(), '\0');
+  char* out = body.data();
+  const auto put = [&out](const void* data, std::size_t size) {
+    std::memcpy(out, data, size);  // the project builds for little-endian machines (format/cloud.md)
+    out += size;
+  };
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    put(cloud.positions[i].data(), 12);
+    if (!cloud.normals.empty()) put(cloud.normals[i].data(), 12);
+    if (!cloud.colors.empty()) put(cloud.colors[i].data(), 3);
+    if (!cloud.views.empty()) put(&cloud.views[i], 1);
+    if (!cloud.quality.empty()) put(&cloud.quality[i], 4);
+  }
+  WriteFileAtomically(path, header + body);
+}
+
+PointCloud ReadCloudPly(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError::At(path, "", "cannot open for reading");
+  const PlyHeader header = ReadPlyHeader(in, path);
+  PlyValueReader reader(in, header.ascii, header.big_endian, path);
+  PointCloud cloud;
+  bool seen_vertex = false;
+  for (const PlyElement& e : header.elements) {
+    if (e.name != "vertex" || seen_vertex) {
+      SkipElement(e, reader);
+      continue;
+    }
+    seen_vertex = true;
+    const auto find = [&e](const char* name) {
+      for (std::size_t i = 0; i < e.properties.size(); ++i) {
+        if (e.properties[i].name == name && !e.properties[i].is_list) return int(i);
+      }
+      return -1;
+    };
+    const int x = find("x"), y = find("y"), z = find("z"), nx = find("nx"), ny = find("ny"), nz = find("nz");
+    const int red = find("red"), green = find("green"), blue = find("blue"), view = find("view"), q = find("quality");
+    if (x < 0 || y < 0 || z < 0) throw InputError::At(path, "header", "element vertex lacks x, y or z");
+    const bool normals = nx >= 0 && ny >= 0 && nz >= 0, colors = red >= 0 && green >= 0 && blue >= 0;
+    cloud.positions.reserve(e.count);
+    std::vector<double> v(e.properties.size());
+    for (std::size_t k = 0; k < e.count; ++k) {
+      for (std::size_t i = 0; i < e.properties.size(); ++i) {
+        const PlyProperty& p = e.properties[i];
+        if (p.is_list) {
+          const int n = int(reader.Read(p.count_type));
+          for (int j = 0; j < n; ++j) reader.Read(p.type);
+          v[i] = 0;
+        } else {
+          v[i] = reader.Read(p.type);
+        }
+      }
+      const auto at = [&v](int i) { return v[std::size_t(i)]; };
+      const Eigen::Vector3f position(float(at(x)), float(at(y)), float(at(z)));
+      if (!position.allFinite()) throw InputError::At(path, "vertex " + std::to_string(k), "non-finite coordinate");
+      cloud.positions.push_back(position);
+      if (normals) cloud.normals.emplace_back(float(at(nx)), float(at(ny)), float(at(nz)));
+      if (colors) {
+        cloud.colors.push_back({std::uint8_t(at(red)), std::uint8_t(at(green)), std::uint8_t(at(blue))});
+      }
+      if (view >= 0) cloud.views.push_back(std::uint8_t(at(view)));
+      if (q >= 0) cloud.quality.push_back(float(at(q)));
+    }
+  }
+  if (!seen_vertex) throw InputError::At(path, "header", "no vertex element");
+  return cloud;
 }
 
 }  // namespace polescan

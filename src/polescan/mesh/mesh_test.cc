@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include "polescan/mesh/mesh_io.h"
+#include "polescan/mesh/point_cloud.h"
 #include "polescan/mesh/triangle_mesh.h"
 #include "polescan/util/error.h"
 
@@ -76,4 +77,52 @@ TEST(MeshIo, AsciiPlyAndObjWithQuads) {
 }
 
 }  // namespace
+TEST(PointCloud, PlyRoundTripWithAndWithoutAttributes) {
+  PointCloud cloud;
+  for (int i = 0; i < 100; ++i) {
+    cloud.Add(Eigen::Vector3f(float(i), -2.5f * float(i), 1000.125f), Eigen::Vector3f(0, 0.6f, 0.8f),
+              {std::uint8_t(i), 7, 255}, std::uint8_t(i % 12), float(i) / 100);
+  }
+  const std::string path = (fs::path(::testing::TempDir()) / "cloud.ply").string();
+  WriteCloudPly(path, cloud, "test");
+  const PointCloud back = ReadCloudPly(path);
+  EXPECT_EQ(back.positions, cloud.positions);
+  EXPECT_EQ(back.normals, cloud.normals);
+  EXPECT_EQ(back.colors, cloud.colors);
+  EXPECT_EQ(back.views, cloud.views);
+  EXPECT_EQ(back.quality, cloud.quality);
+  // 100 points of 32 bytes after the header.
+  EXPECT_GT(fs::file_size(path), 3200u);
+  EXPECT_LT(fs::file_size(path), 3600u);
+  PointCloud bare;
+  bare.positions = cloud.positions;
+  WriteCloudPly(path, bare);
+  const PointCloud bare_back = ReadCloudPly(path);
+  EXPECT_EQ(bare_back.positions, bare.positions);
+  EXPECT_TRUE(bare_back.normals.empty() && bare_back.colors.empty() && bare_back.views.empty() && bare_back.quality.empty());
+  // Inconsistent attributes are a bug of the caller.
+  bare.quality = {1.0f};
+  EXPECT_THROW(WriteCloudPly(path, bare), InternalError);
+}
+
+TEST(PointCloud, ReadsOtherWritersPlyAndNamesErrors) {
+  const std::string path = (fs::path(::testing::TempDir()) / "ascii-cloud.ply").string();
+  std::ofstream(path) << "ply\nformat ascii 1.0\nelement vertex 2\nproperty double x\nproperty double y\n"
+                         "property double z\nproperty double nx\nproperty double ny\nproperty double nz\n"
+                         "property float intensity\nelement face 0\nproperty list uchar int vertex_indices\n"
+                         "end_header\n1 2 3 0 0 1 0.5\n4 5 6 1 0 0 0.25\n";
+  const PointCloud c = ReadCloudPly(path);
+  ASSERT_EQ(c.size(), 2u);
+  EXPECT_EQ(c.positions[1], Eigen::Vector3f(4, 5, 6));
+  EXPECT_EQ(c.normals[0], Eigen::Vector3f(0, 0, 1));
+  EXPECT_TRUE(c.colors.empty());
+  std::ofstream(path) << "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nend_header\n1 2\n";
+  try {
+    ReadCloudPly(path);
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("lacks x, y or z"), std::string::npos) << e.what();
+  }
+}
+
 }  // namespace polescan
