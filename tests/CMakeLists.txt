@@ -102,3 +102,8 @@ set_tests_properties(calib/calibrate_cli PROPERTIES TIMEOUT 300 LABELS calib)
 # Camera and projector intrinsics from simulated ChArUco board captures, against the rig's true models.
 polescan_add_test(MODULE calib NAME boards SOURCES calib_boards_test.cc
                   DEPS polescan::calib polescan::simulate polescan::decode)
+
+# Fusion of a simulated body capture through the paper's rig, calibrated from the same session's cylinder:
+# distance to the true surface, seams, what sway correction and the outlier tests do, bad input.
+polescan_add_test(MODULE fuse NAME paper_rig SOURCES fuse_test.cc
+                  DEPS polescan::fuse polescan::calib polescan::simulate polescan::decode polescan::body)

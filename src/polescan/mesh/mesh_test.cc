@@ -4,7 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include "polescan/mesh/closest_point.h"
 #include "polescan/mesh/mesh_io.h"
+#include "polescan/mesh/primitives.h"
 #include "polescan/mesh/point_cloud.h"
 #include "polescan/mesh/triangle_mesh.h"
 #include "polescan/util/error.h"
@@ -123,6 +125,41 @@ TEST(PointCloud, ReadsOtherWritersPlyAndNamesErrors) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("lacks x, y or z"), std::string::npos) << e.what();
   }
+}
+
+TEST(ClosestPointGrid, MatchesBruteForceOnAnEllipsoid) {
+  const TriangleMesh mesh = MakeEllipsoid(150, 100, 300, Eigen::Vector3d(10, -20, 900), 40, 60);
+  const ClosestPointGrid grid(mesh, 12.0);
+  std::uint64_t state = 12345;
+  const auto next = [&state] {
+    state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+    return double(state >> 11) / double(1ULL << 53);
+  };
+  int found = 0;
+  for (int k = 0; k < 300; ++k) {
+    const Eigen::Vector3d p(10 + 400 * (next() - 0.5), -20 + 300 * (next() - 0.5), 900 + 700 * (next() - 0.5));
+    double brute = 1e30;
+    for (int f = 0; f < mesh.num_faces(); ++f) {
+      const auto& t = mesh.faces[std::size_t(f)];
+      brute = std::min(brute, (ClosestPointOnTriangle(p, mesh.vertices[std::size_t(t[0])], mesh.vertices[std::size_t(t[1])],
+                                                     mesh.vertices[std::size_t(t[2])]) - p).norm());
+    }
+    MeshPoint m;
+    const bool ok = grid.Closest(p, 40.0, &m);
+    EXPECT_EQ(ok, brute <= 40.0) << k;
+    if (ok) {
+      ++found;
+      EXPECT_NEAR(m.distance, brute, 1e-9) << k;
+      EXPECT_NEAR((m.point - p).norm(), m.distance, 1e-9);
+    }
+  }
+  EXPECT_GT(found, 30);
+  // Vertex, edge and face regions of one triangle.
+  const Eigen::Vector3d a(0, 0, 0), b(10, 0, 0), c(0, 10, 0);
+  EXPECT_LT((ClosestPointOnTriangle(Eigen::Vector3d(-5, -5, 3), a, b, c) - a).norm(), 1e-12);
+  EXPECT_LT((ClosestPointOnTriangle(Eigen::Vector3d(5, -5, 3), a, b, c) - Eigen::Vector3d(5, 0, 0)).norm(), 1e-12);
+  EXPECT_LT((ClosestPointOnTriangle(Eigen::Vector3d(2, 3, 7), a, b, c) - Eigen::Vector3d(2, 3, 0)).norm(), 1e-12);
+  EXPECT_LT((ClosestPointOnTriangle(Eigen::Vector3d(8, 8, 0), a, b, c) - Eigen::Vector3d(5, 5, 0)).norm(), 1e-12);
 }
 
 }  // namespace polescan

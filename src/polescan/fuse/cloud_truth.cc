@@ -1,0 +1,166 @@
+#include "polescan/fuse/cloud_truth.h"
+
+#include <algorithm>
+#include <cmath>
+#include <unordered_map>
+
+#include "polescan/body/body_parts.h"
+#include "polescan/mesh/closest_point.h"
+#include "polescan/util/error.h"
+#include "polescan/util/random.h"
+
+namespace polescan {
+
+bool CloudTruthOptions::Check(std::string* why) const {
+  if (!(coverage_mm > 0 && sample_area_mm2 > 0 && max_distance_mm > 0 && seam_radius_mm > 0)) {
+    *why = "cloud truth options must be positive";
+    return false;
+  }
+  return true;
+}
+
+namespace {
+
+double Percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0;
+  const std::size_t k = std::min(v.size() - 1, std::size_t(q * double(v.size() - 1) + 0.5));
+  std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(k), v.end());
+  return v[k];
+}
+
+// Points of the cloud hashed on a grid of `cell` mm.
+class PointGrid {
+ public:
+  PointGrid(const PointCloud& cloud, double cell) : cloud_(cloud), inverse_(1.0 / cell) {
+    for (std::size_t i = 0; i < cloud.size(); ++i) cells_[Key(Cell(cloud.positions[i]))].push_back(int(i));
+  }
+  // Calls f(index) for every point in the 27 cells around p.
+  template <typename F>
+  void ForNear(const Eigen::Vector3f& p, F f) const {
+    const Eigen::Vector3i c = Cell(p);
+    for (int dz = -1; dz <= 1; ++dz) {
+      for (int dy = -1; dy <= 1; ++dy) {
+        for (int dx = -1; dx <= 1; ++dx) {
+          const auto it = cells_.find(Key(c + Eigen::Vector3i(dx, dy, dz)));
+          if (it == cells_.end()) continue;
+          for (int i : it->second) f(i);
+        }
+      }
+    }
+  }
+
+ private:
+  Eigen::Vector3i Cell(const Eigen::Vector3f& p) const { return (p.cast<double>() * inverse_).array().floor().cast<int>(); }
+  static std::int64_t Key(const Eigen::Vector3i& c) {
+    return (std::int64_t(c.x() + (1 << 20)) << 42) | (std::int64_t(c.y() + (1 << 20)) << 21) | std::int64_t(c.z() + (1 << 20));
+  }
+  const PointCloud& cloud_;
+  double inverse_;
+  std::unordered_map<std::int64_t, std::vector<int>> cells_;
+};
+
+}  // namespace
+
+CloudTruthReport CompareCloudWithTruth(const PointCloud& cloud, const TriangleMesh& surface, const CloudTruthOptions& o) {
+  std::string why;
+  if (!o.Check(&why)) throw InputError(why);
+  CloudTruthReport r;
+  r.points = std::int64_t(cloud.size());
+  // Point to surface.
+  const ClosestPointGrid grid(surface, 10.0);
+  std::vector<double> d(cloud.size());
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    MeshPoint m;
+    d[i] = grid.Closest(cloud.positions[i].cast<double>(), o.max_distance_mm, &m) ? m.distance : o.max_distance_mm;
+  }
+  double sum = 0, sum2 = 0;
+  for (std::size_t i = 0; i < d.size(); ++i) {
+    const double x = d[i];
+    sum += x;
+    sum2 += x * x;
+    r.max_mm = std::max(r.max_mm, x);
+    r.over_5mm += x > 5;
+    if (x > 5 && !cloud.views.empty()) {
+      const std::size_t v = cloud.views[i];
+      if (r.over_5mm_per_view.size() <= v) r.over_5mm_per_view.resize(v + 1, 0);
+      ++r.over_5mm_per_view[v];
+    }
+  }
+  if (!d.empty()) {
+    r.mean_mm = sum / double(d.size());
+    r.rms_mm = std::sqrt(sum2 / double(d.size()));
+    r.p99_mm = Percentile(d, 0.99);
+  }
+  // Coverage of the true surface by deterministic area-weighted samples.
+  const PointGrid points(cloud, o.coverage_mm);
+  Random random(SeedFrom("cloud-truth-coverage"));
+  const bool labelled = int(surface.vertex_labels.size()) == surface.num_vertices() && surface.num_vertices() > 0;
+  std::vector<std::int64_t> part_samples(kNumBodyParts, 0), part_covered(kNumBodyParts, 0);
+  std::int64_t covered = 0;
+  double carry = 0;
+  const double r2 = o.coverage_mm * o.coverage_mm;
+  for (int f = 0; f < surface.num_faces(); ++f) {
+    carry += surface.FaceArea(f) / o.sample_area_mm2;
+    const int count = int(carry);
+    carry -= count;
+    const auto& t = surface.faces[std::size_t(f)];
+    const Eigen::Vector3d a = surface.vertices[std::size_t(t[0])], b = surface.vertices[std::size_t(t[1])],
+                          c = surface.vertices[std::size_t(t[2])];
+    for (int k = 0; k < count; ++k) {
+      double u = random.Uniform01(), v = random.Uniform01();
+      if (u + v > 1) {
+        u = 1 - u;
+        v = 1 - v;
+      }
+      const Eigen::Vector3f s = (a + u * (b - a) + v * (c - a)).cast<float>();
+      bool hit = false;
+      points.ForNear(s, [&](int i) { hit = hit || (cloud.positions[std::size_t(i)] - s).squaredNorm() <= r2; });
+      ++r.samples;
+      covered += hit;
+      if (labelled) {
+        const int part = surface.vertex_labels[std::size_t(t[0])];
+        if (part >= 0 && part < kNumBodyParts) {
+          ++part_samples[std::size_t(part)];
+          part_covered[std::size_t(part)] += hit;
+        }
+      }
+    }
+  }
+  r.coverage = r.samples ? double(covered) / double(r.samples) : 0;
+  if (labelled) {
+    for (int p = 0; p < kNumBodyParts; ++p) {
+      if (part_samples[std::size_t(p)] == 0) continue;
+      r.parts.push_back({BodyPartNames()[std::size_t(p)], part_samples[std::size_t(p)],
+                         double(part_covered[std::size_t(p)]) / double(part_samples[std::size_t(p)])});
+    }
+  }
+  // Seams: offsets along the normal to the nearest point of another view.
+  if (!cloud.normals.empty() && !cloud.views.empty()) {
+    const PointGrid seam(cloud, o.seam_radius_mm);
+    std::vector<double> offsets;
+    const double s2 = o.seam_radius_mm * o.seam_radius_mm;
+    for (std::size_t i = 0; i < cloud.size(); i += 4) {
+      const Eigen::Vector3f& p = cloud.positions[i];
+      const Eigen::Vector3f& n = cloud.normals[i];
+      double best = 1e30, offset = 0;
+      seam.ForNear(p, [&](int j) {
+        if (cloud.views[std::size_t(j)] == cloud.views[i] || cloud.normals[std::size_t(j)].dot(n) < 0.5f) return;
+        const Eigen::Vector3f q = cloud.positions[std::size_t(j)] - p;
+        const double along = q.dot(n);
+        const double sideways2 = q.squaredNorm() - along * along;
+        if (sideways2 <= s2 && sideways2 < best) {
+          best = sideways2;
+          offset = std::abs(along);
+        }
+      });
+      if (best < 1e30) offsets.push_back(offset);
+    }
+    r.seam_pairs = std::int64_t(offsets.size());
+    r.seam_median_mm = Percentile(offsets, 0.5);
+    r.seam_p95_mm = Percentile(offsets, 0.95);
+  }
+  return r;
+}
+
+}  // namespace polescan

@@ -1,0 +1,183 @@
+#include "polescan/fuse/sway.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <unordered_map>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Geometry>
+
+#include "polescan/util/error.h"
+
+namespace polescan {
+
+bool SlotAlignmentOptions::Check(std::string* why) const {
+  if (rounds < 0 || iterations < 1 || !(max_distance_mm > 0) || !(max_normal_angle_deg > 0 && max_normal_angle_deg < 90) ||
+      sample_stride < 1 || min_pairs < 6) {
+    *why = "slot alignment: rounds >= 0, iterations >= 1, max_distance_mm > 0, normal angle in (0, 90), stride >= 1, "
+           "min_pairs >= 6";
+    return false;
+  }
+  return true;
+}
+
+namespace {
+
+// A uniform hash grid over points, for neighbours within one cell size.
+class Grid {
+ public:
+  Grid(double cell) : inverse_cell_(1.0 / cell) {}
+  void Add(const Eigen::Vector3f& p, int index) { cells_[Key(Cell(p))].push_back(index); }
+  // The index nearest to q within `radius` among those accepted by `ok`, -1 when none.
+  template <typename Accept>
+  int Nearest(const Eigen::Vector3f& q, const std::vector<Eigen::Vector3f>& points, double radius, Accept ok) const {
+    const Eigen::Vector3i c = Cell(q);
+    int best = -1;
+    double best_d2 = radius * radius;
+    for (int dz = -1; dz <= 1; ++dz) {
+      for (int dy = -1; dy <= 1; ++dy) {
+        for (int dx = -1; dx <= 1; ++dx) {
+          const auto it = cells_.find(Key(c + Eigen::Vector3i(dx, dy, dz)));
+          if (it == cells_.end()) continue;
+          for (int i : it->second) {
+            const double d2 = (points[std::size_t(i)] - q).squaredNorm();
+            // Ties go to the lower index: the same answer whatever the bucket order.
+            if ((d2 < best_d2 || (d2 == best_d2 && best >= 0 && i < best)) && ok(i)) {
+              best_d2 = d2;
+              best = i;
+            }
+          }
+        }
+      }
+    }
+    return best;
+  }
+
+ private:
+  Eigen::Vector3i Cell(const Eigen::Vector3f& p) const {
+    return Eigen::Vector3i(int(std::floor(p.x() * inverse_cell_)), int(std::floor(p.y() * inverse_cell_)),
+                           int(std::floor(p.z() * inverse_cell_)));
+  }
+  static std::int64_t Key(const Eigen::Vector3i& c) {
+    return (std::int64_t(c.x() + (1 << 20)) << 42) | (std::int64_t(c.y() + (1 << 20)) << 21) | std::int64_t(c.z() + (1 << 20));
+  }
+  double inverse_cell_;
+  std::unordered_map<std::int64_t, std::vector<int>> cells_;
+};
+
+}  // namespace
+
+SlotAlignment AlignTimeSlots(const std::vector<Eigen::Vector3f>& positions, const std::vector<Eigen::Vector3f>& normals,
+                             const std::vector<int>& slot_of_point, int num_slots, const SlotAlignmentOptions& o) {
+  std::string why;
+  if (!o.Check(&why)) throw InputError(why);
+  SlotAlignment out;
+  out.corrected_from_measured.assign(std::size_t(num_slots), Rigid3d());
+  out.overlap_rms_mm.assign(std::size_t(num_slots), 0.0);
+  out.overlap_pairs.assign(std::size_t(num_slots), 0);
+  std::vector<std::int64_t> count(std::size_t(num_slots), 0);
+  for (int s : slot_of_point) ++count[std::size_t(s)];
+  for (int s = 0; s < num_slots; ++s) {
+    if (count[std::size_t(s)] > count[std::size_t(out.reference_slot)]) out.reference_slot = s;
+  }
+  const double cos_max = std::cos(o.max_normal_angle_deg * M_PI / 180);
+  // One Gauss-Newton problem over every slot but the reference (6 unknowns
+  // each), pairs re-found at every iteration: slots aligned one at a time
+  // would each be pulled by the others' not yet corrected sway.
+  std::vector<int> unknown(std::size_t(num_slots), -1);
+  int m = 0;
+  for (int s = 0; s < num_slots; ++s) {
+    if (s != out.reference_slot && count[std::size_t(s)] > 0) unknown[std::size_t(s)] = m++;
+  }
+  if (m == 0) return out;
+  std::vector<Eigen::Vector3f> current = positions, current_normals = normals;
+  double limit = o.max_distance_mm;  // shrinks to 3 x the RMS: pairs across an overlap's edge drop out
+  const int total = o.rounds * o.iterations;
+  for (int it = 0; it < total; ++it) {
+    Grid grid(limit);
+    for (std::size_t i = 0; i < current.size(); ++i) grid.Add(current[i], int(i));
+    Eigen::MatrixXd jtj = Eigen::MatrixXd::Zero(6 * m, 6 * m);
+    Eigen::VectorXd jtr = Eigen::VectorXd::Zero(6 * m);
+    std::vector<double> sum2(std::size_t(num_slots), 0);
+    std::vector<int> pairs(std::size_t(num_slots), 0);
+    int all_pairs = 0;
+    double all_sum2 = 0;
+    for (std::size_t i = 0; i < current.size(); i += std::size_t(o.sample_stride)) {
+      const int a = slot_of_point[i];
+      const Eigen::Vector3f& pf = current[i];
+      const Eigen::Vector3f& npf = current_normals[i];
+      const int q = grid.Nearest(pf, current, limit, [&](int j) {
+        return slot_of_point[std::size_t(j)] != a && current_normals[std::size_t(j)].dot(npf) >= cos_max;
+      });
+      if (q < 0) continue;
+      const int b = slot_of_point[std::size_t(q)];
+      const Eigen::Vector3d p = pf.cast<double>(), qq = current[std::size_t(q)].cast<double>();
+      const Eigen::Vector3d n = current_normals[std::size_t(q)].cast<double>();
+      const Eigen::Vector3d d = p - qq;
+      const double r = n.dot(d);
+      // r(a moved by (w_a, v_a), b moved by (w_b, v_b)), to first order.
+      Eigen::Matrix<double, 6, 1> ja, jb;
+      ja << p.cross(n), n;
+      jb << -qq.cross(n) + n.cross(d), -n;
+      const int ia = unknown[std::size_t(a)], ib = unknown[std::size_t(b)];
+      if (ia >= 0) {
+        jtj.block<6, 6>(6 * ia, 6 * ia) += ja * ja.transpose();
+        jtr.segment<6>(6 * ia) += ja * r;
+      }
+      if (ib >= 0) {
+        jtj.block<6, 6>(6 * ib, 6 * ib) += jb * jb.transpose();
+        jtr.segment<6>(6 * ib) += jb * r;
+      }
+      if (ia >= 0 && ib >= 0) {
+        jtj.block<6, 6>(6 * ia, 6 * ib) += ja * jb.transpose();
+        jtj.block<6, 6>(6 * ib, 6 * ia) += jb * ja.transpose();
+      }
+      for (int s : {a, b}) {
+        sum2[std::size_t(s)] += r * r;
+        ++pairs[std::size_t(s)];
+      }
+      all_sum2 += r * r;
+      ++all_pairs;
+    }
+    for (int s = 0; s < num_slots; ++s) {
+      out.overlap_pairs[std::size_t(s)] = pairs[std::size_t(s)];
+      out.overlap_rms_mm[std::size_t(s)] = pairs[std::size_t(s)] ? std::sqrt(sum2[std::size_t(s)] / pairs[std::size_t(s)]) : 0;
+    }
+    if (all_pairs < o.min_pairs) break;
+    // A slot without enough pairs keeps its pose.
+    for (int s = 0; s < num_slots; ++s) {
+      const int k = unknown[std::size_t(s)];
+      if (k >= 0 && pairs[std::size_t(s)] < o.min_pairs) {
+        jtj.block(6 * k, 0, 6, 6 * m).setZero();
+        jtj.block(0, 6 * k, 6 * m, 6).setZero();
+        jtj.block<6, 6>(6 * k, 6 * k).setIdentity();
+        jtr.segment<6>(6 * k).setZero();
+      }
+    }
+    const Eigen::VectorXd step = -jtj.ldlt().solve(jtr);
+    if (!step.allFinite()) break;
+    double largest = 0;
+    for (int s = 0; s < num_slots; ++s) {
+      const int k = unknown[std::size_t(s)];
+      if (k < 0) continue;
+      const Eigen::Vector3d w = step.segment<3>(6 * k), v = step.segment<3>(6 * k + 3);
+      const Eigen::Matrix3d dr =
+          w.norm() > 0 ? Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix() : Eigen::Matrix3d::Identity();
+      Rigid3d& t = out.corrected_from_measured[std::size_t(s)];
+      t = Rigid3d(dr, v) * t;
+      largest = std::max(largest, v.norm() + 1000 * w.norm());
+    }
+    for (std::size_t i = 0; i < positions.size(); ++i) {
+      const Rigid3d& t = out.corrected_from_measured[std::size_t(slot_of_point[i])];
+      current[i] = (t * positions[i].cast<double>()).cast<float>();
+      current_normals[i] = (t.rotation * normals[i].cast<double>()).cast<float>();
+    }
+    limit = std::clamp(3 * std::sqrt(all_sum2 / all_pairs), 1.5, o.max_distance_mm);
+    if (largest < 1e-3) break;  // under a micrometre at a metre
+  }
+  return out;
+}
+
+}  // namespace polescan

@@ -1,0 +1,117 @@
+// polescan-fuse RANGE.h5 --calibration calibration/S.json --out work/X/cloud.ply
+// [--truth DIR]: the range images of one capture as one world-frame,
+// single-layer, oriented, coloured cloud (src/polescan/fuse/fuse.h,
+// format/cloud.md). With --truth (a simulated capture's truth folder) it
+// prints the cloud's distance to the true surface, its coverage and the
+// thickness of its seams.
+#include <filesystem>
+#include <iostream>
+
+#include <fmt/format.h>
+
+#include "polescan/bundle/range_bundle.h"
+#include "polescan/fuse/cloud_truth.h"
+#include "polescan/fuse/fuse.h"
+#include "polescan/mesh/mesh_io.h"
+#include "polescan/rig/calibration.h"
+#include "polescan/util/error.h"
+#include "polescan/util/json.h"
+#include "polescan/util/provenance.h"
+#include "tools/common/cli.h"
+
+namespace {
+
+using namespace polescan;
+
+// The true surface at a slot's pose: world_from_subject of that slot times subject.ply.
+TriangleMesh TrueSurface(const std::string& dir, int slot) {
+  TriangleMesh mesh = ReadMesh((std::filesystem::path(dir) / "subject.ply").string());
+  const JsonDocument doc = JsonDocument::Load((std::filesystem::path(dir) / "truth.json").string());
+  const JsonField root = doc.root();
+  if (root.Has("sway")) {
+    for (const JsonField& s : root["sway"]["slots"].Items()) {
+      if (s["slot"].Integer() != slot) continue;
+      mesh.Transform(RigidFromJson(s["poses"].At(0)["world_from_subject"]));
+    }
+  }
+  return mesh;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  cli::Tool tool("fuse", "Fuse a range bundle's range images into one world-frame cloud (PLY).");
+  CLI::App& app = tool.app();
+  std::string range_path, calibration_path, out_path, truth_dir;
+  FuseOptions options;
+  bool no_sway = false, no_merge = false;
+  app.add_option("RANGE", range_path, "range bundle (.h5, from polescan-decode)")->required();
+  app.add_option("--calibration", calibration_path, "calibration of the rig (.json, from polescan-calibrate)")->required();
+  app.add_option("--out", out_path, "cloud to write (.ply)")->required();
+  app.add_option("--truth", truth_dir, "a simulated capture's truth folder: compare the cloud with the true surface");
+  app.add_flag("--no-sway-correction", no_sway, "do not align the time slots to each other");
+  app.add_flag("--no-merge", no_merge, "keep every view's points where views overlap (a multi-layer cloud)");
+  app.add_option("--merge-cell-mm", options.merge_cell_mm, "overlap merging grid, mm");
+  app.add_option("--free-space-margin-mm", options.free_space_margin_mm,
+                 "drop points another rangefinder saw this far through (0: off)");
+  app.add_option("--fragment-max-px", options.fragment_max_px,
+                 "drop range-image fragments below this size that no other rangefinder confirms (0: off)");
+  app.add_option("--max-incidence-deg", options.max_incidence_deg, "drop points seen more obliquely than this");
+  return tool.Run(argc, argv, [&] {
+    options.align_slots = !no_sway;
+    options.merge_overlaps = !no_merge;
+    std::string why;
+    if (!options.Check(&why)) throw InputError("options: " + why);
+    const CalibrationFile calibration = ReadCalibration(calibration_path);
+    if (!truth_dir.empty() && !std::filesystem::exists(std::filesystem::path(truth_dir) / "subject.ply")) {
+      throw InputError(truth_dir + ": no subject.ply (not a truth folder)");
+    }
+    const RangeBundle range = ReadRangeBundle(range_path);
+    FuseReport report;
+    const PointCloud cloud = FuseRangeImages(range, range_path, calibration, calibration_path, options, &report);
+    Provenance provenance = Provenance::ForTool("polescan-fuse");
+    provenance.AddInput("range", range_path);
+    provenance.AddInput("calibration", calibration_path);
+    provenance.options = {{"sway_correction", options.align_slots}, {"merge", options.merge_overlaps},
+                          {"merge_cell_mm", options.merge_cell_mm},
+                          {"free_space_margin_mm", options.free_space_margin_mm},
+                          {"fragment_max_px", options.fragment_max_px}, {"max_incidence_deg", options.max_incidence_deg}};
+    WriteCloudPly(out_path, cloud, "polescan " + CanonicalJson(provenance.ToJson()));
+    std::cout << fmt::format("{} -> {}: {} points from {} rangefinders, {:.2f} s\n", range_path, out_path, cloud.size(),
+                             range.rangefinders.size(), report.seconds);
+    std::cout << "  rangefinder slot      valid   isolated    grazing  unsupported  seen-through    merged     output\n";
+    for (const FuseViewReport& v : report.views) {
+      std::cout << fmt::format("  {:<10} {:>4} {:>10} {:>10} {:>10} {:>12} {:>13} {:>9} {:>10}\n", v.id, v.time_slot,
+                               v.valid, v.isolated, v.grazing, v.unsupported, v.seen_through, v.merged_away, v.output);
+    }
+    if (options.align_slots) {
+      std::cout << fmt::format("  sway correction (reference slot {}):\n", report.reference_slot);
+      for (std::size_t s = 0; s < report.slot_corrections.size(); ++s) {
+        const Rigid3d& t = report.slot_corrections[s];
+        std::cout << fmt::format("    slot {}: {:.3f} deg, {:.2f} mm; overlap RMS {:.3f} mm\n", s,
+                                 t.RotationAngle() * 180 / M_PI, t.translation.norm(), report.slot_overlap_rms_mm[s]);
+      }
+    }
+    if (!truth_dir.empty()) {
+      const TriangleMesh surface = TrueSurface(truth_dir, report.reference_slot);
+      const CloudTruthReport t = CompareCloudWithTruth(cloud, surface, {});
+      std::cout << fmt::format("against the true surface (at the reference slot's pose): {} points, mean {:.3f} mm, "
+                               "RMS {:.3f} mm, p99 {:.3f} mm, max {:.2f} mm, {} beyond 5 mm\n",
+                               t.points, t.mean_mm, t.rms_mm, t.p99_mm, t.max_mm, t.over_5mm);
+      std::string by_view;
+      for (std::size_t v = 0; v < t.over_5mm_per_view.size(); ++v) {
+        if (t.over_5mm_per_view[v] > 0) by_view += fmt::format(" {} {}", range.rangefinders[v].id, t.over_5mm_per_view[v]);
+      }
+      if (!by_view.empty()) std::cout << "  beyond 5 mm by rangefinder:" << by_view << "\n";
+      std::cout << fmt::format("  coverage: {:.2f}% of {} true-surface samples within 2 mm of a point\n",
+                               100 * t.coverage, t.samples);
+      for (const CloudTruthReport::Part& p : t.parts) {
+        std::cout << fmt::format("    {:<16} {:>6.2f}% of {}\n", p.name, 100 * p.coverage, p.samples);
+      }
+      std::cout << fmt::format("  seams: {} points beside another view's, offset along the normal median {:.3f} mm, "
+                               "p95 {:.3f} mm\n",
+                               t.seam_pairs, t.seam_median_mm, t.seam_p95_mm);
+    }
+    return 0;
+  });
+}
