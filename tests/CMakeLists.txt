@@ -107,3 +107,10 @@ polescan_add_test(MODULE calib NAME boards SOURCES calib_boards_test.cc
 # distance to the true surface, seams, what sway correction and the outlier tests do, bad input.
 polescan_add_test(MODULE fuse NAME paper_rig SOURCES fuse_test.cc
                   DEPS polescan::fuse polescan::calib polescan::simulate polescan::decode polescan::body)
+
+# polescan-fuse through its command line: the PLY of format/cloud.md, same bytes at any thread count, bad input.
+add_test(NAME fuse/fuse_cli
+         COMMAND ${DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/fuse_cli.py
+                 $<TARGET_FILE:polescan-fuse> $<TARGET_FILE:polescan-decode> $<TARGET_FILE:polescan-acquire>
+                 ${PROJECT_SOURCE_DIR}/datasets/rigs)
+set_tests_properties(fuse/fuse_cli PROPERTIES TIMEOUT 300 LABELS fuse)

@@ -21,7 +21,8 @@ bool FuseOptions::Check(std::string* why) const {
     return false;
   }
   if (!(free_space_margin_mm >= 0) || fragment_max_px < 0 || !(fragment_support_mm > 0) ||
-      !(fragment_min_support >= 0 && fragment_min_support <= 1)) {
+      !(fragment_min_support >= 0 && fragment_min_support <= 1) ||
+      !(fragment_max_fraction >= 0 && fragment_max_fraction <= 1)) {
     *why = "free_space_margin_mm >= 0, fragment_max_px >= 0, fragment_support_mm > 0, fragment_min_support in [0, 1]";
     return false;
   }
@@ -249,10 +250,11 @@ PointCloud FuseRangeImages(const RangeBundle& range, const std::string& range_na
     std::size_t first = 0;
     for (std::size_t k = 0; k < n; ++k) {
       const ViewPoints& v = views[k];
+      const double small = std::min(double(o.fragment_max_px), o.fragment_max_fraction * double(v.positions.size()));
       std::vector<int> points_in(v.fragment_size.size(), 0), supported(v.fragment_size.size(), 0);
       for (std::size_t j = 0; j < v.positions.size(); ++j) {
         const int f = v.fragment[j];
-        if (v.fragment_size[std::size_t(f)] >= o.fragment_max_px) continue;
+        if (v.fragment_size[std::size_t(f)] >= small) continue;
         ++points_in[std::size_t(f)];
         const std::size_t i = first + j;
         const Eigen::Vector3i c = cell(positions[i]);
@@ -275,7 +277,7 @@ PointCloud FuseRangeImages(const RangeBundle& range, const std::string& range_na
       }
       for (std::size_t j = 0; j < v.positions.size(); ++j) {
         const std::size_t f = std::size_t(v.fragment[j]);
-        if (v.fragment_size[f] >= o.fragment_max_px) continue;
+        if (v.fragment_size[f] >= small) continue;
         if (double(supported[f]) < o.fragment_min_support * double(points_in[f])) {
           keep[first + j] = false;
           ++report->views[k].unsupported;
@@ -359,6 +361,7 @@ PointCloud FuseRangeImages(const RangeBundle& range, const std::string& range_na
       ++report->views[k].output;
     }
   }
+  if (cloud.empty()) throw InputError(range_name + ": every range point was dropped as an outlier: nothing to fuse");
   report->points = std::int64_t(cloud.size());
   report->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return cloud;

@@ -53,6 +53,7 @@ struct FuseOptions {
   // support_mm, is dropped whole (light of a slot-mate decoded in a shadow
   // floats as such a piece in front of its camera); 0: off.
   int fragment_max_px = 3000;
+  double fragment_max_fraction = 0.1;  // ... and smaller than this fraction of its view's points
   double fragment_support_mm = 10;
   double fragment_min_support = 0.1;
   bool merge_overlaps = true;
