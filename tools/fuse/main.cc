@@ -77,8 +77,8 @@ int main(int argc, char** argv) {
                           {"free_space_margin_mm", options.free_space_margin_mm},
                           {"fragment_max_px", options.fragment_max_px}, {"max_incidence_deg", options.max_incidence_deg}};
     WriteCloudPly(out_path, cloud, "polescan " + CanonicalJson(provenance.ToJson()));
-    std::cout << fmt::format("{} -> {}: {} points from {} rangefinders, {:.2f} s\n", range_path, out_path, cloud.size(),
-                             range.rangefinders.size(), report.seconds);
+    std::cout << fmt::format("{} -> {}: {} points from {} rangefinders, {:.2f} s (sway correction {:.2f} s)\n", range_path,
+                             out_path, cloud.size(), range.rangefinders.size(), report.seconds, report.sway_seconds);
     std::cout << "  rangefinder slot      valid   isolated    grazing  unsupported  seen-through    merged     output\n";
     for (const FuseViewReport& v : report.views) {
       std::cout << fmt::format("  {:<10} {:>4} {:>10} {:>10} {:>10} {:>12} {:>13} {:>9} {:>10}\n", v.id, v.time_slot,

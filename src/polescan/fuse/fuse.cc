@@ -222,6 +222,7 @@ PointCloud FuseRangeImages(const RangeBundle& range, const std::string& range_na
   report->slot_corrections.assign(std::size_t(num_slots), Rigid3d());
   report->slot_overlap_rms_mm.assign(std::size_t(num_slots), 0.0);
   if (o.align_slots && num_slots > 1) {
+    const auto sway_start = std::chrono::steady_clock::now();
     const SlotAlignment a = AlignTimeSlots(positions, normals, slot, num_slots, SlotAlignmentOptions{});
     report->reference_slot = a.reference_slot;
     report->slot_corrections = a.corrected_from_measured;
@@ -231,6 +232,7 @@ PointCloud FuseRangeImages(const RangeBundle& range, const std::string& range_na
       positions[i] = (t * positions[i].cast<double>()).cast<float>();
       normals[i] = (t.rotation * normals[i].cast<double>()).cast<float>();
     }
+    report->sway_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - sway_start).count();
   }
   std::vector<bool> keep(positions.size(), true);
   // Small fragments no other rangefinder confirms.

@@ -79,7 +79,7 @@ struct FuseReport {
   std::vector<Rigid3d> slot_corrections;     // per slot: corrected_from_measured (identity for the reference)
   std::vector<double> slot_overlap_rms_mm;   // per slot, point-to-plane RMS on overlaps after alignment
   std::int64_t points = 0;
-  double seconds = 0;
+  double seconds = 0, sway_seconds = 0;
 };
 
 // InputError when the calibration is of another rig ("<range>: rig_id X, but

@@ -36,9 +36,10 @@ class Grid {
     const Eigen::Vector3i c = Cell(q);
     int best = -1;
     double best_d2 = radius * radius;
-    for (int dz = -1; dz <= 1; ++dz) {
-      for (int dy = -1; dy <= 1; ++dy) {
-        for (int dx = -1; dx <= 1; ++dx) {
+    const int reach = int(std::ceil(radius * inverse_cell_));
+    for (int dz = -reach; dz <= reach; ++dz) {
+      for (int dy = -reach; dy <= reach; ++dy) {
+        for (int dx = -reach; dx <= reach; ++dx) {
           const auto it = cells_.find(Key(c + Eigen::Vector3i(dx, dy, dz)));
           if (it == cells_.end()) continue;
           for (int i : it->second) {
@@ -93,25 +94,65 @@ SlotAlignment AlignTimeSlots(const std::vector<Eigen::Vector3f>& positions, cons
   }
   if (m == 0) return out;
   std::vector<Eigen::Vector3f> current = positions, current_normals = normals;
+  // One grid per slot over its measured points, built once: a query goes into
+  // each slot's measured frame instead of the grids following the corrections.
+  // Coarse cells (the first pairing distance) for the first iterations, fine
+  // ones (a few points each) once the distance has shrunk.
+  std::vector<Grid> coarse, fine;
+  for (int s = 0; s < num_slots; ++s) {
+    coarse.emplace_back(o.max_distance_mm);
+    fine.emplace_back(2.0);
+  }
+  for (std::size_t i = 0; i < positions.size(); ++i) {
+    coarse[std::size_t(slot_of_point[i])].Add(positions[i], int(i));
+    fine[std::size_t(slot_of_point[i])].Add(positions[i], int(i));
+  }
   double limit = o.max_distance_mm;  // shrinks to 3 x the RMS: pairs across an overlap's edge drop out
   const int total = o.rounds * o.iterations;
   for (int it = 0; it < total; ++it) {
-    Grid grid(limit);
-    for (std::size_t i = 0; i < current.size(); ++i) grid.Add(current[i], int(i));
+    const std::vector<Grid>& grids = limit > 4.0 ? coarse : fine;
+    std::vector<Rigid3d> measured_from_corrected;
+    for (const Rigid3d& t : out.corrected_from_measured) measured_from_corrected.push_back(t.Inverse());
     Eigen::MatrixXd jtj = Eigen::MatrixXd::Zero(6 * m, 6 * m);
     Eigen::VectorXd jtr = Eigen::VectorXd::Zero(6 * m);
     std::vector<double> sum2(std::size_t(num_slots), 0);
     std::vector<int> pairs(std::size_t(num_slots), 0);
     int all_pairs = 0;
     double all_sum2 = 0;
-    for (std::size_t i = 0; i < current.size(); i += std::size_t(o.sample_stride)) {
+    // Pairs in parallel (each sample's own slot), sums in order: the same at any thread count.
+    const std::size_t samples = (current.size() + std::size_t(o.sample_stride) - 1) / std::size_t(o.sample_stride);
+    std::vector<int> mate(samples, -1);
+#pragma omp parallel for schedule(static)
+    for (std::size_t k = 0; k < samples; ++k) {
+      const std::size_t i = k * std::size_t(o.sample_stride);
       const int a = slot_of_point[i];
       const Eigen::Vector3f& pf = current[i];
       const Eigen::Vector3f& npf = current_normals[i];
-      const int q = grid.Nearest(pf, current, limit, [&](int j) {
-        return slot_of_point[std::size_t(j)] != a && current_normals[std::size_t(j)].dot(npf) >= cos_max;
-      });
+      int q = -1;
+      double q_d2 = limit * limit;
+      for (int b = 0; b < num_slots; ++b) {
+        if (b == a || count[std::size_t(b)] == 0) continue;
+        const Rigid3d& back = measured_from_corrected[std::size_t(b)];
+        const Eigen::Vector3f in_b = (back * pf.cast<double>()).cast<float>();
+        const Eigen::Vector3f n_in_b = (back.rotation * npf.cast<double>()).cast<float>();
+        const int j = grids[std::size_t(b)].Nearest(in_b, positions, limit, [&](int m2) {
+          return normals[std::size_t(m2)].dot(n_in_b) >= cos_max;
+        });
+        if (j < 0) continue;
+        const double d2 = (positions[std::size_t(j)] - in_b).squaredNorm();
+        if (d2 < q_d2 || (d2 == q_d2 && j < q)) {
+          q_d2 = d2;
+          q = j;
+        }
+      }
+      mate[k] = q;
+    }
+    for (std::size_t k = 0; k < samples; ++k) {
+      const std::size_t i = k * std::size_t(o.sample_stride);
+      const int q = mate[k];
       if (q < 0) continue;
+      const int a = slot_of_point[i];
+      const Eigen::Vector3f& pf = current[i];
       const int b = slot_of_point[std::size_t(q)];
       const Eigen::Vector3d p = pf.cast<double>(), qq = current[std::size_t(q)].cast<double>();
       const Eigen::Vector3d n = current_normals[std::size_t(q)].cast<double>();

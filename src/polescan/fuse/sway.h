@@ -20,11 +20,11 @@
 namespace polescan {
 
 struct SlotAlignmentOptions {
-  int rounds = 3;                 // rounds x iterations Gauss-Newton steps at most
+  int rounds = 2;                 // rounds x iterations Gauss-Newton steps at most
   int iterations = 6;
   double max_distance_mm = 10;    // a pair farther apart is not an overlap
   double max_normal_angle_deg = 30;
-  int sample_stride = 3;          // every 3rd point of the slot being aligned
+  int sample_stride = 6;          // every 6th point of the slot being aligned
   int min_pairs = 200;            // fewer: the slot has no usable overlap and keeps its pose
   bool Check(std::string* why) const;
 };
