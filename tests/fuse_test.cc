@@ -58,8 +58,10 @@ const Study& TheStudy() {
     // The ANSUR II median man with his hair, the same session (the same true rig).
     const GeneratedBody body = GenerateBody(MedianBody(Sex::kMale));
     const double hair_above = body.landmarks.count("vertex") ? body.landmarks.at("vertex").z() - 90.0 : 1e9;
+    TriangleMesh mesh = body.mesh;
+    mesh.vertex_zones = body.zones;
     const std::unique_ptr<Subject> subject =
-        MakeSkinSubject(body.mesh, SkinOptions{}, "median man", body.ToTruthJson(), kPartHead, hair_above);
+        MakeSkinSubject(mesh, SkinOptions{}, "median man", body.ToTruthJson(), kPartHead, hair_above);
     options.subject_id = "S0";
     std::filesystem::create_directories(s.dir / "truth");
     RunAcquire(rig, rig, *subject, options, Provenance::ForTool("test"), (s.dir / "body.h5").string(),
@@ -116,6 +118,12 @@ TEST(Fuse, ThePapersRigMeetsTheAccuracyTargets) {
   EXPECT_LE(t.seam_p95_mm, 1.0);
   EXPECT_GE(t.coverage, 0.80);
   EXPECT_GT(t.points, 500000);
+  // Chin, armpits and groin reported apart (the truth's subject.ply carries the zones).
+  ASSERT_EQ(t.zones.size(), 3u);
+  for (const CloudTruthReport::Part& z : t.zones) {
+    EXPECT_GT(z.samples, 100) << z.name;
+    std::cout << fmt::format("  {}: {:.1f}% of {}\n", z.name, 100 * z.coverage, z.samples);
+  }
   // Every point oriented and coloured, and views recorded.
   EXPECT_TRUE(cloud.Validate().empty());
   EXPECT_EQ(cloud.normals.size(), cloud.size());

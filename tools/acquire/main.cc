@@ -62,7 +62,9 @@ std::unique_ptr<Subject> BodySubject(const BodyParameters& parameters, const Arg
   const nlohmann::json truth = body.ToTruthJson();
   // Hair: the head above the middle of the forehead.
   const double hair_above = body.landmarks.count("vertex") ? body.landmarks.at("vertex").z() - 90.0 : 1e9;
-  return MakeSkinSubject(body.mesh, SkinTone(a.skin, SeedFrom("skin/" + a.subject_id, a.seed)),
+  TriangleMesh mesh = body.mesh;
+  mesh.vertex_zones = body.zones;  // into the truth's subject.ply: coverage of chin, armpits and groin
+  return MakeSkinSubject(mesh, SkinTone(a.skin, SeedFrom("skin/" + a.subject_id, a.seed)),
                          "generated body " + parameters.id, truth, kPartHead, hair_above);
 }
 

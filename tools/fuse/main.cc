@@ -105,8 +105,11 @@ int main(int argc, char** argv) {
       if (!by_view.empty()) std::cout << "  beyond 5 mm by rangefinder:" << by_view << "\n";
       std::cout << fmt::format("  coverage: {:.2f}% of {} true-surface samples within 2 mm of a point\n",
                                100 * t.coverage, t.samples);
+      for (const CloudTruthReport::Part& p : t.zones) {
+        std::cout << fmt::format("    {:<18} {:>6.2f}% of {}\n", p.name, 100 * p.coverage, p.samples);
+      }
       for (const CloudTruthReport::Part& p : t.parts) {
-        std::cout << fmt::format("    {:<16} {:>6.2f}% of {}\n", p.name, 100 * p.coverage, p.samples);
+        std::cout << fmt::format("    {:<18} {:>6.2f}% of {}\n", p.name, 100 * p.coverage, p.samples);
       }
       std::cout << fmt::format("  seams: {} points beside another view's, offset along the normal median {:.3f} mm, "
                                "p95 {:.3f} mm\n",

@@ -97,6 +97,10 @@ CloudTruthReport CompareCloudWithTruth(const PointCloud& cloud, const TriangleMe
   Random random(SeedFrom("cloud-truth-coverage"));
   const bool labelled = int(surface.vertex_labels.size()) == surface.num_vertices() && surface.num_vertices() > 0;
   std::vector<std::int64_t> part_samples(kNumBodyParts, 0), part_covered(kNumBodyParts, 0);
+  const bool zoned = surface.vertex_zones.size() == surface.vertices.size() && surface.num_vertices() > 0;
+  static const std::pair<const char*, std::uint8_t> kZones[] = {
+      {"chin (submental)", kZoneSubmental}, {"armpits (axillary)", kZoneAxillary}, {"groin", kZoneGroin}};
+  std::int64_t zone_samples[3] = {0, 0, 0}, zone_covered[3] = {0, 0, 0};
   std::int64_t covered = 0;
   double carry = 0;
   const double r2 = o.coverage_mm * o.coverage_mm;
@@ -107,6 +111,14 @@ CloudTruthReport CompareCloudWithTruth(const PointCloud& cloud, const TriangleMe
     const auto& t = surface.faces[std::size_t(f)];
     const Eigen::Vector3d a = surface.vertices[std::size_t(t[0])], b = surface.vertices[std::size_t(t[1])],
                           c = surface.vertices[std::size_t(t[2])];
+    bool in_zone[3] = {false, false, false};
+    if (zoned) {
+      for (int z = 0; z < 3; ++z) {
+        int n = 0;
+        for (int k = 0; k < 3; ++k) n += (surface.vertex_zones[std::size_t(t[std::size_t(k)])] & kZones[z].second) ? 1 : 0;
+        in_zone[z] = n >= 2;
+      }
+    }
     for (int k = 0; k < count; ++k) {
       double u = random.Uniform01(), v = random.Uniform01();
       if (u + v > 1) {
@@ -118,6 +130,11 @@ CloudTruthReport CompareCloudWithTruth(const PointCloud& cloud, const TriangleMe
       points.ForNear(s, [&](int i) { hit = hit || (cloud.positions[std::size_t(i)] - s).squaredNorm() <= r2; });
       ++r.samples;
       covered += hit;
+      for (int z = 0; z < 3; ++z) {
+        if (!in_zone[z]) continue;
+        ++zone_samples[z];
+        zone_covered[z] += hit;
+      }
       if (labelled) {
         const int part = surface.vertex_labels[std::size_t(t[0])];
         if (part >= 0 && part < kNumBodyParts) {
@@ -134,6 +151,10 @@ CloudTruthReport CompareCloudWithTruth(const PointCloud& cloud, const TriangleMe
       r.parts.push_back({BodyPartNames()[std::size_t(p)], part_samples[std::size_t(p)],
                          double(part_covered[std::size_t(p)]) / double(part_samples[std::size_t(p)])});
     }
+  }
+  for (int z = 0; z < 3 && zoned; ++z) {
+    r.zones.push_back({kZones[z].first, zone_samples[z],
+                       zone_samples[z] ? double(zone_covered[z]) / double(zone_samples[z]) : 0.0});
   }
   // Seams: offsets along the normal to the nearest point of another view.
   if (!cloud.normals.empty() && !cloud.views.empty()) {

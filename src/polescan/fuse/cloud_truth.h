@@ -37,6 +37,9 @@ struct CloudTruthReport {
     double coverage = 0;
   };
   std::vector<Part> parts;
+  // Per zone the scanner sees badly (the mesh's vertex_zones; a face is in a
+  // zone when two of its vertices are): under the chin, armpits, groin.
+  std::vector<Part> zones;
   // Where views meet: |offset along the normal| between a point and the
   // nearest point of another view within seam_radius_mm.
   std::int64_t seam_pairs = 0;

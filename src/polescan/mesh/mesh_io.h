@@ -17,7 +17,7 @@ TriangleMesh ReadPly(const std::string& path);
 TriangleMesh ReadObj(const std::string& path);
 
 struct PlyWriteOptions {
-  bool write_labels = true;     // a per-vertex int "label" property when the mesh has labels
+  bool write_labels = true;     // per-vertex int "label" and uchar "zone" properties when the mesh has them
   std::string comment;          // one "comment" header line (provenance), may be empty
 };
 // Binary little-endian PLY, written atomically (temporary name, then rename).

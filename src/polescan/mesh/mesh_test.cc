@@ -50,9 +50,11 @@ TEST(TriangleMesh, OpenAndFlippedMeshesAreDetected) {
 TEST(MeshIo, PlyRoundTripWithLabels) {
   TriangleMesh cube = Cube(2.5);
   cube.vertex_labels = {0, 1, 2, 3, 4, 5, 6, 7};
+  cube.vertex_zones = {0, 1, 2, 4, 0, 3, 0, 7};
   const std::string path = (fs::path(::testing::TempDir()) / "cube.ply").string();
   WritePly(path, cube, {true, "test"});
   const TriangleMesh back = ReadMesh(path);
+  EXPECT_EQ(back.vertex_zones, cube.vertex_zones);
   EXPECT_EQ(back.vertices, cube.vertices);
   EXPECT_EQ(back.faces, cube.faces);
   EXPECT_EQ(back.vertex_labels, cube.vertex_labels);

@@ -22,6 +22,8 @@ struct TriangleMesh {
   std::vector<std::array<int, 3>> faces;
   // Optional per-vertex integer labels (body regions); empty or #V long.
   std::vector<std::int32_t> vertex_labels;
+  // Optional per-vertex zone bits (BodyZone: under the chin, armpits, groin); empty or #V long.
+  std::vector<std::uint8_t> vertex_zones;
 
   int num_vertices() const { return int(vertices.size()); }
   int num_faces() const { return int(faces.size()); }
