@@ -36,6 +36,9 @@ int main(int argc, char** argv) {
                  "coarse-bit swing below this fraction of the contrast marks foreign light (0: off)");
   app.add_option("--foreign-code-tolerance-mm", options.foreign_code_tolerance_mm,
                  "experimental: mask points whose code, read as a slot-mate's, lands on its measured surface within this, mm (0: off)");
+  app.add_option("--floating-fragment-max-px", options.floating_fragment_max_px,
+                 "mask range-image fragments below this size floating in front of their surroundings (0: off)");
+  app.add_option("--floating-jump-mm", options.floating_jump_mm, "how far in front a floating fragment lies, mm");
   app.add_option("--max-ray-gap-mm", options.max_ray_gap_mm, "two coded axes: largest camera-projector ray gap, mm");
   app.add_option("--min-depth-mm", options.min_depth_mm, "nearest accepted point along the camera axis, mm");
   app.add_option("--max-depth-mm", options.max_depth_mm, "farthest accepted point along the camera axis, mm");

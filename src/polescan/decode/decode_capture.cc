@@ -35,6 +35,9 @@ bool DecodeOptions::Check(std::string* why) const {
   if (!(min_depth_mm > 0 && max_depth_mm > min_depth_mm)) return fail("need 0 < min_depth_mm < max_depth_mm");
   if (!(max_ray_gap_mm > 0)) return fail("max_ray_gap_mm must be > 0");
   if (!(foreign_code_tolerance_mm >= 0)) return fail("foreign_code_tolerance_mm must be >= 0");
+  if (floating_fragment_max_px < 0 || !(floating_jump_mm > 0)) {
+    return fail("floating_fragment_max_px must be >= 0 and floating_jump_mm > 0");
+  }
   return true;
 }
 
@@ -55,7 +58,9 @@ nlohmann::json DecodeOptions::ToJson() const {
           {"min_depth_mm", min_depth_mm},
           {"max_depth_mm", max_depth_mm},
           {"max_ray_gap_mm", max_ray_gap_mm},
-          {"foreign_code_tolerance_mm", foreign_code_tolerance_mm}};
+          {"foreign_code_tolerance_mm", foreign_code_tolerance_mm},
+          {"floating_fragment_max_px", floating_fragment_max_px},
+          {"floating_jump_mm", floating_jump_mm}};
 }
 
 void TriangulateRangeImage(const SpaceCodeResult& decoded, const DecodeOptions& options, RangeImage* image,
@@ -165,6 +170,95 @@ bool MeasuredByAnother(const RangeBundle& range, std::size_t self, const std::ve
 }
 
 }  // namespace
+
+std::int64_t MaskFloatingFragments(RangeImage* image, int max_px, double jump_mm) {
+  if (max_px <= 0) return 0;
+  const int w = image->width, h = image->height;
+  const std::size_t n = image->num_pixels();
+  std::vector<int> label(n, -1);
+  std::vector<std::size_t> stack, members;
+  std::vector<float> inside, around;
+  std::vector<std::uint8_t> in_ring(n, 0);
+  std::int64_t masked = 0;
+  const auto z = [image](std::size_t i) { return image->xyz_mm[3 * i + 2]; };
+  // The view's near surface: the 5th percentile of its depths, for fragments with nothing valid around them.
+  std::vector<float> depths;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (image->mask[i] == kRangeValid) depths.push_back(z(i));
+  }
+  if (depths.empty()) return 0;
+  std::nth_element(depths.begin(), depths.begin() + std::ptrdiff_t(depths.size() / 20), depths.end());
+  const float near_surface = depths[depths.size() / 20];
+  int next = 0;
+  for (std::size_t start = 0; start < n; ++start) {
+    if (image->mask[start] != kRangeValid || label[start] >= 0) continue;
+    // The fragment: 4-neighbours within max(10 mm, 1% of the depth) along the axis.
+    members.clear();
+    label[start] = next;
+    stack.push_back(start);
+    while (!stack.empty()) {
+      const std::size_t i = stack.back();
+      stack.pop_back();
+      members.push_back(i);
+      const int x = int(i % std::size_t(w)), y = int(i / std::size_t(w));
+      const float step = std::max(10.0f, 0.01f * z(i));
+      const int nx[4] = {x - 1, x + 1, x, x}, ny[4] = {y, y, y - 1, y + 1};
+      for (int k = 0; k < 4; ++k) {
+        if (nx[k] < 0 || ny[k] < 0 || nx[k] >= w || ny[k] >= h) continue;
+        const std::size_t j = std::size_t(ny[k]) * std::size_t(w) + std::size_t(nx[k]);
+        if (label[j] >= 0 || image->mask[j] != kRangeValid || std::abs(z(j) - z(i)) > step) continue;
+        label[j] = next;
+        stack.push_back(j);
+      }
+    }
+    const int id = next++;
+    if (int(members.size()) >= max_px) continue;
+    // Its surroundings: valid pixels within 3 px, not in it.
+    inside.clear();
+    around.clear();
+    for (std::size_t i : members) {
+      inside.push_back(z(i));
+      const int x = int(i % std::size_t(w)), y = int(i / std::size_t(w));
+      for (int dy = -3; dy <= 3; ++dy) {
+        for (int dx = -3; dx <= 3; ++dx) {
+          const int xx = x + dx, yy = y + dy;
+          if (xx < 0 || yy < 0 || xx >= w || yy >= h) continue;
+          const std::size_t j = std::size_t(yy) * std::size_t(w) + std::size_t(xx);
+          if (image->mask[j] != kRangeValid || label[j] == id || in_ring[j]) continue;
+          in_ring[j] = 1;
+          around.push_back(z(j));
+        }
+      }
+    }
+    for (std::size_t i : members) {
+      const int x = int(i % std::size_t(w)), y = int(i / std::size_t(w));
+      for (int dy = -3; dy <= 3; ++dy) {
+        for (int dx = -3; dx <= 3; ++dx) {
+          const int xx = x + dx, yy = y + dy;
+          if (xx >= 0 && yy >= 0 && xx < w && yy < h) in_ring[std::size_t(yy) * std::size_t(w) + std::size_t(xx)] = 0;
+        }
+      }
+    }
+    std::nth_element(inside.begin(), inside.begin() + std::ptrdiff_t(inside.size() / 2), inside.end());
+    const float depth = inside[inside.size() / 2];
+    if (around.size() >= 8) {
+      std::nth_element(around.begin(), around.begin() + std::ptrdiff_t(around.size() / 2), around.end());
+      if (around[around.size() / 2] - depth < jump_mm) continue;
+    } else if (near_surface - depth < jump_mm) {
+      continue;  // an island with nothing valid around it, not in front of the view's surface
+    }
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    for (std::size_t i : members) {
+      image->mask[i] = kRangeInconsistent;
+      for (int k = 0; k < 3; ++k) image->xyz_mm[3 * i + std::size_t(k)] = nan;
+      for (std::vector<float>& axis : image->projector_px) axis[i] = nan;
+      image->residual_px[i] = nan;
+      ++masked;
+    }
+  }
+  image->UpdateCounts();
+  return masked;
+}
 
 std::vector<std::int64_t> MaskForeignCodes(RangeBundle* range, double tolerance_mm) {
   const std::size_t views = range->rangefinders.size();
@@ -283,6 +377,7 @@ RangeBundle DecodeCapture(const std::string& capture_path, const DecodeOptions& 
     s.decode_s = Seconds(t);
     t = std::chrono::steady_clock::now();
     TriangulateRangeImage(decoded, options, &image, &s);
+    s.floating = MaskFloatingFragments(&image, options.floating_fragment_max_px, options.floating_jump_mm);
     s.triangulate_s = Seconds(t);
     const ImageU16 texture = capture.ReadTexture<std::uint16_t>(r);
     image.texture = texture;

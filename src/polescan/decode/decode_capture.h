@@ -46,6 +46,15 @@ struct DecodeOptions {
   // it masks 34 points, 32 of them such foreign codes (no good point); on quad1280 39,071,
   // nearly all good points seen by no other view; hence off.
   double foreign_code_tolerance_mm = 0;
+  // Floating fragments: a depth-connected piece of a range image smaller
+  // than this many pixels whose surroundings (valid pixels within 3 px of it)
+  // lie at least floating_jump_mm farther from the camera, at their median
+  // (or, with hardly any valid pixel around it, whose median depth is that
+  // much nearer than the view's 5th percentile), is masked as inconsistent. That is what a slot-mate's light decoded in
+  // the own projector's shadow looks like: a patch of consistent codes
+  // floating in front of the body. 0: off.
+  int floating_fragment_max_px = 1500;
+  double floating_jump_mm = 150;
   bool Check(std::string* why) const;
   // The output-affecting options, for provenance.
   nlohmann::json ToJson() const;
@@ -57,6 +66,7 @@ struct RangefinderDecodeSummary {
   RangeMaskCounts counts;
   double read_s = 0, decode_s = 0, triangulate_s = 0;
   std::int64_t foreign_codes = 0;  // points masked as a slot-mate's code
+  std::int64_t floating = 0;       // points masked as floating fragments
   std::int64_t decoded = 0;              // pixels with a decoded projector coordinate
   std::int64_t not_triangulated = 0;     // of them, rejected by triangulation
   double median_ray_gap_mm = 0;          // two axes: over the decoded pixels
@@ -88,5 +98,9 @@ void TriangulateRangeImage(const SpaceCodeResult& decoded, const DecodeOptions& 
 // point that slot-mate's camera measured (DecodeOptions::foreign_code_tolerance_mm);
 // returns how many per rangefinder.
 std::vector<std::int64_t> MaskForeignCodes(RangeBundle* range, double tolerance_mm);
+
+// Masks (kRangeInconsistent) floating fragments of one range image
+// (DecodeOptions::floating_fragment_max_px); returns how many points.
+std::int64_t MaskFloatingFragments(RangeImage* image, int max_px, double jump_mm);
 
 }  // namespace polescan
