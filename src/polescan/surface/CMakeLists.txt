@@ -1,0 +1,5 @@
+# Surfaces from oriented clouds: screened Poisson reconstruction, trimming, accuracy against a true surface.
+polescan_add_module(NAME surface
+  SOURCES mesh_accuracy.cc poisson.cc sample_cloud.cc spatial_grid.cc
+  DEPS polescan::body polescan::mesh polescan::util
+  PRIVATE_DEPS TBB::tbb)

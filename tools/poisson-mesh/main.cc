@@ -1,0 +1,101 @@
+// polescan-poisson-mesh CLOUD.ply --out MESH.ply: the watertight surface of an
+// oriented cloud by screened Poisson reconstruction (surface/poisson.h,
+// docs/surface.md). --trimmed also writes the open mesh of the captured area
+// alone; --truth prints the distances to a true surface both ways.
+#include <iostream>
+
+#include <fmt/format.h>
+
+#include "polescan/mesh/mesh_io.h"
+#include "polescan/mesh/point_cloud.h"
+#include "polescan/surface/mesh_accuracy.h"
+#include "polescan/surface/poisson.h"
+#include "polescan/util/error.h"
+#include "polescan/util/provenance.h"
+#include "tools/common/cli.h"
+
+int main(int argc, char** argv) {
+  using namespace polescan;
+  cli::Tool tool("poisson-mesh", "Reconstruct the watertight surface of an oriented point cloud (screened Poisson).");
+  CLI::App& app = tool.app();
+  std::string cloud_path, out_path, trimmed_path, truth_path;
+  SurfaceOptions options;
+  AccuracyOptions accuracy;
+  app.add_option("CLOUD", cloud_path, "oriented point cloud (.ply with nx ny nz, format/cloud.md), opened read-only")
+      ->required();
+  app.add_option("--out", out_path, "closed mesh to write (binary PLY)")->required();
+  app.add_option("--depth", options.depth, "lattice depth: finest cell = 1.1 x the cloud's longest side / 2^depth (4..13)");
+  app.add_option("--point-weight", options.point_weight, "screening weight: how closely the surface keeps to the samples");
+  app.add_option("--scale", options.scale, "solve over the cloud's box grown to this multiple of its longest side");
+  app.add_option("--band-cells", options.band_cells, "half width of each finer level's band, cells (2..8)");
+  app.add_option("--max-iterations", options.max_iterations, "conjugate-gradient iterations per level at most");
+  app.add_option("--far-distance-mm", options.far_distance_mm,
+                 "surface farther than this from every sample bridges a hole (0: three finest cells), mm");
+  app.add_option("--collapse-fraction", options.collapse_fraction,
+                 "collapse edges shorter than this fraction of a cell after extraction (0: keep all)");
+  bool no_projection = false;
+  app.add_flag("--no-projection", no_projection, "keep marching tetrahedra's vertices (no Newton steps onto the surface)");
+  app.add_option("--trimmed", trimmed_path, "also write the open mesh of the captured area alone (binary PLY)");
+  app.add_option("--truth", truth_path, "a true surface (.ply or .obj): print the distances to it both ways");
+  app.add_option("--captured-mm", accuracy.captured_mm, "with --truth: the captured area lies within this of a sample, mm");
+  return tool.Run(argc, argv, [&] {
+    options.project_vertices = !no_projection;
+    std::string why;
+    if (!options.Check(&why)) throw InputError("options: " + why);
+    // Read everything first: bad input must leave nothing behind.
+    const PointCloud cloud = ReadCloudPly(cloud_path);
+    CheckOrientedCloud(cloud, cloud_path);
+    TriangleMesh truth;
+    if (!truth_path.empty()) truth = ReadMesh(truth_path);
+    if (!truth_path.empty() && truth.faces.empty()) throw InputError::At(truth_path, "face", "the true surface has no faces");
+
+    SurfaceReport report;
+    const TriangleMesh mesh = ReconstructSurface(cloud, options, &report);
+    Provenance provenance = Provenance::ForTool("polescan-poisson-mesh");
+    provenance.options = {{"depth", options.depth},
+                          {"scale", options.scale},
+                          {"point_weight", options.point_weight},
+                          {"band_cells", options.band_cells},
+                          {"max_iterations", options.max_iterations},
+                          {"tolerance", options.tolerance},
+                          {"far_distance_mm", options.far_distance_mm},
+                          {"collapse_fraction", options.collapse_fraction},
+                          {"project_vertices", options.project_vertices}};
+    provenance.AddInput("cloud", cloud_path);
+    PlyWriteOptions ply;
+    ply.comment = "provenance " + provenance.ToJson().dump();
+    WritePly(out_path, mesh, ply);
+    if (!trimmed_path.empty()) {
+      provenance.options["trimmed_at_mm"] = report.far_distance_mm;
+      ply.comment = "provenance " + provenance.ToJson().dump();
+      WritePly(trimmed_path, TrimFarSurface(mesh, cloud, report.far_distance_mm), ply);
+    }
+
+    std::cout << fmt::format("{} -> {}: {} points, depth {} ({:.3f} mm cells), {} vertices, {} faces, {} component(s), "
+                             "closed 2-manifold; {:.2f} s (setup {:.2f}, solve {:.2f}, extract {:.2f})\n",
+                             cloud_path, out_path, report.points, options.depth, report.cell_mm, report.vertices,
+                             report.faces, report.components, report.total_seconds, report.setup_seconds,
+                             report.solve_seconds, report.extract_seconds);
+    std::cout << fmt::format("  area {:.0f} cm^2, volume {:.3f} l; {:.2f} % of the area is farther than {:.2f} mm from "
+                             "every sample (bridges holes in the data)\n",
+                             report.area_mm2 / 100, report.volume_mm3 / 1e6, 100 * report.far_area_fraction,
+                             report.far_distance_mm);
+    std::cout << "  depth   cell mm      nodes     solved  iterations  residual  seconds\n";
+    for (const SurfaceLevel& l : report.levels) {
+      std::cout << fmt::format("  {:>5} {:>9.3f} {:>10} {:>10} {:>11} {:>9.1e} {:>8.2f}\n", l.depth, l.cell_mm, l.nodes,
+                               l.free_nodes, l.iterations, l.relative_residual, l.seconds);
+    }
+    if (!truth_path.empty()) {
+      const SurfaceAccuracy a = CompareWithTruth(mesh, truth, cloud, accuracy);
+      std::cout << fmt::format("against {} (captured area: within {:g} mm of a sample, {:.1f} % of the truth):\n",
+                               truth_path, accuracy.captured_mm, 100 * a.captured_fraction);
+      std::cout << fmt::format("  mesh -> truth: mean {:.3f} mm, p99 {:.3f} mm, max {:.3f} mm ({} vertices)\n",
+                               a.mesh_to_truth.mean_mm, a.mesh_to_truth.p99_mm, a.mesh_to_truth.max_mm,
+                               a.mesh_to_truth.count);
+      std::cout << fmt::format("  truth -> mesh: mean {:.3f} mm, p99 {:.3f} mm, max {:.3f} mm ({} samples)\n",
+                               a.truth_to_mesh.mean_mm, a.truth_to_mesh.p99_mm, a.truth_to_mesh.max_mm,
+                               a.truth_to_mesh.count);
+    }
+    return 0;
+  });
+}
