@@ -102,3 +102,16 @@ set_tests_properties(calib/calibrate_cli PROPERTIES TIMEOUT 300 LABELS calib)
 # Camera and projector intrinsics from simulated ChArUco board captures, against the rig's true models.
 polescan_add_test(MODULE calib NAME boards SOURCES calib_boards_test.cc
                   DEPS polescan::calib polescan::simulate polescan::decode)
+
+# Clouds sampled from known surfaces and distances to them, for the surface stage's tests and benchmark.
+add_executable(surface_data surface_data.cc)
+target_link_libraries(surface_data PRIVATE polescan::surface polescan::body nlohmann_json::nlohmann_json)
+target_compile_options(surface_data PRIVATE ${POLESCAN_WARNINGS})
+set_target_properties(surface_data PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
+
+# polescan-poisson-mesh through its command line: closed, same bytes at any thread count, provenance, trimming,
+# one-line errors with nothing written.
+add_test(NAME surface/poisson_mesh_cli
+         COMMAND ${DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/poisson_mesh_cli.py
+                 $<TARGET_FILE:polescan-poisson-mesh> $<TARGET_FILE:surface_data>)
+set_tests_properties(surface/poisson_mesh_cli PROPERTIES TIMEOUT 300 LABELS surface)

@@ -3,3 +3,5 @@ polescan_add_module(NAME surface
   SOURCES mesh_accuracy.cc poisson.cc sample_cloud.cc spatial_grid.cc
   DEPS polescan::body polescan::mesh polescan::util
   PRIVATE_DEPS TBB::tbb)
+
+polescan_add_test(MODULE surface NAME poisson SOURCES poisson_test.cc DEPS polescan::surface TBB::tbb)
