@@ -149,6 +149,72 @@ def bench_range_bundle():
     report("")
 
 
+OPEN3D_POISSON = """
+import sys
+import open3d
+cloud = open3d.io.read_point_cloud(sys.argv[1])
+mesh, _ = open3d.geometry.TriangleMesh.create_from_point_cloud_poisson(cloud, depth=int(sys.argv[3]))
+if len(mesh.triangles) == 0:
+    sys.exit("open3d: no triangles")
+open3d.io.write_triangle_mesh(sys.argv[2], mesh)
+"""
+
+
+def bench_poisson(work):
+    """polescan-poisson-mesh against its peers on the same cloud in the same run: a 1.5 M point cloud (the paper's
+    count) of the median man, 0.25 mm noise along the normal, soles and armpits missing; depth 10, 2 threads each.
+    Accuracy both ways over the captured area (within 3 mm of a sample), against the true body surface."""
+    report("## polescan-poisson-mesh: 1.5 M oriented points of the median man, depth 10, 2 threads")
+    report("")
+    surface_data = os.path.join(root, "build", "tests", "surface_data")
+    cloud, truth = os.path.join(work, "poisson-cloud.ply"), os.path.join(work, "poisson-truth.ply")
+    subprocess.run([surface_data, "cloud", "--body", "male", "--points", "1500000", "--noise-mm", "0.25", "--seed", "1",
+                    "--out", cloud, "--truth", truth], check=True, capture_output=True)
+    os.environ["OMP_NUM_THREADS"] = "2"
+    candidates = [
+        ("polescan-poisson-mesh", lambda out: [os.path.join(bin_dir, "polescan-poisson-mesh"), cloud, "--out", out,
+                                               "--depth", "10", "--threads", "2"]),
+        ("colmap poisson_mesher", lambda out: ["colmap", "poisson_mesher", "--input_path", cloud, "--output_path", out,
+                                               "--PoissonMeshing.depth", "10", "--PoissonMeshing.trim", "0",
+                                               "--PoissonMeshing.color", "0", "--PoissonMeshing.num_threads", "2"]),
+        ("Open3D create_from_point_cloud_poisson", lambda out: ["/usr/bin/python3", "-c", OPEN3D_POISSON, cloud, out, "10"]),
+        ("PCL pcl::Poisson", lambda out: [os.path.join(root, "build", "benchmarks", "polescan-pcl-poisson"), cloud, out,
+                                          "10", "2"]),
+    ]
+    have_open3d = subprocess.run(["/usr/bin/python3", "-c", "import open3d"], capture_output=True).returncode == 0
+    results = {}
+    report("| implementation | wall s | peak MB | vertices | faces | closed 2-manifold | mesh -> truth mean / p99 mm | "
+           "truth -> mesh mean / p99 mm |")
+    report("|---|---|---|---|---|---|---|---|")
+    for name, command in candidates:
+        if name.startswith("Open3D") and not have_open3d:
+            report(f"| {name} | not run: python3-open3d is not installed | | | | | | |")
+            continue
+        out = os.path.join(work, "poisson-" + name.split()[0] + ".ply")
+        wall, peak, _ = timed(command(out))
+        # colmap exits 0 even when it writes nothing: judge the output, not the exit code.
+        if not os.path.exists(out) or os.path.getsize(out) < 1000:
+            report(f"| {name} | {wall:.1f} | {peak:.0f} | no mesh written | | | | |")
+            continue
+        a = json.loads(subprocess.run([surface_data, "accuracy", out, "--truth", truth, "--cloud", cloud],
+                                      check=True, capture_output=True, text=True).stdout)
+        results[name] = (wall, a)
+        report(f"| {name} | {wall:.1f} | {peak:.0f} | {a['vertices']} | {a['faces']} | "
+               f"{'yes' if a['closed_manifold'] else 'no: ' + a['topology']} | "
+               f"{a['mesh_to_truth']['mean_mm']:.3f} / {a['mesh_to_truth']['p99_mm']:.3f} | "
+               f"{a['truth_to_mesh']['mean_mm']:.3f} / {a['truth_to_mesh']['p99_mm']:.3f} |")
+    report("")
+    peers = [n for n in ("colmap poisson_mesher", "Open3D create_from_point_cloud_poisson") if n in results]
+    if "polescan-poisson-mesh" in results and peers:
+        fastest = min(peers, key=lambda n: results[n][0])
+        ours, theirs = results["polescan-poisson-mesh"], results[fastest]
+        better = all(ours[1][w][k] <= theirs[1][w][k] for w in ("mesh_to_truth", "truth_to_mesh")
+                     for k in ("mean_mm", "p99_mm"))
+        report(f"polescan / fastest of colmap and Open3D ({fastest}): {ours[0] / theirs[0]:.2f}x the time "
+               f"(target <= 1.0x), accuracy {'equal or better both ways' if better else 'WORSE in some figure'}.")
+        report("")
+
+
 with tempfile.TemporaryDirectory() as work:
     if not only or "range-bundle" in only:
         bench_range_bundle()
@@ -158,6 +224,8 @@ with tempfile.TemporaryDirectory() as work:
         bench_decode(work)
     if not only or "calibrate" in only:
         bench_calibrate(work)
+    if not only or "poisson" in only:
+        bench_poisson(work)
 
 with open(os.path.join(out_dir, "results.md"), "w") as f:
     f.write("\n".join(lines) + "\n")

@@ -5,7 +5,7 @@
 //       an oriented cloud sampled from the median body (with the soles and
 //       armpits left out, as a rig leaves them) or an ellipsoid, and the true surface
 //   surface_data accuracy MESH.ply --truth TRUE.ply --cloud CLOUD.ply [--captured-mm R]
-//       one JSON line: distances mesh -> truth and truth -> mesh over the captured area
+//       one JSON line: distances mesh -> truth and truth -> mesh over the captured area, and the mesh's topology
 #include <cstdlib>
 #include <iostream>
 #include <map>
@@ -80,11 +80,16 @@ int main(int argc, char** argv) {
       Require(positional.size() == 1, "accuracy: one MESH.ply expected");
       AccuracyOptions options;
       options.captured_mm = std::atof(get("--captured-mm", "3").c_str());
-      const SurfaceAccuracy a =
-          CompareWithTruth(ReadPly(positional[0]), ReadPly(get("--truth", "")), ReadCloudPly(get("--cloud", "")), options);
+      const TriangleMesh mesh = ReadPly(positional[0]);
+      const SurfaceAccuracy a = CompareWithTruth(mesh, ReadPly(get("--truth", "")), ReadCloudPly(get("--cloud", "")), options);
+      const MeshTopology t = AnalyzeTopology(mesh);
       std::cout << nlohmann::json{{"mesh_to_truth", Statistics(a.mesh_to_truth)},
                                   {"truth_to_mesh", Statistics(a.truth_to_mesh)},
-                                  {"captured_fraction", a.captured_fraction}}
+                                  {"captured_fraction", a.captured_fraction},
+                                  {"vertices", mesh.num_vertices()},
+                                  {"faces", mesh.num_faces()},
+                                  {"closed_manifold", t.IsClosedManifold()},
+                                  {"topology", t.Describe()}}
                        .dump()
                 << "\n";
       return 0;
