@@ -8,3 +8,4 @@ polescan_add_module(NAME decode
 set_source_files_properties(space_code.cc PROPERTIES COMPILE_OPTIONS "-fno-trapping-math;-fno-math-errno;-fopenmp-simd")
 
 polescan_add_test(MODULE decode NAME space_code SOURCES space_code_test.cc DEPS polescan::decode)
+polescan_add_test(MODULE decode NAME floating_fragments SOURCES floating_fragments_test.cc DEPS polescan::decode)
