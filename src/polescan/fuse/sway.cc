@@ -15,7 +15,7 @@ namespace polescan {
 
 bool SlotAlignmentOptions::Check(std::string* why) const {
   if (rounds < 0 || iterations < 1 || !(max_distance_mm > 0) || !(max_normal_angle_deg > 0 && max_normal_angle_deg < 90) ||
-      sample_stride < 1 || min_pairs < 6) {
+      sample_stride < 1 || max_samples < 1000 || min_pairs < 6) {
     *why = "slot alignment: rounds >= 0, iterations >= 1, max_distance_mm > 0, normal angle in (0, 90), stride >= 1, "
            "min_pairs >= 6";
     return false;
@@ -120,11 +120,13 @@ SlotAlignment AlignTimeSlots(const std::vector<Eigen::Vector3f>& positions, cons
     int all_pairs = 0;
     double all_sum2 = 0;
     // Pairs in parallel (each sample's own slot), sums in order: the same at any thread count.
-    const std::size_t samples = (current.size() + std::size_t(o.sample_stride) - 1) / std::size_t(o.sample_stride);
+    const std::size_t stride = std::max(std::size_t(o.sample_stride),
+                                        (current.size() + std::size_t(o.max_samples) - 1) / std::size_t(o.max_samples));
+    const std::size_t samples = (current.size() + stride - 1) / stride;
     std::vector<int> mate(samples, -1);
 #pragma omp parallel for schedule(static)
     for (std::size_t k = 0; k < samples; ++k) {
-      const std::size_t i = k * std::size_t(o.sample_stride);
+      const std::size_t i = k * stride;
       const int a = slot_of_point[i];
       const Eigen::Vector3f& pf = current[i];
       const Eigen::Vector3f& npf = current_normals[i];
@@ -148,7 +150,7 @@ SlotAlignment AlignTimeSlots(const std::vector<Eigen::Vector3f>& positions, cons
       mate[k] = q;
     }
     for (std::size_t k = 0; k < samples; ++k) {
-      const std::size_t i = k * std::size_t(o.sample_stride);
+      const std::size_t i = k * stride;
       const int q = mate[k];
       if (q < 0) continue;
       const int a = slot_of_point[i];

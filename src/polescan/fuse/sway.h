@@ -24,7 +24,8 @@ struct SlotAlignmentOptions {
   int iterations = 6;
   double max_distance_mm = 10;    // a pair farther apart is not an overlap
   double max_normal_angle_deg = 30;
-  int sample_stride = 6;          // every 6th point of the slot being aligned
+  int sample_stride = 6;          // every 6th point pairs up ...
+  int max_samples = 200000;       // ... or fewer, for large clouds
   int min_pairs = 200;            // fewer: the slot has no usable overlap and keeps its pose
   bool Check(std::string* why) const;
 };
