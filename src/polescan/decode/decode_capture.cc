@@ -192,7 +192,8 @@ std::int64_t MaskFloatingFragments(RangeImage* image, int max_px, double jump_mm
   int next = 0;
   for (std::size_t start = 0; start < n; ++start) {
     if (image->mask[start] != kRangeValid || label[start] >= 0) continue;
-    // The fragment: 4-neighbours within max(10 mm, 1% of the depth) along the axis.
+    // The fragment: 4-neighbours within max(30 mm, 3% of the depth) along the axis (loose: a floating
+    // patch seen at a steep angle is noisy, and must not fall apart into pieces that surround each other).
     members.clear();
     label[start] = next;
     stack.push_back(start);
@@ -201,7 +202,7 @@ std::int64_t MaskFloatingFragments(RangeImage* image, int max_px, double jump_mm
       stack.pop_back();
       members.push_back(i);
       const int x = int(i % std::size_t(w)), y = int(i / std::size_t(w));
-      const float step = std::max(10.0f, 0.01f * z(i));
+      const float step = std::max(30.0f, 0.03f * z(i));
       const int nx[4] = {x - 1, x + 1, x, x}, ny[4] = {y, y, y - 1, y + 1};
       for (int k = 0; k < 4; ++k) {
         if (nx[k] < 0 || ny[k] < 0 || nx[k] >= w || ny[k] >= h) continue;
@@ -241,11 +242,17 @@ std::int64_t MaskFloatingFragments(RangeImage* image, int max_px, double jump_mm
     }
     std::nth_element(inside.begin(), inside.begin() + std::ptrdiff_t(inside.size() / 2), inside.end());
     const float depth = inside[inside.size() / 2];
-    if (around.size() >= 8) {
-      std::nth_element(around.begin(), around.begin() + std::ptrdiff_t(around.size() / 2), around.end());
-      if (around[around.size() / 2] - depth < jump_mm) continue;
+    // Around it: surface behind it, in front of it, or at its own depth (more
+    // of the same floating patch, cut off by masked pixels: not evidence).
+    std::size_t behind = 0, in_front = 0;
+    for (float d : around) {
+      behind += d >= depth + jump_mm;
+      in_front += d <= depth - jump_mm;
+    }
+    if (behind + in_front >= 8) {
+      if (behind < 2 * in_front || behind < 8) continue;  // not in front of what surrounds it
     } else if (near_surface - depth < jump_mm) {
-      continue;  // an island with nothing valid around it, not in front of the view's surface
+      continue;  // an island with no other surface around it, not in front of the view's surface
     }
     const float nan = std::numeric_limits<float>::quiet_NaN();
     for (std::size_t i : members) {

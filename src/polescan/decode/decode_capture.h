@@ -47,10 +47,11 @@ struct DecodeOptions {
   // nearly all good points seen by no other view; hence off.
   double foreign_code_tolerance_mm = 0;
   // Floating fragments: a depth-connected piece of a range image smaller
-  // than this many pixels whose surroundings (valid pixels within 3 px of it)
-  // lie at least floating_jump_mm farther from the camera, at their median
-  // (or, with hardly any valid pixel around it, whose median depth is that
-  // much nearer than the view's 5th percentile), is masked as inconsistent. That is what a slot-mate's light decoded in
+  // than this many pixels is masked as inconsistent when the other surface
+  // around it (valid pixels within 3 px, not at its own depth) lies at least
+  // floating_jump_mm behind it (two thirds of those pixels and at least 8),
+  // or, with hardly any other surface around it, when its median depth is
+  // that much nearer than the view's 5th percentile. That is what a slot-mate's light decoded in
   // the own projector's shadow looks like: a patch of consistent codes
   // floating in front of the body. 0: off.
   int floating_fragment_max_px = 1500;
