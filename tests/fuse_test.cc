@@ -34,6 +34,7 @@ const std::string kTarget = std::string(POLESCAN_SOURCE_DIR) + "/datasets/target
 struct Study {
   std::filesystem::path dir;
   RangeBundle body;
+  RangeBundle body_unmasked;  // decoded without the floating-fragment mask: fusion's own outlier tests must do it
   CalibrationFile calibration;
 };
 
@@ -67,6 +68,9 @@ const Study& TheStudy() {
     RunAcquire(rig, rig, *subject, options, Provenance::ForTool("test"), (s.dir / "body.h5").string(),
                (s.dir / "truth").string());
     s.body = DecodeCapture((s.dir / "body.h5").string(), DecodeOptions{}, &summary);
+    DecodeOptions unmasked;
+    unmasked.floating_fragment_max_px = 0;
+    s.body_unmasked = DecodeCapture((s.dir / "body.h5").string(), unmasked, &summary);
     return s;
   }();
   return study;
@@ -82,8 +86,10 @@ TriangleMesh TrueSurface(int slot) {
   return mesh;
 }
 
-CloudTruthReport Fuse(const FuseOptions& options, FuseReport* report, PointCloud* cloud = nullptr) {
-  const PointCloud c = FuseRangeImages(TheStudy().body, "body.h5", TheStudy().calibration, "calibration.json", options, report);
+CloudTruthReport Fuse(const FuseOptions& options, FuseReport* report, PointCloud* cloud = nullptr,
+                      const RangeBundle* range = nullptr) {
+  const PointCloud c = FuseRangeImages(range ? *range : TheStudy().body, "body.h5", TheStudy().calibration,
+                                       "calibration.json", options, report);
   const CloudTruthReport t = CompareCloudWithTruth(c, TrueSurface(report->reference_slot), {});
   std::cout << fmt::format("{} points, mean {:.3f} mm, RMS {:.3f}, p99 {:.3f}, max {:.2f}, {} beyond 5 mm; coverage {:.2f}%; "
                            "seams median {:.3f} mm, p95 {:.3f} mm\n",
@@ -140,14 +146,18 @@ TEST(Fuse, SwayCorrectionAndOutlierTestsEachMatter) {
   FuseOptions no_sway;
   no_sway.align_slots = false;
   const CloudTruthReport swayed = Fuse(no_sway, &report);
-  FuseOptions no_outliers;
-  no_outliers.fragment_max_px = 0;
-  no_outliers.free_space_margin_mm = 0;
-  const CloudTruthReport raw = Fuse(no_outliers, &report);
   const CloudTruthReport& full = TheDefault().truth;
   EXPECT_GT(swayed.mean_mm, 4 * full.mean_mm);  // 4 mm of sway between slots doubles the surface
   EXPECT_GT(swayed.seam_median_mm, 3 * full.seam_median_mm);
+  // Decoded without its floating-fragment mask, the slot-mates' light in the shadows is there; fusion's
+  // own outlier tests (a second line of defence) remove it.
+  FuseOptions no_outliers;
+  no_outliers.fragment_max_px = 0;
+  no_outliers.free_space_margin_mm = 0;
+  const CloudTruthReport raw = Fuse(no_outliers, &report, nullptr, &TheStudy().body_unmasked);
+  const CloudTruthReport cleaned = Fuse({}, &report, nullptr, &TheStudy().body_unmasked);
   EXPECT_GT(raw.over_5mm, 100);
+  EXPECT_EQ(cleaned.over_5mm, 0);
   EXPECT_EQ(full.over_5mm, 0);
 }
 
