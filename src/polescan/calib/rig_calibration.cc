@@ -78,6 +78,23 @@ int Count(const std::vector<CornerMeasurement>& c, bool CornerMeasurement::*fiel
   return n;
 }
 
+// Count, mean, sample standard deviation and maximum of disagreements.
+DisagreementRow RowOf(const std::vector<double>& d) {
+  DisagreementRow row;
+  row.points = int(d.size());
+  if (d.empty()) return row;
+  double sum = 0, sum2 = 0;
+  for (double x : d) {
+    sum += x;
+    sum2 += x * x;
+    row.max_mm = std::max(row.max_mm, x);
+  }
+  const double n = double(d.size());
+  row.mean_mm = sum / n;
+  row.sd_mm = d.size() > 1 ? std::sqrt(std::max(0.0, (sum2 - sum * sum / n) / (n - 1))) : 0;
+  return row;
+}
+
 }  // namespace
 
 DisagreementTable Disagreement(const RigCalibration& c, const std::vector<Rigid3d>& world_from_camera) {
@@ -94,34 +111,14 @@ DisagreementTable Disagreement(const RigCalibration& c, const std::vector<Rigid3
         }
       }
       if (d.empty()) continue;
-      DisagreementRow row;
+      DisagreementRow row = RowOf(d);
       row.a = c.rangefinders[a].id;
       row.b = c.rangefinders[b].id;
-      row.points = int(d.size());
-      double sum = 0, sum2 = 0;
-      for (double x : d) {
-        sum += x;
-        sum2 += x * x;
-        row.max_mm = std::max(row.max_mm, x);
-      }
-      row.mean_mm = sum / row.points;
-      row.sd_mm = row.points > 1 ? std::sqrt(std::max(0.0, (sum2 - sum * sum / row.points) / (row.points - 1))) : 0;
       table.pairs.push_back(row);
       all.insert(all.end(), d.begin(), d.end());
     }
   }
-  table.total.points = int(all.size());
-  if (!all.empty()) {
-    double sum = 0, sum2 = 0;
-    for (double x : all) {
-      sum += x;
-      sum2 += x * x;
-      table.total.max_mm = std::max(table.total.max_mm, x);
-    }
-    const double n = double(all.size());
-    table.total.mean_mm = sum / n;
-    table.total.sd_mm = all.size() > 1 ? std::sqrt(std::max(0.0, (sum2 - sum * sum / n) / (n - 1))) : 0;
-  }
+  table.total = RowOf(all);
   return table;
 }
 
@@ -200,10 +197,9 @@ RigCalibration CalibrateRig(const RangeBundle& range, const std::string& range_n
   for (const RangefinderCalibration& r : c.rangefinders) poses.push_back(ToPoseBlock(r.least_squares_world_from_camera));
   std::vector<std::vector<bool>> surface_used(n);
   for (std::size_t k = 0; k < n; ++k) surface_used[k].assign(surface[k].size(), true);
-  std::vector<std::vector<bool>> seen_used(n);  // reprojection term per corner
-  for (std::size_t k = 0; k < n; ++k) {
-    seen_used[k].clear();
-    for (const CornerMeasurement& m : c.rangefinders[k].corners) seen_used[k].push_back(m.inlier || !m.measured);
+  // The reprojection term: every corner but those equation 1 found inconsistent.
+  for (RangefinderCalibration& r : c.rangefinders) {
+    for (CornerMeasurement& m : r.corners) m.reprojected = m.inlier || !m.measured;
   }
   if (o.bundle_adjust) {
     c.solver.run = true;
@@ -219,7 +215,7 @@ RigCalibration CalibrateRig(const RangeBundle& range, const std::string& range_n
         for (std::size_t j = 0; j < r.corners.size(); ++j) {
           const CornerMeasurement& m = r.corners[j];
           const Eigen::Vector3d x = target.CornerPoint(m.corner.id);
-          if (seen_used[k][j]) {
+          if (m.reprojected) {
             problem.AddResidualBlock(TargetReprojectionCost::Create(image.camera, x, m.corner.pixel, o.sigma_px), &loss,
                                      poses[k].data());
           }
@@ -273,11 +269,11 @@ RigCalibration CalibrateRig(const RangeBundle& range, const std::string& range_n
         for (std::size_t j = 0; j < r.corners.size(); ++j) {
           CornerMeasurement& m = r.corners[j];
           const Eigen::Vector3d x = target.CornerPoint(m.corner.id);
-          if (seen_used[k][j]) {
+          if (m.reprojected) {
             const Eigen::Vector3d in_camera = camera_from_world * x;
             if (in_camera.z() <= 0 ||
                 (camera.Project(in_camera) - m.corner.pixel).norm() > o.max_residual_sigmas * o.sigma_px) {
-              seen_used[k][j] = false;
+              m.reprojected = false;
               ++dropped;
             }
           }
@@ -309,10 +305,9 @@ RigCalibration CalibrateRig(const RangeBundle& range, const std::string& range_n
     double reprojection = 0, point = 0, surface_sum = 0;
     int n2 = 0, n3 = 0, ns = 0;
     for (std::size_t j = 0; j < r.corners.size(); ++j) {
-      CornerMeasurement& m = r.corners[j];
-      m.reprojected = seen_used[k][j];
+      const CornerMeasurement& m = r.corners[j];
       const Eigen::Vector3d x = target.CornerPoint(m.corner.id);
-      if (seen_used[k][j]) {
+      if (m.reprojected) {
         reprojection += (camera.Project(camera_from_world * x) - m.corner.pixel).squaredNorm();
         ++n2;
       }
