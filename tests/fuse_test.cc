@@ -76,21 +76,12 @@ const Study& TheStudy() {
   return study;
 }
 
-// The true surface during the reference slot.
-TriangleMesh TrueSurface(int slot) {
-  TriangleMesh mesh = ReadMesh((TheStudy().dir / "truth" / "subject.ply").string());
-  const JsonDocument doc = JsonDocument::Load((TheStudy().dir / "truth" / "truth.json").string());
-  for (const JsonField& s : doc.root()["sway"]["slots"].Items()) {
-    if (s["slot"].Integer() == slot) mesh.Transform(RigidFromJson(s["poses"].At(0)["world_from_subject"]));
-  }
-  return mesh;
-}
-
 CloudTruthReport Fuse(const FuseOptions& options, FuseReport* report, PointCloud* cloud = nullptr,
                       const RangeBundle* range = nullptr) {
   const PointCloud c = FuseRangeImages(range ? *range : TheStudy().body, "body.h5", TheStudy().calibration,
                                        "calibration.json", options, report);
-  const CloudTruthReport t = CompareCloudWithTruth(c, TrueSurface(report->reference_slot), {});
+  const CloudTruthReport t =
+      CompareCloudWithTruth(c, TrueSurfaceAtSlot((TheStudy().dir / "truth").string(), report->reference_slot), {});
   std::cout << fmt::format("{} points, mean {:.3f} mm, RMS {:.3f}, p99 {:.3f}, max {:.2f}, {} beyond 5 mm; coverage {:.2f}%; "
                            "seams median {:.3f} mm, p95 {:.3f} mm\n",
                            t.points, t.mean_mm, t.rms_mm, t.p99_mm, t.max_mm, t.over_5mm, 100 * t.coverage,

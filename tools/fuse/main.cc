@@ -12,34 +12,13 @@
 #include "polescan/bundle/range_bundle.h"
 #include "polescan/fuse/cloud_truth.h"
 #include "polescan/fuse/fuse.h"
-#include "polescan/mesh/mesh_io.h"
 #include "polescan/rig/calibration.h"
 #include "polescan/util/error.h"
-#include "polescan/util/json.h"
 #include "polescan/util/provenance.h"
 #include "tools/common/cli.h"
 
-namespace {
-
-using namespace polescan;
-
-// The true surface at a slot's pose: world_from_subject of that slot times subject.ply.
-TriangleMesh TrueSurface(const std::string& dir, int slot) {
-  TriangleMesh mesh = ReadMesh((std::filesystem::path(dir) / "subject.ply").string());
-  const JsonDocument doc = JsonDocument::Load((std::filesystem::path(dir) / "truth.json").string());
-  const JsonField root = doc.root();
-  if (root.Has("sway")) {
-    for (const JsonField& s : root["sway"]["slots"].Items()) {
-      if (s["slot"].Integer() != slot) continue;
-      mesh.Transform(RigidFromJson(s["poses"].At(0)["world_from_subject"]));
-    }
-  }
-  return mesh;
-}
-
-}  // namespace
-
 int main(int argc, char** argv) {
+  using namespace polescan;
   cli::Tool tool("fuse", "Fuse a range bundle's range images into one world-frame cloud (PLY).");
   CLI::App& app = tool.app();
   std::string range_path, calibration_path, out_path, truth_dir;
@@ -93,7 +72,7 @@ int main(int argc, char** argv) {
       }
     }
     if (!truth_dir.empty()) {
-      const TriangleMesh surface = TrueSurface(truth_dir, report.reference_slot);
+      const TriangleMesh surface = TrueSurfaceAtSlot(truth_dir, report.reference_slot);
       const CloudTruthReport t = CompareCloudWithTruth(cloud, surface, {});
       std::cout << fmt::format("against the true surface (at the reference slot's pose): {} points, mean {:.3f} mm, "
                                "RMS {:.3f} mm, p99 {:.3f} mm, max {:.2f} mm, {} beyond 5 mm\n",

@@ -9,6 +9,7 @@
 #include <tbb/parallel_for.h>
 
 #include "polescan/bundle/capture_bundle.h"
+#include "polescan/bundle/range_fragments.h"
 #include "polescan/geometry/triangulation.h"
 #include "polescan/util/error.h"
 #include "polescan/util/sha256.h"
@@ -175,11 +176,6 @@ std::int64_t MaskFloatingFragments(RangeImage* image, int max_px, double jump_mm
   if (max_px <= 0) return 0;
   const int w = image->width, h = image->height;
   const std::size_t n = image->num_pixels();
-  std::vector<int> label(n, -1);
-  std::vector<std::size_t> stack, members;
-  std::vector<float> inside, around;
-  std::vector<std::uint8_t> in_ring(n, 0);
-  std::int64_t masked = 0;
   const auto z = [image](std::size_t i) { return image->xyz_mm[3 * i + 2]; };
   // The view's near surface: the 5th percentile of its depths, for fragments with nothing valid around them.
   std::vector<float> depths;
@@ -189,35 +185,23 @@ std::int64_t MaskFloatingFragments(RangeImage* image, int max_px, double jump_mm
   if (depths.empty()) return 0;
   std::nth_element(depths.begin(), depths.begin() + std::ptrdiff_t(depths.size() / 20), depths.end());
   const float near_surface = depths[depths.size() / 20];
-  int next = 0;
-  for (std::size_t start = 0; start < n; ++start) {
-    if (image->mask[start] != kRangeValid || label[start] >= 0) continue;
-    // The fragment: 4-neighbours within max(30 mm, 3% of the depth) along the axis (loose: a floating
-    // patch seen at a steep angle is noisy, and must not fall apart into pieces that surround each other).
-    members.clear();
-    label[start] = next;
-    stack.push_back(start);
-    while (!stack.empty()) {
-      const std::size_t i = stack.back();
-      stack.pop_back();
-      members.push_back(i);
-      const int x = int(i % std::size_t(w)), y = int(i / std::size_t(w));
-      const float step = std::max(30.0f, 0.03f * z(i));
-      const int nx[4] = {x - 1, x + 1, x, x}, ny[4] = {y, y, y - 1, y + 1};
-      for (int k = 0; k < 4; ++k) {
-        if (nx[k] < 0 || ny[k] < 0 || nx[k] >= w || ny[k] >= h) continue;
-        const std::size_t j = std::size_t(ny[k]) * std::size_t(w) + std::size_t(nx[k]);
-        if (label[j] >= 0 || image->mask[j] != kRangeValid || std::abs(z(j) - z(i)) > step) continue;
-        label[j] = next;
-        stack.push_back(j);
-      }
-    }
-    const int id = next++;
-    if (int(members.size()) >= max_px) continue;
+  // The fragments: loose steps (max(30 mm, 3% of the depth)), so that a floating patch seen at a steep
+  // angle, noisy, does not fall apart into pieces that surround each other.
+  std::vector<int> sizes;
+  const std::vector<int> label = LabelDepthFragments(*image, 30.0f, 0.03f, &sizes);
+  std::vector<std::vector<std::size_t>> members(sizes.size());
+  for (std::size_t i = 0; i < n; ++i) {
+    if (label[i] >= 0 && sizes[std::size_t(label[i])] < max_px) members[std::size_t(label[i])].push_back(i);
+  }
+  std::vector<float> inside, around;
+  std::vector<std::uint8_t> in_ring(n, 0);
+  std::int64_t masked = 0;
+  for (std::size_t id = 0; id < members.size(); ++id) {
+    if (members[id].empty()) continue;
     // Its surroundings: valid pixels within 3 px, not in it.
     inside.clear();
     around.clear();
-    for (std::size_t i : members) {
+    for (std::size_t i : members[id]) {
       inside.push_back(z(i));
       const int x = int(i % std::size_t(w)), y = int(i / std::size_t(w));
       for (int dy = -3; dy <= 3; ++dy) {
@@ -225,13 +209,13 @@ std::int64_t MaskFloatingFragments(RangeImage* image, int max_px, double jump_mm
           const int xx = x + dx, yy = y + dy;
           if (xx < 0 || yy < 0 || xx >= w || yy >= h) continue;
           const std::size_t j = std::size_t(yy) * std::size_t(w) + std::size_t(xx);
-          if (image->mask[j] != kRangeValid || label[j] == id || in_ring[j]) continue;
+          if (image->mask[j] != kRangeValid || label[j] == int(id) || in_ring[j]) continue;
           in_ring[j] = 1;
           around.push_back(z(j));
         }
       }
     }
-    for (std::size_t i : members) {
+    for (std::size_t i : members[id]) {
       const int x = int(i % std::size_t(w)), y = int(i / std::size_t(w));
       for (int dy = -3; dy <= 3; ++dy) {
         for (int dx = -3; dx <= 3; ++dx) {
@@ -255,7 +239,7 @@ std::int64_t MaskFloatingFragments(RangeImage* image, int max_px, double jump_mm
       continue;  // an island with no other surface around it, not in front of the view's surface
     }
     const float nan = std::numeric_limits<float>::quiet_NaN();
-    for (std::size_t i : members) {
+    for (std::size_t i : members[id]) {
       image->mask[i] = kRangeInconsistent;
       for (int k = 0; k < 3; ++k) image->xyz_mm[3 * i + std::size_t(k)] = nan;
       for (std::vector<float>& axis : image->projector_px) axis[i] = nan;

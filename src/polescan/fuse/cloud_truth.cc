@@ -1,12 +1,16 @@
 #include "polescan/fuse/cloud_truth.h"
 
 #include <algorithm>
+#include <filesystem>
 #include <cmath>
-#include <unordered_map>
 
 #include "polescan/body/body_parts.h"
 #include "polescan/mesh/closest_point.h"
+#include "polescan/mesh/mesh_io.h"
+#include "polescan/mesh/point_grid.h"
+#include "polescan/rig/calibration.h"
 #include "polescan/util/error.h"
+#include "polescan/util/json.h"
 #include "polescan/util/random.h"
 
 namespace polescan {
@@ -28,36 +32,12 @@ double Percentile(std::vector<double> v, double q) {
   return v[k];
 }
 
-// Points of the cloud hashed on a grid of `cell` mm.
-class PointGrid {
- public:
-  PointGrid(const PointCloud& cloud, double cell) : cloud_(cloud), inverse_(1.0 / cell) {
-    for (std::size_t i = 0; i < cloud.size(); ++i) cells_[Key(Cell(cloud.positions[i]))].push_back(int(i));
-  }
-  // Calls f(index) for every point in the 27 cells around p.
-  template <typename F>
-  void ForNear(const Eigen::Vector3f& p, F f) const {
-    const Eigen::Vector3i c = Cell(p);
-    for (int dz = -1; dz <= 1; ++dz) {
-      for (int dy = -1; dy <= 1; ++dy) {
-        for (int dx = -1; dx <= 1; ++dx) {
-          const auto it = cells_.find(Key(c + Eigen::Vector3i(dx, dy, dz)));
-          if (it == cells_.end()) continue;
-          for (int i : it->second) f(i);
-        }
-      }
-    }
-  }
-
- private:
-  Eigen::Vector3i Cell(const Eigen::Vector3f& p) const { return (p.cast<double>() * inverse_).array().floor().cast<int>(); }
-  static std::int64_t Key(const Eigen::Vector3i& c) {
-    return (std::int64_t(c.x() + (1 << 20)) << 42) | (std::int64_t(c.y() + (1 << 20)) << 21) | std::int64_t(c.z() + (1 << 20));
-  }
-  const PointCloud& cloud_;
-  double inverse_;
-  std::unordered_map<std::int64_t, std::vector<int>> cells_;
-};
+// The cloud's points on a grid of `cell` mm.
+PointGrid GridOf(const PointCloud& cloud, double cell) {
+  PointGrid grid(cell);
+  for (std::size_t i = 0; i < cloud.size(); ++i) grid.Add(cloud.positions[i], int(i));
+  return grid;
+}
 
 }  // namespace
 
@@ -93,7 +73,7 @@ CloudTruthReport CompareCloudWithTruth(const PointCloud& cloud, const TriangleMe
     r.p99_mm = Percentile(d, 0.99);
   }
   // Coverage of the true surface by deterministic area-weighted samples.
-  const PointGrid points(cloud, o.coverage_mm);
+  const PointGrid points = GridOf(cloud, o.coverage_mm);
   Random random(SeedFrom("cloud-truth-coverage"));
   const bool labelled = int(surface.vertex_labels.size()) == surface.num_vertices() && surface.num_vertices() > 0;
   std::vector<std::int64_t> part_samples(kNumBodyParts, 0), part_covered(kNumBodyParts, 0);
@@ -127,7 +107,8 @@ CloudTruthReport CompareCloudWithTruth(const PointCloud& cloud, const TriangleMe
       }
       const Eigen::Vector3f s = (a + u * (b - a) + v * (c - a)).cast<float>();
       bool hit = false;
-      points.ForNear(s, [&](int i) { hit = hit || (cloud.positions[std::size_t(i)] - s).squaredNorm() <= r2; });
+      points.ForEachNear(s, o.coverage_mm,
+                         [&](int i) { hit = hit || (cloud.positions[std::size_t(i)] - s).squaredNorm() <= r2; });
       ++r.samples;
       covered += hit;
       for (int z = 0; z < 3; ++z) {
@@ -158,14 +139,14 @@ CloudTruthReport CompareCloudWithTruth(const PointCloud& cloud, const TriangleMe
   }
   // Seams: offsets along the normal to the nearest point of another view.
   if (!cloud.normals.empty() && !cloud.views.empty()) {
-    const PointGrid seam(cloud, o.seam_radius_mm);
+    const PointGrid seam = GridOf(cloud, o.seam_radius_mm);
     std::vector<double> offsets;
     const double s2 = o.seam_radius_mm * o.seam_radius_mm;
     for (std::size_t i = 0; i < cloud.size(); i += 4) {
       const Eigen::Vector3f& p = cloud.positions[i];
       const Eigen::Vector3f& n = cloud.normals[i];
       double best = 1e30, offset = 0;
-      seam.ForNear(p, [&](int j) {
+      seam.ForEachNear(p, o.seam_radius_mm, [&](int j) {
         if (cloud.views[std::size_t(j)] == cloud.views[i] || cloud.normals[std::size_t(j)].dot(n) < 0.5f) return;
         const Eigen::Vector3f q = cloud.positions[std::size_t(j)] - p;
         const double along = q.dot(n);
@@ -182,6 +163,18 @@ CloudTruthReport CompareCloudWithTruth(const PointCloud& cloud, const TriangleMe
     r.seam_p95_mm = Percentile(offsets, 0.95);
   }
   return r;
+}
+
+TriangleMesh TrueSurfaceAtSlot(const std::string& truth_dir, int slot) {
+  TriangleMesh mesh = ReadMesh((std::filesystem::path(truth_dir) / "subject.ply").string());
+  const JsonDocument doc = JsonDocument::Load((std::filesystem::path(truth_dir) / "truth.json").string());
+  const JsonField root = doc.root();
+  if (root.Has("sway")) {
+    for (const JsonField& s : root["sway"]["slots"].Items()) {
+      if (s["slot"].Integer() == slot) mesh.Transform(RigidFromJson(s["poses"].At(0)["world_from_subject"]));
+    }
+  }
+  return mesh;
 }
 
 }  // namespace polescan

@@ -49,4 +49,9 @@ struct CloudTruthReport {
 CloudTruthReport CompareCloudWithTruth(const PointCloud& cloud, const TriangleMesh& surface,
                                        const CloudTruthOptions& options);
 
+// A simulated capture's true surface during time slot `slot`: the truth
+// folder's subject.ply moved by that slot's world_from_subject (truth.json's
+// sway; as it is when the truth has none).
+TriangleMesh TrueSurfaceAtSlot(const std::string& truth_dir, int slot);
+
 }  // namespace polescan

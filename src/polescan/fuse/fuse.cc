@@ -9,7 +9,9 @@
 #include <Eigen/Eigenvalues>
 #include <fmt/format.h>
 
+#include "polescan/bundle/range_fragments.h"
 #include "polescan/fuse/sway.h"
+#include "polescan/mesh/point_grid.h"
 #include "polescan/util/error.h"
 
 namespace polescan {
@@ -44,43 +46,11 @@ struct ViewPoints {
   std::vector<int> fragment_size;   // per fragment: pixels
 };
 
-// Depth-connected pieces of a range image's valid pixels (4-neighbours within max_step_mm along z).
-std::vector<int> Fragments(const RangeImage& image, double max_step_mm, std::vector<int>* sizes) {
-  const int w = image.width, h = image.height;
-  std::vector<int> label(image.num_pixels(), -1);
-  std::vector<std::size_t> stack;
-  sizes->clear();
-  for (std::size_t start = 0; start < image.num_pixels(); ++start) {
-    if (image.mask[start] != kRangeValid || label[start] >= 0) continue;
-    const int id = int(sizes->size());
-    int count = 0;
-    label[start] = id;
-    stack.push_back(start);
-    while (!stack.empty()) {
-      const std::size_t i = stack.back();
-      stack.pop_back();
-      ++count;
-      const int x = int(i % std::size_t(w)), y = int(i / std::size_t(w));
-      const float z = image.xyz_mm[3 * i + 2];
-      const int nx[4] = {x - 1, x + 1, x, x}, ny[4] = {y, y, y - 1, y + 1};
-      for (int k = 0; k < 4; ++k) {
-        if (nx[k] < 0 || ny[k] < 0 || nx[k] >= w || ny[k] >= h) continue;
-        const std::size_t j = std::size_t(ny[k]) * std::size_t(w) + std::size_t(nx[k]);
-        if (label[j] >= 0 || image.mask[j] != kRangeValid || std::abs(image.xyz_mm[3 * j + 2] - z) > max_step_mm) continue;
-        label[j] = id;
-        stack.push_back(j);
-      }
-    }
-    sizes->push_back(count);
-  }
-  return label;
-}
-
 // One rangefinder's points: normals from the range image, quality, colour.
 ViewPoints ViewCloud(const RangeImage& image, const Rigid3d& world_from_camera, const FuseOptions& o,
                      FuseViewReport* report) {
   ViewPoints out;
-  const std::vector<int> fragments = Fragments(image, o.max_step_mm, &out.fragment_size);
+  const std::vector<int> fragments = LabelDepthFragments(image, float(o.max_step_mm), 0.0f, &out.fragment_size);
   const int w = image.width, h = image.height, r = o.normal_window_px;
   const double cos_max = std::cos(o.max_incidence_deg * M_PI / 180);
   const int shift = std::max(0, image.bit_depth - 8);
@@ -237,17 +207,8 @@ PointCloud FuseRangeImages(const RangeBundle& range, const std::string& range_na
   std::vector<bool> keep(positions.size(), true);
   // Small fragments no other rangefinder confirms.
   if (o.fragment_max_px > 0) {
-    std::unordered_map<std::int64_t, std::vector<int>> grid;  // point indices by cell of fragment_support_mm
-    const double inverse = 1.0 / o.fragment_support_mm;
-    const auto cell = [inverse](const Eigen::Vector3f& p) {
-      return Eigen::Vector3i(int(std::floor(p.x() * inverse)), int(std::floor(p.y() * inverse)),
-                             int(std::floor(p.z() * inverse)));
-    };
-    const auto key = [](const Eigen::Vector3i& c) {
-      return (std::int64_t(c.x() + (1 << 20)) << 42) | (std::int64_t(c.y() + (1 << 20)) << 21) |
-             std::int64_t(c.z() + (1 << 20));
-    };
-    for (std::size_t i = 0; i < positions.size(); ++i) grid[key(cell(positions[i]))].push_back(int(i));
+    PointGrid grid(o.fragment_support_mm);
+    for (std::size_t i = 0; i < positions.size(); ++i) grid.Add(positions[i], int(i));
     const double r2 = o.fragment_support_mm * o.fragment_support_mm;
     std::size_t first = 0;
     for (std::size_t k = 0; k < n; ++k) {
@@ -259,22 +220,11 @@ PointCloud FuseRangeImages(const RangeBundle& range, const std::string& range_na
         if (v.fragment_size[std::size_t(f)] >= small) continue;
         ++points_in[std::size_t(f)];
         const std::size_t i = first + j;
-        const Eigen::Vector3i c = cell(positions[i]);
         bool found = false;
-        for (int dz = -1; dz <= 1 && !found; ++dz) {
-          for (int dy = -1; dy <= 1 && !found; ++dy) {
-            for (int dx = -1; dx <= 1 && !found; ++dx) {
-              const auto it = grid.find(key(c + Eigen::Vector3i(dx, dy, dz)));
-              if (it == grid.end()) continue;
-              for (int q : it->second) {
-                if (view[std::size_t(q)] != int(k) && (positions[std::size_t(q)] - positions[i]).squaredNorm() <= r2) {
-                  found = true;
-                  break;
-                }
-              }
-            }
-          }
-        }
+        grid.ForEachNear(positions[i], o.fragment_support_mm, [&](int q) {
+          found = found ||
+                  (view[std::size_t(q)] != int(k) && (positions[std::size_t(q)] - positions[i]).squaredNorm() <= r2);
+        });
         supported[std::size_t(f)] += found;
       }
       for (std::size_t j = 0; j < v.positions.size(); ++j) {

@@ -4,11 +4,11 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
-#include <unordered_map>
 
 #include <Eigen/Cholesky>
 #include <Eigen/Geometry>
 
+#include "polescan/mesh/point_grid.h"
 #include "polescan/util/error.h"
 
 namespace polescan {
@@ -25,48 +25,22 @@ bool SlotAlignmentOptions::Check(std::string* why) const {
 
 namespace {
 
-// A uniform hash grid over points, for neighbours within one cell size.
-class Grid {
- public:
-  Grid(double cell) : inverse_cell_(1.0 / cell) {}
-  void Add(const Eigen::Vector3f& p, int index) { cells_[Key(Cell(p))].push_back(index); }
-  // The index nearest to q within `radius` among those accepted by `ok`, -1 when none.
-  template <typename Accept>
-  int Nearest(const Eigen::Vector3f& q, const std::vector<Eigen::Vector3f>& points, double radius, Accept ok) const {
-    const Eigen::Vector3i c = Cell(q);
-    int best = -1;
-    double best_d2 = radius * radius;
-    const int reach = int(std::ceil(radius * inverse_cell_));
-    for (int dz = -reach; dz <= reach; ++dz) {
-      for (int dy = -reach; dy <= reach; ++dy) {
-        for (int dx = -reach; dx <= reach; ++dx) {
-          const auto it = cells_.find(Key(c + Eigen::Vector3i(dx, dy, dz)));
-          if (it == cells_.end()) continue;
-          for (int i : it->second) {
-            const double d2 = (points[std::size_t(i)] - q).squaredNorm();
-            // Ties go to the lower index: the same answer whatever the bucket order.
-            if ((d2 < best_d2 || (d2 == best_d2 && best >= 0 && i < best)) && ok(i)) {
-              best_d2 = d2;
-              best = i;
-            }
-          }
-        }
-      }
+// The index of `points` nearest to q within `radius` among those `ok` accepts, -1 when none.
+template <typename Accept>
+int Nearest(const PointGrid& grid, const Eigen::Vector3f& q, const std::vector<Eigen::Vector3f>& points, double radius,
+            Accept ok) {
+  int best = -1;
+  double best_d2 = radius * radius;
+  grid.ForEachNear(q, radius, [&](int i) {
+    const double d2 = (points[std::size_t(i)] - q).squaredNorm();
+    // Ties go to the lower index: the same answer whatever the bucket order.
+    if ((d2 < best_d2 || (d2 == best_d2 && best >= 0 && i < best)) && ok(i)) {
+      best_d2 = d2;
+      best = i;
     }
-    return best;
-  }
-
- private:
-  Eigen::Vector3i Cell(const Eigen::Vector3f& p) const {
-    return Eigen::Vector3i(int(std::floor(p.x() * inverse_cell_)), int(std::floor(p.y() * inverse_cell_)),
-                           int(std::floor(p.z() * inverse_cell_)));
-  }
-  static std::int64_t Key(const Eigen::Vector3i& c) {
-    return (std::int64_t(c.x() + (1 << 20)) << 42) | (std::int64_t(c.y() + (1 << 20)) << 21) | std::int64_t(c.z() + (1 << 20));
-  }
-  double inverse_cell_;
-  std::unordered_map<std::int64_t, std::vector<int>> cells_;
-};
+  });
+  return best;
+}
 
 }  // namespace
 
@@ -98,7 +72,7 @@ SlotAlignment AlignTimeSlots(const std::vector<Eigen::Vector3f>& positions, cons
   // each slot's measured frame instead of the grids following the corrections.
   // Coarse cells (the first pairing distance) for the first iterations, fine
   // ones (a few points each) once the distance has shrunk.
-  std::vector<Grid> coarse, fine;
+  std::vector<PointGrid> coarse, fine;
   for (int s = 0; s < num_slots; ++s) {
     coarse.emplace_back(o.max_distance_mm);
     fine.emplace_back(2.0);
@@ -110,7 +84,7 @@ SlotAlignment AlignTimeSlots(const std::vector<Eigen::Vector3f>& positions, cons
   double limit = o.max_distance_mm;  // shrinks to 3 x the RMS: pairs across an overlap's edge drop out
   const int total = o.rounds * o.iterations;
   for (int it = 0; it < total; ++it) {
-    const std::vector<Grid>& grids = limit > 4.0 ? coarse : fine;
+    const std::vector<PointGrid>& grids = limit > 4.0 ? coarse : fine;
     std::vector<Rigid3d> measured_from_corrected;
     for (const Rigid3d& t : out.corrected_from_measured) measured_from_corrected.push_back(t.Inverse());
     Eigen::MatrixXd jtj = Eigen::MatrixXd::Zero(6 * m, 6 * m);
@@ -137,7 +111,7 @@ SlotAlignment AlignTimeSlots(const std::vector<Eigen::Vector3f>& positions, cons
         const Rigid3d& back = measured_from_corrected[std::size_t(b)];
         const Eigen::Vector3f in_b = (back * pf.cast<double>()).cast<float>();
         const Eigen::Vector3f n_in_b = (back.rotation * npf.cast<double>()).cast<float>();
-        const int j = grids[std::size_t(b)].Nearest(in_b, positions, limit, [&](int m2) {
+        const int j = Nearest(grids[std::size_t(b)], in_b, positions, limit, [&](int m2) {
           return normals[std::size_t(m2)].dot(n_in_b) >= cos_max;
         });
         if (j < 0) continue;

@@ -1,5 +1,7 @@
 #include "polescan/mesh/closest_point.h"
 
+#include "polescan/mesh/point_grid.h"
+
 #include <algorithm>
 #include <cmath>
 
@@ -29,10 +31,6 @@ Eigen::Vector3d ClosestPointOnTriangle(const Eigen::Vector3d& p, const Eigen::Ve
   return a + ab * v + ac * w;
 }
 
-std::int64_t ClosestPointGrid::Key(int x, int y, int z) const {
-  return (std::int64_t(x + (1 << 20)) << 42) | (std::int64_t(y + (1 << 20)) << 21) | std::int64_t(z + (1 << 20));
-}
-
 ClosestPointGrid::ClosestPointGrid(const TriangleMesh& mesh, double cell_mm) : mesh_(mesh), cell_(cell_mm) {
   for (int f = 0; f < mesh.num_faces(); ++f) {
     Eigen::Vector3d lo = mesh.vertices[std::size_t(mesh.faces[std::size_t(f)][0])], hi = lo;
@@ -43,7 +41,7 @@ ClosestPointGrid::ClosestPointGrid(const TriangleMesh& mesh, double cell_mm) : m
     const Eigen::Vector3i a = (lo / cell_).array().floor().cast<int>(), b = (hi / cell_).array().floor().cast<int>();
     for (int z = a.z(); z <= b.z(); ++z) {
       for (int y = a.y(); y <= b.y(); ++y) {
-        for (int x = a.x(); x <= b.x(); ++x) cells_[Key(x, y, z)].push_back(f);
+        for (int x = a.x(); x <= b.x(); ++x) cells_[GridCellKey(Eigen::Vector3i(x, y, z))].push_back(f);
       }
     }
   }
@@ -61,7 +59,7 @@ bool ClosestPointGrid::Closest(const Eigen::Vector3d& p, double max_distance, Me
       for (int y = -ring; y <= ring; ++y) {
         for (int x = -ring; x <= ring; ++x) {
           if (std::max({std::abs(x), std::abs(y), std::abs(z)}) != ring) continue;  // the shell only
-          const auto it = cells_.find(Key(c.x() + x, c.y() + y, c.z() + z));
+          const auto it = cells_.find(GridCellKey(Eigen::Vector3i(c.x() + x, c.y() + y, c.z() + z)));
           if (it == cells_.end()) continue;
           for (int f : it->second) {
             const std::array<int, 3>& t = mesh_.faces[std::size_t(f)];

@@ -36,7 +36,6 @@ class ClosestPointGrid {
   bool Closest(const Eigen::Vector3d& p, double max_distance, MeshPoint* out) const;
 
  private:
-  std::int64_t Key(int x, int y, int z) const;
   const TriangleMesh& mesh_;
   double cell_;
   std::unordered_map<std::int64_t, std::vector<int>> cells_;
