@@ -15,6 +15,12 @@ add_test(NAME format/inspect_fixtures
 add_test(NAME project/layering
          COMMAND ${DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/layering.py ${PROJECT_SOURCE_DIR})
 
+# The decoder's AVX2 and AVX-512 kernels export nothing a generic caller could be linked to.
+add_test(NAME decode/kernel_symbols
+         COMMAND ${DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/kernel_symbols.py ${CMAKE_NM}
+                 "$<TARGET_OBJECTS:polescan_decode_kernels>"
+         COMMAND_EXPAND_LISTS)
+
 # Every tool answers --help and --version, and bad options exit 2.
 add_test(NAME tools/common_flags
          COMMAND ${DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/common_flags.py ${CMAKE_BINARY_DIR}/bin)
@@ -37,7 +43,7 @@ add_test(NAME format/inspect_range
                  $<TARGET_FILE:polescan-inspect> ${range_samples}/range-tiny2-mixed.h5 ${range_samples}/inspect)
 set_tests_properties(format/range_h5py_reader format/inspect_range PROPERTIES FIXTURES_REQUIRED range_samples)
 
-set_tests_properties(format/h5py_reader format/inspect_fixtures project/layering tools/common_flags
+set_tests_properties(format/h5py_reader format/inspect_fixtures project/layering tools/common_flags decode/kernel_symbols
                      format/range_samples format/range_h5py_reader format/inspect_range
                      PROPERTIES TIMEOUT 300)
 

@@ -29,7 +29,8 @@
 //
 // Works on any sequence the rig format describes (Gray or binary code, one
 // or two axes, with or without inverses) and on 8- or 16-bit stacks. Pure
-// function of its inputs: the same at any thread count.
+// function of its inputs: the same bytes at any thread count and with any of
+// the instruction sets its kernel is compiled for (chosen by the CPU).
 #pragma once
 
 #include <cstdint>
@@ -132,5 +133,18 @@ template <typename T>
 SpaceCodeResult DecodeSpaceCode(const T* stack, int width, int height, const PatternSequence& sequence,
                                 double full_scale, const std::vector<ScanGeometry>& scan,
                                 const SpaceCodeOptions& options = {});
+
+// The same into `result`, reusing the memory of its arrays (a caller decoding
+// view after view saves the allocation and first touch of every output).
+// `instruction_set`: one of DecodeInstructionSets(), or empty for the best.
+template <typename T>
+void DecodeSpaceCodeInto(const T* stack, int width, int height, const PatternSequence& sequence, double full_scale,
+                         const std::vector<ScanGeometry>& scan, const SpaceCodeOptions& options,
+                         SpaceCodeResult* result, const std::string& instruction_set = "");
+
+// The instruction sets this build has decoding kernels for and this CPU
+// runs, best first: "avx512" (x86-64-v4), "avx2" (x86-64-v3), "generic".
+// DecodeSpaceCode uses the first; every one gives the same bytes.
+std::vector<std::string> DecodeInstructionSets();
 
 }  // namespace polescan

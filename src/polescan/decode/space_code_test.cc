@@ -5,10 +5,14 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
+#include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <tbb/global_control.h>
 
+#include "polescan/util/error.h"
 
 namespace polescan {
 namespace {
@@ -163,20 +167,79 @@ TEST(SpaceCode, CoordinatesFallingAlongTheScanLine) {
   }
 }
 
-TEST(SpaceCode, SameOutputAtAnyThreadCountIsBuiltIn) {
-  // The decoder's result depends only on its inputs: decoding twice gives
-  // the same bits (tiles are independent and written in place).
-  const PatternSequence s = Sequence(true, true, true, WhiteBlackPlacement::kLast);
-  const std::vector<std::uint8_t> stack = Render<std::uint8_t>(s, 255);
-  const std::vector<ScanGeometry> scan = {{true, 1, 0}, {false, 1, 0}};
-  const SpaceCodeResult a = DecodeSpaceCode(stack.data(), kWidth, kHeight, s, 255.0, scan);
-  const SpaceCodeResult b = DecodeSpaceCode(stack.data(), kWidth, kHeight, s, 255.0, scan);
-  EXPECT_EQ(a.mask, b.mask);
-  for (std::size_t k = 0; k < 2; ++k) {
-    for (std::size_t i = 0; i < a.mask.size(); ++i) {
-      if (a.mask[i] == kDecodeValid) ASSERT_EQ(a.coordinate[k][i], b.coordinate[k][i]);
+// Every output array, bit for bit (NaNs included).
+bool SameBytes(const SpaceCodeResult& a, const SpaceCodeResult& b) {
+  auto same = [](const auto& x, const auto& y) {
+    return x.size() == y.size() && std::memcmp(x.data(), y.data(), x.size() * sizeof(x[0])) == 0;
+  };
+  if (!same(a.mask, b.mask) || !same(a.contrast, b.contrast)) return false;
+  if (a.coordinate.size() != b.coordinate.size()) return false;
+  for (std::size_t k = 0; k < a.coordinate.size(); ++k) {
+    if (!same(a.coordinate[k], b.coordinate[k]) || !same(a.residual_px[k], b.residual_px[k])) return false;
+  }
+  return std::memcmp(a.reason_count, b.reason_count, sizeof a.reason_count) == 0;
+}
+
+TEST(SpaceCode, SameBytesWithEveryInstructionSetAndThreadCount) {
+  // Archival re-runs must give the same bytes on another machine: the kernel
+  // compiled for AVX-512, AVX2 and the x86-64 baseline, at 1 and 2 threads.
+  // Noisy stacks with shadowed and foreign-lit patches, so that every
+  // borderline decision (masks, refits, interference) is exercised.
+  const std::vector<std::string> sets = DecodeInstructionSets();
+  ASSERT_FALSE(sets.empty());
+  EXPECT_EQ(sets.back(), "generic");
+  std::printf("instruction sets here: %zu (best: %s)\n", sets.size(), sets.front().c_str());
+  struct Case {
+    PatternSequence sequence;
+    double full_scale;
+    std::vector<ScanGeometry> scan;
+  };
+  const std::vector<Case> cases = {
+      {Sequence(true, true, true, WhiteBlackPlacement::kLast), 255, {{true, 1, 0}, {false, 1, 0}}},
+      {Sequence(true, false, true, WhiteBlackPlacement::kFirst), 4095, {{true, 1, 200}, {false, 1, 0}}},
+      {Sequence(false, true, false, WhiteBlackPlacement::kNone), 255, {{true, 1, 0}}},
+  };
+  for (const Case& c : cases) {
+    std::vector<std::uint16_t> stack = Render<std::uint16_t>(c.sequence, c.full_scale);
+    std::uint32_t state = 12345;
+    const std::size_t plane = std::size_t(kWidth) * kHeight;
+    for (std::size_t i = 0; i < stack.size(); ++i) {
+      state = state * 1664525u + 1013904223u;
+      const std::size_t pixel = i % plane, frame = i / plane;
+      const int x = int(pixel % kWidth), y = int(pixel / kWidth);
+      double v = double(stack[i]) + (double(state >> 24) - 127.5) * c.full_scale / 2000;
+      if (x > 120 && y > 80) v *= 0.04;                                        // shadow
+      if (x < 30 && y < 30 && (frame + std::size_t(x / 3)) % 3 == 0) v += 0.3 * c.full_scale;  // foreign light
+      stack[i] = std::uint16_t(std::lround(std::min(c.full_scale, std::max(0.0, v))));
+    }
+    std::vector<std::uint8_t> stack8(stack.begin(), stack.end());
+    SpaceCodeResult reference;
+    DecodeSpaceCodeInto(stack.data(), kWidth, kHeight, c.sequence, c.full_scale, c.scan, {}, &reference, "generic");
+    EXPECT_GT(reference.valid_pixels, 0);
+    EXPECT_GT(reference.reason_count[1] + reference.reason_count[4] + reference.reason_count[5], 0);
+    SpaceCodeResult reference8;
+    if (c.full_scale == 255) {
+      DecodeSpaceCodeInto(stack8.data(), kWidth, kHeight, c.sequence, 255.0, c.scan, {}, &reference8, "generic");
+      EXPECT_TRUE(SameBytes(reference8, reference)) << "8 and 16 bits";
+    }
+    for (const std::string& set : sets) {
+      for (int threads : {1, 2}) {
+        tbb::global_control limit(tbb::global_control::max_allowed_parallelism, std::size_t(threads));
+        SpaceCodeResult r;
+        DecodeSpaceCodeInto(stack.data(), kWidth, kHeight, c.sequence, c.full_scale, c.scan, {}, &r, set);
+        EXPECT_TRUE(SameBytes(r, reference)) << set << " at " << threads << " threads";
+        if (c.full_scale == 255) {
+          // Reusing a result's memory changes nothing either.
+          DecodeSpaceCodeInto(stack8.data(), kWidth, kHeight, c.sequence, 255.0, c.scan, {}, &r, set);
+          EXPECT_TRUE(SameBytes(r, reference8)) << set << " at " << threads << " threads, 8 bits, reused";
+        }
+      }
     }
   }
+  SpaceCodeResult r;
+  const std::vector<std::uint8_t> stack = Render<std::uint8_t>(cases[0].sequence, 255);
+  EXPECT_THROW(DecodeSpaceCodeInto(stack.data(), kWidth, kHeight, cases[0].sequence, 255.0, cases[0].scan, {}, &r, "sse9"),
+               InputError);
 }
 
 TEST(SpaceCode, RefusesBadOptions) {

@@ -1,0 +1,84 @@
+// Internal to the decoder: what DecodeSpaceCode (space_code.cc) hands to its
+// per-tile kernel, which is compiled once per instruction set
+// (space_code_tile.inl) and chosen at run time by the CPU. Plain structs and
+// raw pointers only: the kernel allocates nothing and owns no thread.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "polescan/decode/space_code.h"
+#include "polescan/rig/sequence.h"
+
+namespace polescan::space_code_detail {
+
+constexpr int kMaxAxes = 2;
+constexpr int kMaxBits = 16;
+constexpr int kTileRows = 64;  // output rows per tile
+
+// One coded axis, prepared: where its frames are and how its stripes map.
+struct KernelAxis {
+  AxisCoding coding;
+  ScanGeometry scan;
+  bool gray = true;
+  int bits = 0;                              // code bits (coding.code_bits)
+  int plain[kMaxBits] = {}, inverse[kMaxBits] = {};  // frame per bit (inverse -1 when absent)
+  long possible_stripes = 0;                 // stripes whose first pixel is inside the projector
+  std::int32_t coarse_bits = 0;              // the bits the interference test looks at
+};
+
+struct KernelPlan {
+  int width = 0, height = 0;
+  int white = -1, black = -1;
+  bool has_white_black = false;
+  int num_axes = 0;
+  double full_scale = 0;
+  int min_contrast = 0;                // in samples
+  float inverse_full_scale = 0;
+  std::int32_t confidence_256 = 0;     // bit_confidence x 256
+  std::int32_t ratio_256 = 0;          // interference_ratio x 256
+  float step_factor = 0;               // edge_min_step / 2
+  int halo = 0, pad = 0, pitch = 0;    // tile rows added either side; buffer padding; buffer row pitch
+  KernelAxis axes[kMaxAxes];
+};
+
+// One thread's buffers, each sized for the largest tile ((kTileRows + 2 halo
+// + 2 pad) x pitch, or kTileRows x width for the per-axis outputs, or width
+// for the row scratch).
+struct TileScratch {
+  std::int32_t* code[kMaxAxes] = {};       // code word
+  std::int32_t* confident[kMaxAxes] = {};  // bits trusted on their own
+  std::int32_t* strong[kMaxAxes] = {};     // bits at full swing (interference test)
+  float* edge_t[kMaxAxes] = {};            // edge between a pixel and the next along the scan line, in [0, 1]; < 0: none
+  float* edge_c[kMaxAxes] = {};            // its projector coordinate
+  float* coordinate[kMaxAxes] = {};        // output rows of the tile (unpadded)
+  float* residual[kMaxAxes] = {};
+  std::uint8_t* axis_mask[kMaxAxes] = {};
+  std::int32_t* contrast = nullptr;        // white - black in samples
+  std::uint8_t* mask = nullptr;            // pixel-level reasons
+  std::int32_t *row_threshold = nullptr, *row_strong = nullptr, *row_bit = nullptr, *row_s0 = nullptr;
+  float *row_v0 = nullptr, *row_v1 = nullptr;
+};
+
+// The whole image's outputs (SpaceCodeResult's arrays).
+struct KernelOutput {
+  float* coordinate[kMaxAxes] = {};
+  float* residual[kMaxAxes] = {};
+  float* contrast = nullptr;
+  std::uint8_t* mask = nullptr;
+};
+
+// Decodes output rows [tile x kTileRows, +kTileRows) into `out` and adds the
+// pixels per mask reason to counts[0..6].
+#define POLESCAN_DECLARE_DECODE_TILE(isa)                                                                        \
+  namespace isa {                                                                                                \
+  template <typename T>                                                                                          \
+  void DecodeTile(const KernelPlan& plan, const SpaceCodeOptions& options, const T* stack, int tile,             \
+                  const TileScratch& scratch, const KernelOutput& out, std::int64_t* counts);                    \
+  }
+POLESCAN_DECLARE_DECODE_TILE(generic)
+POLESCAN_DECLARE_DECODE_TILE(avx2)
+POLESCAN_DECLARE_DECODE_TILE(avx512)
+#undef POLESCAN_DECLARE_DECODE_TILE
+
+}  // namespace polescan::space_code_detail

@@ -1,0 +1,662 @@
+// Internal to the decoder: one tile of rows of DecodeSpaceCode, compiled once
+// per instruction set (space_code_tile_*.cc include this file with
+// POLESCAN_DECODE_ISA naming the set). The dispatcher in space_code.cc owns
+// every allocation and the threads; this code sees only plain structs and raw
+// pointers, and calls no out-of-line C++ library function, so that nothing
+// compiled here for a wider instruction set can stand in for a generic copy
+// at link time (test decode/isa_symbols checks the objects).
+//
+// Floating point is evaluated as written (no contraction into fused
+// multiply-adds, no reassociation), so every instruction set gives the same
+// bytes (test decode/space_code, SameBytesWithEveryInstructionSet).
+#ifndef POLESCAN_DECODE_ISA
+#error "space_code_tile.inl is included by space_code_tile_<isa>.cc only"
+#endif
+
+#include <cstdint>
+#include <cstring>
+#include <limits>
+
+#include "polescan/decode/space_code_kernel.h"
+
+namespace polescan::space_code_detail::POLESCAN_DECODE_ISA {
+namespace {
+
+constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
+
+// Local, internally linked stand-ins for std::min, std::max, std::fill,
+// std::abs and std::sqrt (see the top of the file).
+template <typename V>
+inline V Min(V a, V b) {
+  return b < a ? b : a;
+}
+template <typename V>
+inline V Max(V a, V b) {
+  return a < b ? b : a;
+}
+template <typename P, typename V>
+inline void Fill(P begin, P end, V value) {
+  for (; begin != end; ++begin) *begin = value;
+}
+inline std::int32_t Abs(std::int32_t v) { return v < 0 ? -v : v; }
+inline float Abs(float v) { return __builtin_fabsf(v); }
+inline double Abs(double v) { return __builtin_fabs(v); }
+inline float Sqrt(float v) { return __builtin_sqrtf(v); }
+inline double Sqrt(double v) { return __builtin_sqrt(v); }
+
+inline std::uint32_t GrayToBinary(std::uint32_t gray) {
+  gray ^= gray >> 1;
+  gray ^= gray >> 2;
+  gray ^= gray >> 4;
+  gray ^= gray >> 8;
+  return gray;
+}
+
+// Sets the padding (pad rows above and below, pad columns either side) of a
+// tile buffer of `rows` x `cols` interior pixels.
+template <typename V>
+void FillPadding(V* buffer, int rows, int cols, int pad, V value) {
+  const std::size_t pitch = std::size_t(cols + 2 * pad);
+  const std::size_t total = std::size_t(rows + 2 * pad) * pitch;
+  Fill(buffer, buffer + std::size_t(pad) * pitch, value);
+  Fill(buffer + total - std::size_t(pad) * pitch, buffer + total, value);
+  for (int r = 0; r < rows; ++r) {
+    V* row = buffer + std::size_t(r + pad) * pitch;
+    Fill(row, row + pad, value);
+    Fill(row + pad + cols, row + pitch, value);
+  }
+}
+
+template <typename T>
+void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const T* stack, int tile,
+                    const TileScratch& b, const KernelOutput& out, std::int64_t* counts) {
+  // Local copies: values reached through references could alias the buffers
+  // being written, which stops the loops from vectorising.
+  const int cols = k.width, image_rows = k.height;
+  const bool reject_saturated = options.reject_saturated;
+  const bool l_sub_stripe = options.sub_stripe;
+  const int l_wide_window = options.wide_window_px;
+  const std::size_t plane = std::size_t(k.width) * std::size_t(k.height);
+  const int l_min_contrast = k.min_contrast;
+  const double l_full_scale = k.full_scale;
+  const std::int32_t l_confidence_256 = k.confidence_256;
+  const std::int32_t l_ratio_256 = k.ratio_256;
+  const float l_step_factor = k.step_factor;
+  const int l_window = options.window_px, l_pitch = k.pitch, l_pad = k.pad, l_halo = k.halo;
+  const T* const l_frames = stack;
+  const int l_white = k.white, l_black = k.black;
+  const bool l_has_white_black = k.has_white_black;
+  const std::size_t l_num_axes = std::size_t(k.num_axes);
+  const float l_inverse_full_scale = k.inverse_full_scale;
+  const KernelAxis* const axes = k.axes;
+  const int r0 = tile * kTileRows, r1 = Min(image_rows, r0 + kTileRows);
+  const int h0 = Max(0, r0 - l_halo), h1 = Min(image_rows, r1 + l_halo);
+  const int rows = h1 - h0;
+  const std::size_t out_pixels = std::size_t(r1 - r0) * std::size_t(cols);
+  auto at = [&](int r, int x) { return std::size_t(r + l_pad) * std::size_t(l_pitch) + std::size_t(x + l_pad); };
+  for (std::size_t a = 0; a < l_num_axes; ++a) {
+    // Only the padding needs values up front; the passes write every
+    // interior element (code words and edges row by row, the outputs per pixel).
+    FillPadding(b.code[a], rows, cols, l_pad, 0);
+    FillPadding(b.confident[a], rows, cols, l_pad, 0);
+    FillPadding(b.strong[a], rows, cols, l_pad, 0);
+    FillPadding(b.edge_t[a], rows, cols, l_pad, -1.0f);
+    FillPadding(b.edge_c[a], rows, cols, l_pad, 0.0f);
+  }
+  FillPadding(b.contrast, rows, cols, l_pad, 0);
+  FillPadding(b.mask, rows, cols, l_pad, std::uint8_t(kDecodeLowContrast));
+
+  // Pass 1, row by row over the tile and its l_halo: contrast, pixel
+  // masks, code words and the bits trusted on their own.
+  for (int row = h0; row < h1; ++row) {
+    const std::size_t global = std::size_t(row) * std::size_t(cols);
+    const std::size_t local = at(row - h0, 0);
+    std::int32_t* __restrict contrast = b.contrast + local;
+    std::int32_t* __restrict threshold = b.row_threshold;
+    std::uint8_t* __restrict mask = b.mask + local;
+    if (l_has_white_black) {
+      const T* __restrict wr = l_frames + std::size_t(l_white) * plane + global;
+      const T* __restrict br = l_frames + std::size_t(l_black) * plane + global;
+      const std::int32_t full = std::int32_t(l_full_scale);
+      #pragma omp simd
+      for (int x = 0; x < cols; ++x) {
+        const std::int32_t c = std::int32_t(wr[x]) - std::int32_t(br[x]);
+        contrast[x] = c;
+        const std::int32_t saturated = std::int32_t(reject_saturated) & std::int32_t(std::int32_t(wr[x]) >= full);
+        mask[x] = std::uint8_t((c < l_min_contrast ? kDecodeLowContrast : 0) | (saturated ? kDecodeSaturated : 0));
+      }
+    } else {
+      for (int x = 0; x < cols; ++x) contrast[x] = 0;
+      for (std::size_t a = 0; a < l_num_axes; ++a) {
+        const KernelAxis& plan = axes[a];
+        for (std::size_t bit = 0; bit < std::size_t(plan.bits); ++bit) {
+          const T* __restrict p = l_frames + std::size_t(plan.plain[bit]) * plane + global;
+          const T* __restrict q = l_frames + std::size_t(plan.inverse[bit]) * plane + global;
+          #pragma omp simd
+          for (int x = 0; x < cols; ++x) {
+            contrast[x] = Max(contrast[x], Abs(std::int32_t(p[x]) - std::int32_t(q[x])));
+          }
+        }
+      }
+      #pragma omp simd
+      for (int x = 0; x < cols; ++x) mask[x] = contrast[x] < l_min_contrast ? kDecodeLowContrast : 0;
+    }
+    // |d| >= threshold: d trusted on its own.
+    #pragma omp simd
+    for (int x = 0; x < cols; ++x) threshold[x] = (l_confidence_256 * contrast[x] + 255) >> 8;
+    for (std::size_t a = 0; a < l_num_axes; ++a) {
+      const KernelAxis& plan = axes[a];
+      std::int32_t* __restrict code = b.code[a] + local;
+      std::int32_t* __restrict confident = b.confident[a] + local;
+      std::int32_t* __restrict strong = b.strong[a] + local;
+      std::int32_t* __restrict strong_threshold = b.row_strong;
+      Fill(code, code + cols, 0);
+      if (!l_sub_stripe) {
+        // Whole stripes need the code words only.
+        for (std::size_t bit = 0; bit < std::size_t(plan.bits); ++bit) {
+          const std::int32_t one = std::int32_t(1) << bit;
+          const T* __restrict p = l_frames + std::size_t(plan.plain[bit]) * plane + global;
+          if (plan.inverse[bit] >= 0) {
+            const T* __restrict q = l_frames + std::size_t(plan.inverse[bit]) * plane + global;
+            #pragma omp simd
+            for (int x = 0; x < cols; ++x) code[x] |= p[x] > q[x] ? one : 0;
+          } else {
+            const T* __restrict wr = l_frames + std::size_t(l_white) * plane + global;
+            const T* __restrict br = l_frames + std::size_t(l_black) * plane + global;
+            #pragma omp simd
+            for (int x = 0; x < cols; ++x) {
+              code[x] |= 2 * std::int32_t(p[x]) > std::int32_t(wr[x]) + std::int32_t(br[x]) ? one : 0;
+            }
+          }
+        }
+        continue;
+      }
+      Fill(confident, confident + cols, 0);
+      Fill(strong, strong + cols, 0);
+      // The interference test's reference: the largest swing among the
+      // coarse bits (not white - black, which also holds the scene's
+      // global light, half of which pattern and inverse each get).
+      Fill(strong_threshold, strong_threshold + cols, 0);
+      for (std::size_t bit = 0; bit < std::size_t(plan.bits); ++bit) {
+        if (!((plan.coarse_bits >> bit) & 1)) continue;
+        const T* __restrict p = l_frames + std::size_t(plan.plain[bit]) * plane + global;
+        const T* __restrict q = plan.inverse[bit] >= 0 ? l_frames + std::size_t(plan.inverse[bit]) * plane + global : nullptr;
+        const T* __restrict wr = l_has_white_black ? l_frames + std::size_t(l_white) * plane + global : nullptr;
+        const T* __restrict br = l_has_white_black ? l_frames + std::size_t(l_black) * plane + global : nullptr;
+        if (q) {
+          #pragma omp simd
+          for (int x = 0; x < cols; ++x) {
+            const std::int32_t d = std::int32_t(p[x]) - std::int32_t(q[x]);
+            const std::int32_t magnitude = d < 0 ? -d : d;
+            strong_threshold[x] = magnitude > strong_threshold[x] ? magnitude : strong_threshold[x];
+          }
+        } else {
+          #pragma omp simd
+          for (int x = 0; x < cols; ++x) {
+            const std::int32_t d2 = 2 * std::int32_t(p[x]) - std::int32_t(wr[x]) - std::int32_t(br[x]);
+            const std::int32_t magnitude = (d2 < 0 ? -d2 : d2) / 2;
+            strong_threshold[x] = magnitude > strong_threshold[x] ? magnitude : strong_threshold[x];
+          }
+        }
+      }
+      #pragma omp simd
+      for (int x = 0; x < cols; ++x) strong_threshold[x] = (l_ratio_256 * strong_threshold[x] + 255) >> 8;
+      for (std::size_t bit = 0; bit < std::size_t(plan.bits); ++bit) {
+        const std::int32_t one = std::int32_t(1) << bit;
+        const T* __restrict p = l_frames + std::size_t(plan.plain[bit]) * plane + global;
+        if (plan.inverse[bit] >= 0) {
+          const T* __restrict q = l_frames + std::size_t(plan.inverse[bit]) * plane + global;
+          #pragma omp simd
+          for (int x = 0; x < cols; ++x) {
+            const std::int32_t d = std::int32_t(p[x]) - std::int32_t(q[x]);
+            const std::int32_t magnitude = d < 0 ? -d : d;
+            code[x] |= d > 0 ? one : 0;
+            confident[x] |= magnitude >= threshold[x] ? one : 0;
+            strong[x] |= magnitude >= strong_threshold[x] ? one : 0;
+          }
+        } else {
+          const T* __restrict wr = l_frames + std::size_t(l_white) * plane + global;
+          const T* __restrict br = l_frames + std::size_t(l_black) * plane + global;
+          #pragma omp simd
+          for (int x = 0; x < cols; ++x) {
+            const std::int32_t d2 = 2 * std::int32_t(p[x]) - std::int32_t(wr[x]) - std::int32_t(br[x]);
+            const std::int32_t magnitude = d2 < 0 ? -d2 : d2;
+            code[x] |= d2 > 0 ? one : 0;
+            confident[x] |= magnitude >= 2 * threshold[x] ? one : 0;
+            strong[x] |= magnitude >= 2 * strong_threshold[x] ? one : 0;
+          }
+        }
+      }
+    }
+  }
+
+  for (std::size_t a = 0; a < l_num_axes; ++a) {
+    const KernelAxis& plan = axes[a];
+    const int bits = plan.coding.code_bits;
+    const float w = float(plan.coding.stripe_width_px);
+    const float offset_px = float(plan.coding.offset_px);
+    const std::int32_t possible = std::int32_t((plan.possible_stripes < (1L << 30) ? plan.possible_stripes : (1L << 30)));
+    const bool along_rows = plan.scan.along_rows;
+    const std::size_t step = along_rows ? 1 : std::size_t(l_pitch);           // to the next pixel in the tile
+    const std::size_t global_step = along_rows ? 1 : std::size_t(cols);    // in the stack
+    const std::int32_t* __restrict code = b.code[a];
+    const std::int32_t* __restrict confident = b.confident[a];
+    float* __restrict edge_t = b.edge_t[a];
+    float* __restrict edge_c = b.edge_c[a];
+    // Branch-free Gray-or-binary: all ones for Gray code, else zero.
+    const std::uint32_t gray_mask = plan.gray ? 0xffffffffu : 0u;
+    const std::int32_t gray_mask_signed = plan.gray ? -1 : 0;
+    const std::int32_t gray_bit = plan.gray ? 1 : 0;
+    const std::int32_t rising_wanted = plan.scan.sign > 0 ? 1 : 0;
+    if (!options.sub_stripe) {
+      for (int row = r0; row < r1; ++row) {
+        const std::size_t base = at(row - h0, 0);
+        const std::size_t out_base = std::size_t(row - r0) * std::size_t(cols);
+        const std::uint8_t* __restrict pixel_mask = b.mask + base;
+        const std::int32_t* __restrict word = code + base;
+        std::uint8_t* __restrict axis_mask = b.axis_mask[a] + out_base;
+        float* __restrict coordinate = b.coordinate[a] + out_base;
+        float* __restrict residual = b.residual[a] + out_base;
+        #pragma omp simd
+        for (int x = 0; x < cols; ++x) {
+          const std::uint32_t g = std::uint32_t(word[x]);
+          const std::int32_t stripe = std::int32_t(g ^ (gray_mask & (GrayToBinary(g) ^ g)));
+          const std::int32_t masked = pixel_mask[x] != 0;
+          const std::int32_t impossible = stripe >= possible;
+          axis_mask[x] = std::uint8_t(kDecodeImpossibleCode & -(impossible & (masked ^ 1)));
+          coordinate[x] = (masked | impossible) ? kNaN : offset_px + (float(stripe) + 0.5f) * w - 0.5f;
+          residual[x] = kNaN;
+        }
+      }
+      continue;
+    }
+
+    // Pass 2, the edges: between each pixel and the next along the scan
+    // line, the coarsest changed bit's boundary, when it is one.
+    const int edge_rows = along_rows ? rows : rows - 1;
+    const int edge_columns = along_rows ? cols - 1 : cols;
+    // The last pixel of each scan line has no next one.
+    if (along_rows) {
+      for (int r = 0; r < rows; ++r) edge_t[at(r, cols - 1)] = -1.0f;
+    } else {
+      Fill(edge_t + at(rows - 1, 0), edge_t + at(rows - 1, 0) + cols, -1.0f);
+    }
+    for (int r = 0; r < edge_rows; ++r) {
+      const std::size_t base = at(r, 0);
+      const std::size_t global = std::size_t(h0 + r) * std::size_t(cols);
+      std::int32_t* __restrict hb = b.row_bit;
+      std::int32_t* __restrict s0 = b.row_s0;
+      float* __restrict v0 = b.row_v0;
+      float* __restrict v1 = b.row_v1;
+      const std::uint8_t* __restrict pixel_mask = b.mask;
+      #pragma omp simd
+      for (int x = 0; x < edge_columns; ++x) {
+        const std::size_t i = base + std::size_t(x);
+        const std::int32_t g0 = code[i], g1 = code[i + step];
+        const std::int32_t usable = std::int32_t(pixel_mask[i] | pixel_mask[i + step]) == 0;
+        const std::int32_t changed = (g0 ^ g1) & -usable;
+        // The highest set bit as a power of two (0 for 0), through the float exponent.
+        const float f = float(changed);
+        std::int32_t bits_of_f;
+        std::memcpy(&bits_of_f, &f, 4);
+        bits_of_f &= std::int32_t(0xff800000u);
+        float power;
+        std::memcpy(&power, &bits_of_f, 4);
+        hb[x] = std::int32_t(power);
+        s0[x] = std::int32_t(std::uint32_t(g0) ^ (gray_mask & (GrayToBinary(std::uint32_t(g0)) ^ std::uint32_t(g0))));
+        v0[x] = 0;
+        v1[x] = 0;
+      }
+      for (int bit = 0; bit < bits; ++bit) {
+        const std::int32_t one = std::int32_t(1) << bit;
+        const T* __restrict p = l_frames + std::size_t(plan.plain[std::size_t(bit)]) * plane + global;
+        if (plan.inverse[std::size_t(bit)] >= 0) {
+          const T* __restrict q = l_frames + std::size_t(plan.inverse[std::size_t(bit)]) * plane + global;
+          #pragma omp simd
+          for (int x = 0; x < edge_columns; ++x) {
+            const bool selected = hb[x] == one;
+            const float d0 = float(std::int32_t(p[x]) - std::int32_t(q[x]));
+            const float d1 = float(std::int32_t(p[x + global_step]) - std::int32_t(q[x + global_step]));
+            v0[x] += selected ? d0 : 0.0f;
+            v1[x] += selected ? d1 : 0.0f;
+          }
+        } else {
+          const T* __restrict wr = l_frames + std::size_t(l_white) * plane + global;
+          const T* __restrict br = l_frames + std::size_t(l_black) * plane + global;
+          #pragma omp simd
+          for (int x = 0; x < edge_columns; ++x) {
+            const bool selected = hb[x] == one;
+            const float d0 = float(std::int32_t(p[x])) - 0.5f * float(std::int32_t(wr[x]) + std::int32_t(br[x]));
+            const float d1 = float(std::int32_t(p[x + global_step])) -
+                             0.5f * float(std::int32_t(wr[x + global_step]) + std::int32_t(br[x + global_step]));
+            v0[x] += selected ? d0 : 0.0f;
+            v1[x] += selected ? d1 : 0.0f;
+          }
+        }
+      }
+      const std::int32_t* __restrict contrast = b.contrast;
+      #pragma omp simd
+      for (int x = 0; x < edge_columns; ++x) {
+        const std::size_t i = base + std::size_t(x);
+        const std::int32_t h = hb[x];
+        const float difference = v0[x] - v1[x];
+        const float contrast_sum = float(contrast[i] + contrast[i + step]);
+        const bool strong = Abs(difference) >= l_step_factor * contrast_sum;
+        // Boundary index: the bits above h from the binary code, then h.
+        const std::int32_t boundary = (s0[x] & ~(2 * h - 1)) | h;
+        const std::int32_t lower = std::int32_t((s0[x] & (2 * h)) != 0) & gray_bit;
+        const std::int32_t at_k = (code[i] & h) != 0;
+        const std::int32_t rising = at_k == lower;  // the projector coordinate grows along the line
+        const bool edge = (int(h != 0) & int(strong) & int(rising == rising_wanted)) != 0;
+        edge_t[i] = edge ? v0[x] / difference : -1.0f;
+        edge_c[i] = edge ? offset_px + float(boundary) * w - 0.5f : 0.0f;
+      }
+    }
+
+    // Pass 3, per output pixel: the least-squares line through the edges
+    // of intervals k - l_window .. k + l_window - 1 along the scan line
+    // (|t - k| <= l_window), in moments relative to the pixel (u = t - k)
+    // and to its plain decode (v = c - coarse).
+    const float max_ms = float(options.max_residual_stripes * plan.coding.stripe_width_px);
+    const float max_mean_square = max_ms * max_ms;
+    const float max_coarse = float(options.max_coarse_disagreement_stripes * plan.coding.stripe_width_px);
+    const int line_length = along_rows ? cols : image_rows;
+    const float inverse_w = 1.0f / w;
+    const float sign = float(plan.scan.sign);
+    // The interference test's margin (stripes) and the bits it looks at:
+    // those whose runs (2^(bit+1) stripes) exceed twice the margin.
+    const float margin = float(options.interference_margin_stripes);
+    const std::int32_t coarse_bits = plan.coarse_bits;
+    // The window is a compile-time constant (1..8) so that its loop unrolls
+    // and the pixel loop vectorises with the moments in registers.
+    // wide: a second pass with a wider window, for the pixels the first
+    // left unreliable (too few edges: blurred fine bits, dense stripes);
+    // it writes only those and sends poor fits to inconsistent.
+    auto fit_row = [=, &b](int row, auto window_constant, bool wide, int x_begin,
+                           int x_end) {  // scalars by value: no escaping addresses
+      constexpr int kWindow = decltype(window_constant)::value;
+      const int r = row - h0;
+      const std::size_t base = at(r, 0);
+      float* __restrict reference = b.row_v0;
+      const std::size_t out_base = std::size_t(row - r0) * std::size_t(cols);
+      std::uint8_t* __restrict axis_mask = b.axis_mask[a] + out_base;
+      float* __restrict coordinate = b.coordinate[a] + out_base;
+      float* __restrict residual = b.residual[a] + out_base;
+      const std::uint8_t* __restrict pixel_mask = b.mask + base;
+      const std::int32_t* __restrict word = code + base;
+      const std::int32_t* __restrict trusted = confident + base;
+      const std::int32_t* __restrict strong_row = b.strong[a] + base;
+      const float* __restrict et0 = edge_t + base;
+      const float* __restrict ec0 = edge_c + base;
+      const std::ptrdiff_t line_step = std::ptrdiff_t(step);
+      const bool row_end = !along_rows && (row < kWindow || row >= image_rows - kWindow);
+      // Pixels within a window of the scan line's ends may extrapolate.
+      const std::int32_t row_end_flag = row_end ? 1 : 0;
+      const int first_inner = along_rows ? kWindow : 0;
+      const int last_inner = along_rows ? line_length - kWindow : cols;
+      #pragma omp simd
+      for (int x = x_begin; x < x_end; ++x) {
+        // Every load unconditional (conditional loads stop vectorisation).
+        const std::uint32_t g = std::uint32_t(word[x]);
+        const std::int32_t stripe_x = std::int32_t(g ^ (gray_mask & (GrayToBinary(g) ^ g)));
+        const float ref = offset_px + (float(stripe_x) + 0.5f) * w - 0.5f;
+        reference[x] = ref;
+        float mx = 0, sux = 0, svx = 0, suux = 0, suvx = 0, svvx = 0, near = 1e30f;
+        std::int32_t n_before = 0, n_after = 0;
+        _Pragma("GCC unroll 16") for (int j = -kWindow; j < kWindow; ++j) {
+          const float f = et0[x + j * line_step];
+          const float c = ec0[x + j * line_step];
+          // Arithmetic masking (weight 0 or 1): selects here stop vectorisation.
+          const std::int32_t has = f >= 0;
+          const float weight = float(has);
+          const float u = float(j) + f;
+          const float v = (c - ref) * weight;
+          const float wu = u * weight;
+          mx += weight;
+          sux += wu;
+          svx += v;
+          suux += wu * u;
+          suvx += wu * v;
+          svvx += v * v;
+          n_before += has & std::int32_t(u <= 0);
+          n_after += has & std::int32_t(u >= 0);
+          const float distance = Abs(u) + (1.0f - weight) * 1e30f;
+          near = distance < near ? distance : near;
+        }
+        const std::int32_t line_end = row_end_flag | std::int32_t(x < first_inner) | std::int32_t(x >= last_inner);
+        const std::int32_t word_x = std::int32_t(g), trusted_x = trusted[x], strong_x = strong_row[x];
+        const std::int32_t masked = pixel_mask[x] != 0;
+        const std::int32_t enough = mx >= 2;
+        const std::int32_t both_sides = std::int32_t(n_before > 0) & std::int32_t(n_after > 0);
+        const std::int32_t bracketed = enough & (both_sides | (line_end & std::int32_t(near <= 1.0f)));
+        const float det = mx * suux - sux * sux;
+        const float safe_det = det > 1e-6f ? det : 1.0f;
+        const float beta = det > 1e-6f ? (mx * suvx - sux * svx) / safe_det : 0.0f;
+        const float inverse_m = 1.0f / (mx > 1.0f ? mx : 1.0f);
+        const float alpha_rel = (svx - beta * sux) * inverse_m;
+        const float raw_square = (svvx - alpha_rel * svx - beta * suvx) * inverse_m;
+        const float mean_square = raw_square > 0.0f ? raw_square : 0.0f;
+        const float alpha = ref + alpha_rel;
+        // Every bit the pixel decodes with confidence must agree, up to
+        // half a stripe either side (the pixel's own footprint); stripe
+        // indices are floored through a positive shift.
+        const float shifted = (alpha + 0.5f - offset_px) * inverse_w + 65536.0f;
+        const std::int32_t s_lo = std::int32_t(shifted - 0.5f) - 65536, s_hi = std::int32_t(shifted + 0.5f) - 65536;
+        const std::int32_t word_lo = s_lo ^ (gray_mask_signed & (s_lo >> 1));
+        const std::int32_t word_hi = s_hi ^ (gray_mask_signed & (s_hi >> 1));
+        const std::int32_t bits_agree = (trusted_x & (word_lo ^ word_x) & (word_hi ^ word_x)) == 0;
+        // Foreign light: a coarse bit far from its own edges (no boundary
+        // within the margin either side) whose pattern-inverse difference
+        // falls short of the white-black contrast. With one projector
+        // every such bit swings fully; with a second one lighting the
+        // point the swings add or cancel bit by bit.
+        const std::int32_t s_mid = std::int32_t(shifted) - 65536;
+        const std::int32_t s_before = std::int32_t(shifted - margin) - 65536;
+        const std::int32_t s_after = std::int32_t(shifted + margin) - 65536;
+        const std::int32_t g_mid = s_mid ^ (gray_mask_signed & (s_mid >> 1));
+        const std::int32_t g_before = s_before ^ (gray_mask_signed & (s_before >> 1));
+        const std::int32_t g_after = s_after ^ (gray_mask_signed & (s_after >> 1));
+        const std::int32_t far_bits = ~((g_before ^ g_mid) | (g_after ^ g_mid)) & coarse_bits;
+        const std::int32_t interfered = (far_bits & ~strong_x) != 0;
+        const std::int32_t fit_ok = mean_square <= max_mean_square;
+        const std::int32_t consistent = fit_ok & std::int32_t(beta * sign > 0) &
+                                        std::int32_t(alpha_rel <= max_coarse) & std::int32_t(alpha_rel >= -max_coarse) &
+                                        bits_agree;
+        const std::int32_t impossible = stripe_x >= possible;
+        const std::int32_t refit = (fit_ok ^ 1) & std::int32_t(mx > 3) & std::int32_t(!wide);
+        // Reason, in order of precedence; 255: the robust refit decides (below).
+        // (Written with bit masks, -flag = all ones, which vectorise where selects do not.)
+        std::int32_t reason = kDecodeInconsistent & ~(-consistent);
+        reason = (kDecodeInterfered & -(interfered & consistent)) | (reason & ~(-(interfered & consistent)));
+        reason = (255 & -refit) | (reason & ~(-refit));
+        reason = (kDecodeUnreliable & ~(-bracketed)) | (reason & -bracketed);
+        reason = (kDecodeImpossibleCode & -impossible) | (reason & ~(-impossible));
+        reason &= ~(-masked);
+        const std::int32_t valid = (masked ^ 1) & (impossible ^ 1) & bracketed & consistent & (interfered ^ 1);
+        const float root = Sqrt(mean_square);
+        // (The second pass keeps what the first decided, with bit masks.)
+        const std::int32_t previous_reason = axis_mask[x];
+        const float previous_coordinate = coordinate[x], previous_residual = residual[x];
+        const std::int32_t write = std::int32_t(!wide) | std::int32_t(previous_reason == kDecodeUnreliable);
+        axis_mask[x] = std::uint8_t((reason & -write) | (previous_reason & ~(-write)));
+        const float new_coordinate = valid ? alpha : kNaN, new_residual = valid ? root : kNaN;
+        coordinate[x] = write ? new_coordinate : previous_coordinate;
+        residual[x] = write ? new_residual : previous_residual;
+      }
+    };
+    auto fit_row_with = [&](int row, int window, bool wide, int x_begin, int x_end) {
+      switch (window) {
+        case 1: fit_row(row, std::integral_constant<int, 1>(), wide, x_begin, x_end); break;
+        case 2: fit_row(row, std::integral_constant<int, 2>(), wide, x_begin, x_end); break;
+        case 3: fit_row(row, std::integral_constant<int, 3>(), wide, x_begin, x_end); break;
+        case 4: fit_row(row, std::integral_constant<int, 4>(), wide, x_begin, x_end); break;
+        case 5: fit_row(row, std::integral_constant<int, 5>(), wide, x_begin, x_end); break;
+        case 6: fit_row(row, std::integral_constant<int, 6>(), wide, x_begin, x_end); break;
+        case 7: fit_row(row, std::integral_constant<int, 7>(), wide, x_begin, x_end); break;
+        default: fit_row(row, std::integral_constant<int, 8>(), wide, x_begin, x_end); break;
+      }
+    };
+    for (int row = r0; row < r1; ++row) {
+      fit_row_with(row, l_window, false, 0, cols);
+      const std::size_t base = at(row - h0, 0);
+      const std::size_t out_base = std::size_t(row - r0) * std::size_t(cols);
+      std::uint8_t* __restrict axis_mask = b.axis_mask[a] + out_base;
+      if (l_wide_window > l_window) {
+        // The wider window, in runs of 64 pixels that hold an unreliable one.
+        constexpr int kRun = 64;
+        for (int x0 = 0; x0 < cols; x0 += kRun) {
+          const int x1 = Min(cols, x0 + kRun);
+          int unreliable = 0;
+          for (int x = x0; x < x1; ++x) unreliable |= axis_mask[x] == kDecodeUnreliable;
+          if (unreliable) fit_row_with(row, l_wide_window, true, x0, x1);
+        }
+      }
+      float* __restrict coordinate = b.coordinate[a] + out_base;
+      float* __restrict residual = b.residual[a] + out_base;
+      const std::int32_t* __restrict word = code + base;
+      const std::int32_t* __restrict trusted = confident + base;
+      const float* __restrict reference = b.row_v0;
+      const bool row_end = !along_rows && (row < l_window || row >= image_rows - l_window);
+      // The robust refit, for the few pixels whose l_window fits poorly (a
+      // depth edge or a stray crossing inside it): drop the worst edge
+      // while the fit stays poor.
+      for (int x = 0; x < cols; ++x) {
+        if (axis_mask[x] != 255) continue;
+        double ft[16], fc[16];  // at most 2 x window_px (<= 8) edges
+        int nf = 0;
+        for (int j = -l_window; j < l_window; ++j) {
+          const std::size_t e = base + std::size_t(x) + std::size_t(std::ptrdiff_t(j) * std::ptrdiff_t(step));
+          if (edge_t[e] < 0) continue;
+          ft[nf] = j + double(edge_t[e]);
+          fc[nf] = edge_c[e];
+          ++nf;
+        }
+        const bool line_end = row_end || (along_rows && (x < l_window || x >= line_length - l_window));
+        double alpha = 0, beta = 0, rms = 1e30;
+        bool fitted = false;
+        for (int attempt = 0; attempt < 3 && std::size_t(nf) >= 2; ++attempt) {
+          const double count = double(std::size_t(nf));
+          double s_t = 0, s_c = 0, s_tt = 0, s_tc = 0, near = 1e30;
+          int nb = 0, na = 0;
+          for (std::size_t e = 0; e < std::size_t(nf); ++e) {
+            s_t += ft[e];
+            s_c += fc[e];
+            s_tt += ft[e] * ft[e];
+            s_tc += ft[e] * fc[e];
+            nb += ft[e] <= 0;
+            na += ft[e] >= 0;
+            near = Min(near, Abs(ft[e]));
+          }
+          const double det = count * s_tt - s_t * s_t;
+          beta = det > 1e-9 ? (count * s_tc - s_t * s_c) / det : 0.0;
+          alpha = (s_c - beta * s_t) / count;
+          double sum2 = 0;
+          std::size_t worst = 0;
+          double worst_r = -1;
+          for (std::size_t e = 0; e < std::size_t(nf); ++e) {
+            const double res = fc[e] - alpha - beta * ft[e];
+            sum2 += res * res;
+            if (Abs(res) > worst_r) {
+              worst_r = Abs(res);
+              worst = e;
+            }
+          }
+          rms = Sqrt(sum2 / count);
+          fitted = (nb > 0 && na > 0) || (line_end && near <= 1.0);
+          if (rms <= max_ms || !fitted || std::size_t(nf) <= 3) break;
+          for (std::size_t e = worst; e + 1 < std::size_t(nf); ++e) {
+            ft[e] = ft[e + 1];
+            fc[e] = fc[e + 1];
+          }
+          --nf;
+        }
+        bool consistent = fitted && rms <= max_ms && beta * plan.scan.sign > 0 &&
+                          Abs(alpha - reference[x]) <= max_coarse;
+        if (consistent) {
+          const double shifted = (alpha + 0.5 - offset_px) * double(inverse_w) + 65536.0;
+          const std::int32_t s_lo = std::int32_t(shifted - 0.5) - 65536, s_hi = std::int32_t(shifted + 0.5) - 65536;
+          const std::int32_t word_lo = plan.gray ? (s_lo ^ (s_lo >> 1)) : s_lo;
+          const std::int32_t word_hi = plan.gray ? (s_hi ^ (s_hi >> 1)) : s_hi;
+          consistent = (trusted[x] & (word_lo ^ word[x]) & (word_hi ^ word[x])) == 0;
+        }
+        if (consistent && coarse_bits) {
+          const double sh = (alpha + 0.5 - offset_px) * double(inverse_w) + 65536.0;
+          auto gray_of = [&](double v) {
+            const std::int32_t st = std::int32_t(v) - 65536;
+            return st ^ (gray_mask_signed & (st >> 1));
+          };
+          const std::int32_t g_mid = gray_of(sh);
+          const std::int32_t far_bits =
+              ~((gray_of(sh - margin) ^ g_mid) | (gray_of(sh + margin) ^ g_mid)) & coarse_bits;
+          if (far_bits & ~b.strong[a][base + std::size_t(x)]) {
+            axis_mask[x] = kDecodeInterfered;
+            continue;
+          }
+        }
+        axis_mask[x] = consistent ? 0 : kDecodeInconsistent;
+        if (consistent) {
+          coordinate[x] = float(alpha);
+          residual[x] = float(rms);
+        }
+      }
+    }
+  }
+
+  // The tile's output: a pixel is valid only when every axis is.
+        const std::size_t global0 = std::size_t(r0) * std::size_t(cols);
+  std::uint8_t* __restrict mask_out = out.mask + global0;
+  float* __restrict contrast_out = out.contrast + global0;
+  for (int row = r0; row < r1; ++row) {
+    const std::size_t local = at(row - h0, 0);
+    const std::size_t out = std::size_t(row - r0) * std::size_t(cols);
+    #pragma omp simd
+    for (int x = 0; x < cols; ++x) {
+      mask_out[out + std::size_t(x)] = b.mask[local + std::size_t(x)];
+      contrast_out[out + std::size_t(x)] = float(b.contrast[local + std::size_t(x)]) * l_inverse_full_scale;
+    }
+  }
+  for (std::size_t a = 0; a < l_num_axes; ++a) {
+    const std::uint8_t* __restrict axis_mask = b.axis_mask[a];
+    #pragma omp simd
+    for (std::size_t j = 0; j < out_pixels; ++j) mask_out[j] |= axis_mask[j];
+  }
+  for (std::size_t a = 0; a < l_num_axes; ++a) {
+    float* __restrict coordinate_out = out.coordinate[a] + global0;
+    float* __restrict residual_out = out.residual[a] + global0;
+    const float* __restrict coordinate = b.coordinate[a];
+    const float* __restrict residual = b.residual[a];
+    #pragma omp simd
+    for (std::size_t j = 0; j < out_pixels; ++j) {
+      const bool masked = mask_out[j] != 0;
+      const float c = coordinate[j], r = residual[j];
+      coordinate_out[j] = masked ? kNaN : c;
+      residual_out[j] = masked ? kNaN : r;
+    }
+  }
+  #pragma omp simd
+  for (std::size_t j = 0; j < out_pixels; ++j) {
+    const std::uint8_t m = mask_out[j];
+    mask_out[j] = m ? m : std::uint8_t(kDecodeValid);
+  }
+  for (int bit = 0; bit < 7; ++bit) {
+    std::int64_t n_bit = 0;
+    #pragma omp simd reduction(+ : n_bit)
+    for (std::size_t j = 0; j < out_pixels; ++j) n_bit += (mask_out[j] >> bit) & 1;
+    counts[bit] += n_bit;
+  }
+}
+
+}  // namespace
+
+template <typename T>
+void DecodeTile(const KernelPlan& plan, const SpaceCodeOptions& options, const T* stack, int tile,
+                const TileScratch& scratch, const KernelOutput& out, std::int64_t* counts) {
+  DecodeTileImpl(plan, options, stack, tile, scratch, out, counts);
+}
+
+template void DecodeTile<std::uint8_t>(const KernelPlan&, const SpaceCodeOptions&, const std::uint8_t*, int,
+                                       const TileScratch&, const KernelOutput&, std::int64_t*);
+template void DecodeTile<std::uint16_t>(const KernelPlan&, const SpaceCodeOptions&, const std::uint16_t*, int,
+                                        const TileScratch&, const KernelOutput&, std::int64_t*);
+
+}  // namespace polescan::space_code_detail::POLESCAN_DECODE_ISA
