@@ -101,13 +101,15 @@ const std::vector<InstructionSet>& InstructionSets() {
 
 // One thread's buffers behind a TileScratch, sized for the largest tile.
 struct ThreadBuffers {
-  std::vector<std::int32_t> code[kMaxAxes], confident[kMaxAxes], strong[kMaxAxes];
+  std::vector<std::uint16_t> code[kMaxAxes], confident[kMaxAxes], strong[kMaxAxes];
   std::vector<float> edge_t[kMaxAxes], edge_c[kMaxAxes], coordinate[kMaxAxes], residual[kMaxAxes];
+  std::vector<std::uint16_t> edge_bit[kMaxAxes];
   std::vector<std::uint8_t> axis_mask[kMaxAxes];
   std::vector<std::int32_t> contrast;
   std::vector<std::uint8_t> mask;
-  std::vector<std::int32_t> row_threshold, row_strong, row_bit, row_s0;
-  std::vector<float> row_v0, row_v1;
+  std::vector<std::int32_t> row_threshold, row_strong, row_d0, row_d1;
+  std::vector<std::int16_t> row_threshold16, row_strong16, row_d016, row_d116;
+  std::vector<float> row_reference;
   TileScratch scratch;
   bool ready = false;
 
@@ -119,6 +121,7 @@ struct ThreadBuffers {
       strong[a].resize(padded);
       edge_t[a].resize(padded);
       edge_c[a].resize(padded);
+      edge_bit[a].resize(padded);
       coordinate[a].resize(out_pixels);
       residual[a].resize(out_pixels);
       axis_mask[a].resize(out_pixels);
@@ -127,23 +130,27 @@ struct ThreadBuffers {
       scratch.strong[a] = strong[a].data();
       scratch.edge_t[a] = edge_t[a].data();
       scratch.edge_c[a] = edge_c[a].data();
+      scratch.edge_bit[a] = edge_bit[a].data();
       scratch.coordinate[a] = coordinate[a].data();
       scratch.residual[a] = residual[a].data();
       scratch.axis_mask[a] = axis_mask[a].data();
     }
     contrast.resize(padded);
     mask.resize(padded);
-    for (std::vector<std::int32_t>* v : {&row_threshold, &row_strong, &row_bit, &row_s0}) v->resize(row);
-    row_v0.resize(row);
-    row_v1.resize(row);
+    for (std::vector<std::int32_t>* v : {&row_threshold, &row_strong, &row_d0, &row_d1}) v->resize(row);
+    for (std::vector<std::int16_t>* v : {&row_threshold16, &row_strong16, &row_d016, &row_d116}) v->resize(row);
+    row_reference.resize(row);
     scratch.contrast = contrast.data();
     scratch.mask = mask.data();
     scratch.row_threshold = row_threshold.data();
     scratch.row_strong = row_strong.data();
-    scratch.row_bit = row_bit.data();
-    scratch.row_s0 = row_s0.data();
-    scratch.row_v0 = row_v0.data();
-    scratch.row_v1 = row_v1.data();
+    scratch.row_d0 = row_d0.data();
+    scratch.row_d1 = row_d1.data();
+    scratch.row_threshold16 = row_threshold16.data();
+    scratch.row_strong16 = row_strong16.data();
+    scratch.row_d016 = row_d016.data();
+    scratch.row_d116 = row_d116.data();
+    scratch.row_reference = row_reference.data();
     ready = true;
   }
 };

@@ -46,18 +46,21 @@ struct KernelPlan {
 // + 2 pad) x pitch, or kTileRows x width for the per-axis outputs, or width
 // for the row scratch).
 struct TileScratch {
-  std::int32_t* code[kMaxAxes] = {};       // code word
-  std::int32_t* confident[kMaxAxes] = {};  // bits trusted on their own
-  std::int32_t* strong[kMaxAxes] = {};     // bits at full swing (interference test)
+  std::uint16_t* code[kMaxAxes] = {};       // code word (at most 16 bits)
+  std::uint16_t* confident[kMaxAxes] = {};  // bits trusted on their own
+  std::uint16_t* strong[kMaxAxes] = {};     // bits at full swing (interference test)
   float* edge_t[kMaxAxes] = {};            // edge between a pixel and the next along the scan line, in [0, 1]; < 0: none
   float* edge_c[kMaxAxes] = {};            // its projector coordinate
+  std::uint16_t* edge_bit[kMaxAxes] = {};  // the coarsest bit changing towards the next pixel (pass 1 to pass 2)
   float* coordinate[kMaxAxes] = {};        // output rows of the tile (unpadded)
   float* residual[kMaxAxes] = {};
   std::uint8_t* axis_mask[kMaxAxes] = {};
   std::int32_t* contrast = nullptr;        // white - black in samples
   std::uint8_t* mask = nullptr;            // pixel-level reasons
-  std::int32_t *row_threshold = nullptr, *row_strong = nullptr, *row_bit = nullptr, *row_s0 = nullptr;
-  float *row_v0 = nullptr, *row_v1 = nullptr;
+  std::int32_t *row_threshold = nullptr, *row_strong = nullptr, *row_d0 = nullptr, *row_d1 = nullptr;
+  // The same rows for the 16-bit lanes of 8-bit stacks.
+  std::int16_t *row_threshold16 = nullptr, *row_strong16 = nullptr, *row_d016 = nullptr, *row_d116 = nullptr;
+  float* row_reference = nullptr;
 };
 
 // The whole image's outputs (SpaceCodeResult's arrays).

@@ -16,6 +16,7 @@
 #include <cstdint>
 #include <cstring>
 #include <limits>
+#include <type_traits>
 
 #include "polescan/decode/space_code_kernel.h"
 
@@ -50,6 +51,16 @@ inline std::uint32_t GrayToBinary(std::uint32_t gray) {
   gray ^= gray >> 4;
   gray ^= gray >> 8;
   return gray;
+}
+
+// The row scratch of the per-bit loops in their lane type.
+template <typename L>
+inline L* LanePointer(std::int32_t* wide, std::int16_t* narrow) {
+  if constexpr (sizeof(L) == 2) {
+    return narrow;
+  } else {
+    return wide;
+  }
 }
 
 // Sets the padding (pad rows above and below, pad columns either side) of a
@@ -89,6 +100,9 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
   const std::size_t l_num_axes = std::size_t(k.num_axes);
   const float l_inverse_full_scale = k.inverse_full_scale;
   const KernelAxis* const axes = k.axes;
+  // The lane type of the per-bit loops: differences of 8-bit samples fit 16
+  // bits (twice the lanes per vector), those of 16-bit samples need 32.
+  using Lane = std::conditional_t<sizeof(T) == 1, std::int16_t, std::int32_t>;
   const int r0 = tile * kTileRows, r1 = Min(image_rows, r0 + kTileRows);
   const int h0 = Max(0, r0 - l_halo), h1 = Min(image_rows, r1 + l_halo);
   const int rows = h1 - h0;
@@ -97,9 +111,9 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
   for (std::size_t a = 0; a < l_num_axes; ++a) {
     // Only the padding needs values up front; the passes write every
     // interior element (code words and edges row by row, the outputs per pixel).
-    FillPadding(b.code[a], rows, cols, l_pad, 0);
-    FillPadding(b.confident[a], rows, cols, l_pad, 0);
-    FillPadding(b.strong[a], rows, cols, l_pad, 0);
+    FillPadding(b.code[a], rows, cols, l_pad, std::uint16_t(0));
+    FillPadding(b.confident[a], rows, cols, l_pad, std::uint16_t(0));
+    FillPadding(b.strong[a], rows, cols, l_pad, std::uint16_t(0));
     FillPadding(b.edge_t[a], rows, cols, l_pad, -1.0f);
     FillPadding(b.edge_c[a], rows, cols, l_pad, 0.0f);
   }
@@ -112,7 +126,7 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
     const std::size_t global = std::size_t(row) * std::size_t(cols);
     const std::size_t local = at(row - h0, 0);
     std::int32_t* __restrict contrast = b.contrast + local;
-    std::int32_t* __restrict threshold = b.row_threshold;
+    Lane* __restrict threshold = LanePointer<Lane>(b.row_threshold, b.row_threshold16);
     std::uint8_t* __restrict mask = b.mask + local;
     if (l_has_white_black) {
       const T* __restrict wr = l_frames + std::size_t(l_white) * plane + global;
@@ -143,18 +157,18 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
     }
     // |d| >= threshold: d trusted on its own.
     #pragma omp simd
-    for (int x = 0; x < cols; ++x) threshold[x] = (l_confidence_256 * contrast[x] + 255) >> 8;
+    for (int x = 0; x < cols; ++x) threshold[x] = Lane((l_confidence_256 * contrast[x] + 255) >> 8);
     for (std::size_t a = 0; a < l_num_axes; ++a) {
       const KernelAxis& plan = axes[a];
-      std::int32_t* __restrict code = b.code[a] + local;
-      std::int32_t* __restrict confident = b.confident[a] + local;
-      std::int32_t* __restrict strong = b.strong[a] + local;
-      std::int32_t* __restrict strong_threshold = b.row_strong;
-      Fill(code, code + cols, 0);
+      std::uint16_t* __restrict code = b.code[a] + local;
+      std::uint16_t* __restrict confident = b.confident[a] + local;
+      std::uint16_t* __restrict strong = b.strong[a] + local;
+      Lane* __restrict strong_threshold = LanePointer<Lane>(b.row_strong, b.row_strong16);
+      Fill(code, code + cols, std::uint16_t(0));
       if (!l_sub_stripe) {
         // Whole stripes need the code words only.
         for (std::size_t bit = 0; bit < std::size_t(plan.bits); ++bit) {
-          const std::int32_t one = std::int32_t(1) << bit;
+          const std::uint16_t one = std::uint16_t(1u << bit);
           const T* __restrict p = l_frames + std::size_t(plan.plain[bit]) * plane + global;
           if (plan.inverse[bit] >= 0) {
             const T* __restrict q = l_frames + std::size_t(plan.inverse[bit]) * plane + global;
@@ -165,18 +179,18 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
             const T* __restrict br = l_frames + std::size_t(l_black) * plane + global;
             #pragma omp simd
             for (int x = 0; x < cols; ++x) {
-              code[x] |= 2 * std::int32_t(p[x]) > std::int32_t(wr[x]) + std::int32_t(br[x]) ? one : 0;
+              code[x] |= 2 * Lane(p[x]) > Lane(wr[x]) + Lane(br[x]) ? one : 0;
             }
           }
         }
         continue;
       }
-      Fill(confident, confident + cols, 0);
-      Fill(strong, strong + cols, 0);
+      Fill(confident, confident + cols, std::uint16_t(0));
+      Fill(strong, strong + cols, std::uint16_t(0));
       // The interference test's reference: the largest swing among the
       // coarse bits (not white - black, which also holds the scene's
       // global light, half of which pattern and inverse each get).
-      Fill(strong_threshold, strong_threshold + cols, 0);
+      Fill(strong_threshold, strong_threshold + cols, Lane(0));
       for (std::size_t bit = 0; bit < std::size_t(plan.bits); ++bit) {
         if (!((plan.coarse_bits >> bit) & 1)) continue;
         const T* __restrict p = l_frames + std::size_t(plan.plain[bit]) * plane + global;
@@ -186,30 +200,61 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
         if (q) {
           #pragma omp simd
           for (int x = 0; x < cols; ++x) {
-            const std::int32_t d = std::int32_t(p[x]) - std::int32_t(q[x]);
-            const std::int32_t magnitude = d < 0 ? -d : d;
+            const Lane d = Lane(Lane(p[x]) - Lane(q[x]));
+            const Lane magnitude = Lane(d < 0 ? -d : d);
             strong_threshold[x] = magnitude > strong_threshold[x] ? magnitude : strong_threshold[x];
           }
         } else {
           #pragma omp simd
           for (int x = 0; x < cols; ++x) {
-            const std::int32_t d2 = 2 * std::int32_t(p[x]) - std::int32_t(wr[x]) - std::int32_t(br[x]);
-            const std::int32_t magnitude = (d2 < 0 ? -d2 : d2) / 2;
+            const Lane d2 = Lane(2 * Lane(p[x]) - Lane(wr[x]) - Lane(br[x]));
+            const Lane magnitude = Lane((d2 < 0 ? -d2 : d2) / 2);
             strong_threshold[x] = magnitude > strong_threshold[x] ? magnitude : strong_threshold[x];
           }
         }
       }
       #pragma omp simd
-      for (int x = 0; x < cols; ++x) strong_threshold[x] = (l_ratio_256 * strong_threshold[x] + 255) >> 8;
+      for (int x = 0; x < cols; ++x) strong_threshold[x] = Lane((l_ratio_256 * std::int32_t(strong_threshold[x]) + 255) >> 8);
+      // The edges' raw material, in the same sweep (while the pixel's and
+      // its scan-line neighbour's samples are in cache): per pixel, the
+      // coarsest bit whose sign differs from the next pixel's along the scan
+      // line, and both pixels' doubled differences for it (2 (p - q), or
+      // 2 p - white - black), bits taken finest first so that the coarsest
+      // changed one is left. Pass 2 turns them into edges. The last pixel of
+      // a scan line (and the tile's last row for a column scan) has none.
+      const bool along_rows = plan.scan.along_rows;
+      const std::size_t next = along_rows ? 1 : std::size_t(cols);
+      const int tracked = along_rows ? cols - 1 : (row + 1 < h1 ? cols : 0);
+      std::uint16_t* __restrict change_bit = b.edge_bit[a] + local;
+      Lane* __restrict d0_row = LanePointer<Lane>(b.row_d0, b.row_d016);
+      Lane* __restrict d1_row = LanePointer<Lane>(b.row_d1, b.row_d116);
+      Fill(change_bit, change_bit + cols, std::uint16_t(0));
+      Fill(d0_row, d0_row + cols, Lane(0));
+      Fill(d1_row, d1_row + cols, Lane(0));
       for (std::size_t bit = 0; bit < std::size_t(plan.bits); ++bit) {
-        const std::int32_t one = std::int32_t(1) << bit;
+        const std::uint16_t one = std::uint16_t(1u << bit);
         const T* __restrict p = l_frames + std::size_t(plan.plain[bit]) * plane + global;
         if (plan.inverse[bit] >= 0) {
           const T* __restrict q = l_frames + std::size_t(plan.inverse[bit]) * plane + global;
+          const T* __restrict pn = p + next;
+          const T* __restrict qn = q + next;
           #pragma omp simd
-          for (int x = 0; x < cols; ++x) {
-            const std::int32_t d = std::int32_t(p[x]) - std::int32_t(q[x]);
-            const std::int32_t magnitude = d < 0 ? -d : d;
+          for (int x = 0; x < tracked; ++x) {
+            const Lane d = Lane(Lane(p[x]) - Lane(q[x]));
+            const Lane dn = Lane(Lane(pn[x]) - Lane(qn[x]));
+            const Lane magnitude = Lane(d < 0 ? -d : d);
+            code[x] |= d > 0 ? one : 0;
+            confident[x] |= magnitude >= threshold[x] ? one : 0;
+            strong[x] |= magnitude >= strong_threshold[x] ? one : 0;
+            const bool changes = (d > 0) != (dn > 0);
+            change_bit[x] = changes ? one : change_bit[x];
+            d0_row[x] = changes ? Lane(2 * d) : d0_row[x];
+            d1_row[x] = changes ? Lane(2 * dn) : d1_row[x];
+          }
+          #pragma omp simd
+          for (int x = tracked; x < cols; ++x) {
+            const Lane d = Lane(Lane(p[x]) - Lane(q[x]));
+            const Lane magnitude = Lane(d < 0 ? -d : d);
             code[x] |= d > 0 ? one : 0;
             confident[x] |= magnitude >= threshold[x] ? one : 0;
             strong[x] |= magnitude >= strong_threshold[x] ? one : 0;
@@ -217,30 +262,52 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
         } else {
           const T* __restrict wr = l_frames + std::size_t(l_white) * plane + global;
           const T* __restrict br = l_frames + std::size_t(l_black) * plane + global;
+          const T* __restrict pn = p + next;
+          const T* __restrict wn = wr + next;
+          const T* __restrict bn = br + next;
           #pragma omp simd
-          for (int x = 0; x < cols; ++x) {
-            const std::int32_t d2 = 2 * std::int32_t(p[x]) - std::int32_t(wr[x]) - std::int32_t(br[x]);
-            const std::int32_t magnitude = d2 < 0 ? -d2 : d2;
+          for (int x = 0; x < tracked; ++x) {
+            const Lane d2 = Lane(2 * Lane(p[x]) - Lane(wr[x]) - Lane(br[x]));
+            const Lane d2n = Lane(2 * Lane(pn[x]) - Lane(wn[x]) - Lane(bn[x]));
+            const Lane magnitude = Lane(d2 < 0 ? -d2 : d2);
+            code[x] |= d2 > 0 ? one : 0;
+            confident[x] |= magnitude >= 2 * threshold[x] ? one : 0;
+            strong[x] |= magnitude >= 2 * strong_threshold[x] ? one : 0;
+            const bool changes = (d2 > 0) != (d2n > 0);
+            change_bit[x] = changes ? one : change_bit[x];
+            d0_row[x] = changes ? d2 : d0_row[x];
+            d1_row[x] = changes ? d2n : d1_row[x];
+          }
+          #pragma omp simd
+          for (int x = tracked; x < cols; ++x) {
+            const Lane d2 = Lane(2 * Lane(p[x]) - Lane(wr[x]) - Lane(br[x]));
+            const Lane magnitude = Lane(d2 < 0 ? -d2 : d2);
             code[x] |= d2 > 0 ? one : 0;
             confident[x] |= magnitude >= 2 * threshold[x] ? one : 0;
             strong[x] |= magnitude >= 2 * strong_threshold[x] ? one : 0;
           }
         }
       }
+      // Halved back (exactly: the values are integers below 2^18).
+      float* __restrict v0 = b.edge_t[a] + local;
+      float* __restrict v1 = b.edge_c[a] + local;
+      #pragma omp simd
+      for (int x = 0; x < tracked; ++x) {
+        v0[x] = 0.5f * float(d0_row[x]);
+        v1[x] = 0.5f * float(d1_row[x]);
+      }
     }
   }
 
   for (std::size_t a = 0; a < l_num_axes; ++a) {
     const KernelAxis& plan = axes[a];
-    const int bits = plan.coding.code_bits;
     const float w = float(plan.coding.stripe_width_px);
     const float offset_px = float(plan.coding.offset_px);
     const std::int32_t possible = std::int32_t((plan.possible_stripes < (1L << 30) ? plan.possible_stripes : (1L << 30)));
     const bool along_rows = plan.scan.along_rows;
     const std::size_t step = along_rows ? 1 : std::size_t(l_pitch);           // to the next pixel in the tile
-    const std::size_t global_step = along_rows ? 1 : std::size_t(cols);    // in the stack
-    const std::int32_t* __restrict code = b.code[a];
-    const std::int32_t* __restrict confident = b.confident[a];
+    const std::uint16_t* __restrict code = b.code[a];
+    const std::uint16_t* __restrict confident = b.confident[a];
     float* __restrict edge_t = b.edge_t[a];
     float* __restrict edge_c = b.edge_c[a];
     // Branch-free Gray-or-binary: all ones for Gray code, else zero.
@@ -253,7 +320,7 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
         const std::size_t base = at(row - h0, 0);
         const std::size_t out_base = std::size_t(row - r0) * std::size_t(cols);
         const std::uint8_t* __restrict pixel_mask = b.mask + base;
-        const std::int32_t* __restrict word = code + base;
+        const std::uint16_t* __restrict word = code + base;
         std::uint8_t* __restrict axis_mask = b.axis_mask[a] + out_base;
         float* __restrict coordinate = b.coordinate[a] + out_base;
         float* __restrict residual = b.residual[a] + out_base;
@@ -281,74 +348,30 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
     } else {
       Fill(edge_t + at(rows - 1, 0), edge_t + at(rows - 1, 0) + cols, -1.0f);
     }
+    const std::uint16_t* __restrict change_bit = b.edge_bit[a];
     for (int r = 0; r < edge_rows; ++r) {
       const std::size_t base = at(r, 0);
-      const std::size_t global = std::size_t(h0 + r) * std::size_t(cols);
-      std::int32_t* __restrict hb = b.row_bit;
-      std::int32_t* __restrict s0 = b.row_s0;
-      float* __restrict v0 = b.row_v0;
-      float* __restrict v1 = b.row_v1;
       const std::uint8_t* __restrict pixel_mask = b.mask;
-      #pragma omp simd
-      for (int x = 0; x < edge_columns; ++x) {
-        const std::size_t i = base + std::size_t(x);
-        const std::int32_t g0 = code[i], g1 = code[i + step];
-        const std::int32_t usable = std::int32_t(pixel_mask[i] | pixel_mask[i + step]) == 0;
-        const std::int32_t changed = (g0 ^ g1) & -usable;
-        // The highest set bit as a power of two (0 for 0), through the float exponent.
-        const float f = float(changed);
-        std::int32_t bits_of_f;
-        std::memcpy(&bits_of_f, &f, 4);
-        bits_of_f &= std::int32_t(0xff800000u);
-        float power;
-        std::memcpy(&power, &bits_of_f, 4);
-        hb[x] = std::int32_t(power);
-        s0[x] = std::int32_t(std::uint32_t(g0) ^ (gray_mask & (GrayToBinary(std::uint32_t(g0)) ^ std::uint32_t(g0))));
-        v0[x] = 0;
-        v1[x] = 0;
-      }
-      for (int bit = 0; bit < bits; ++bit) {
-        const std::int32_t one = std::int32_t(1) << bit;
-        const T* __restrict p = l_frames + std::size_t(plan.plain[std::size_t(bit)]) * plane + global;
-        if (plan.inverse[std::size_t(bit)] >= 0) {
-          const T* __restrict q = l_frames + std::size_t(plan.inverse[std::size_t(bit)]) * plane + global;
-          #pragma omp simd
-          for (int x = 0; x < edge_columns; ++x) {
-            const bool selected = hb[x] == one;
-            const float d0 = float(std::int32_t(p[x]) - std::int32_t(q[x]));
-            const float d1 = float(std::int32_t(p[x + global_step]) - std::int32_t(q[x + global_step]));
-            v0[x] += selected ? d0 : 0.0f;
-            v1[x] += selected ? d1 : 0.0f;
-          }
-        } else {
-          const T* __restrict wr = l_frames + std::size_t(l_white) * plane + global;
-          const T* __restrict br = l_frames + std::size_t(l_black) * plane + global;
-          #pragma omp simd
-          for (int x = 0; x < edge_columns; ++x) {
-            const bool selected = hb[x] == one;
-            const float d0 = float(std::int32_t(p[x])) - 0.5f * float(std::int32_t(wr[x]) + std::int32_t(br[x]));
-            const float d1 = float(std::int32_t(p[x + global_step])) -
-                             0.5f * float(std::int32_t(wr[x + global_step]) + std::int32_t(br[x + global_step]));
-            v0[x] += selected ? d0 : 0.0f;
-            v1[x] += selected ? d1 : 0.0f;
-          }
-        }
-      }
       const std::int32_t* __restrict contrast = b.contrast;
       #pragma omp simd
       for (int x = 0; x < edge_columns; ++x) {
         const std::size_t i = base + std::size_t(x);
-        const std::int32_t h = hb[x];
-        const float difference = v0[x] - v1[x];
+        const std::int32_t g0 = code[i];
+        const std::int32_t usable = std::int32_t(pixel_mask[i] | pixel_mask[i + step]) == 0;
+        // The coarsest changed bit, as a power of two (0: none or unusable).
+        const std::int32_t h = change_bit[i] & -usable;
+        const std::int32_t s0 = std::int32_t(std::uint32_t(g0) ^ (gray_mask & (GrayToBinary(std::uint32_t(g0)) ^ std::uint32_t(g0))));
+        const float v0 = edge_t[i], v1 = edge_c[i];
+        const float difference = v0 - v1;
         const float contrast_sum = float(contrast[i] + contrast[i + step]);
         const bool strong = Abs(difference) >= l_step_factor * contrast_sum;
         // Boundary index: the bits above h from the binary code, then h.
-        const std::int32_t boundary = (s0[x] & ~(2 * h - 1)) | h;
-        const std::int32_t lower = std::int32_t((s0[x] & (2 * h)) != 0) & gray_bit;
+        const std::int32_t boundary = (s0 & ~(2 * h - 1)) | h;
+        const std::int32_t lower = std::int32_t((s0 & (2 * h)) != 0) & gray_bit;
         const std::int32_t at_k = (code[i] & h) != 0;
         const std::int32_t rising = at_k == lower;  // the projector coordinate grows along the line
         const bool edge = (int(h != 0) & int(strong) & int(rising == rising_wanted)) != 0;
-        edge_t[i] = edge ? v0[x] / difference : -1.0f;
+        edge_t[i] = edge ? v0 / difference : -1.0f;
         edge_c[i] = edge ? offset_px + float(boundary) * w - 0.5f : 0.0f;
       }
     }
@@ -377,15 +400,15 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
       constexpr int kWindow = decltype(window_constant)::value;
       const int r = row - h0;
       const std::size_t base = at(r, 0);
-      float* __restrict reference = b.row_v0;
+      float* __restrict reference = b.row_reference;
       const std::size_t out_base = std::size_t(row - r0) * std::size_t(cols);
       std::uint8_t* __restrict axis_mask = b.axis_mask[a] + out_base;
       float* __restrict coordinate = b.coordinate[a] + out_base;
       float* __restrict residual = b.residual[a] + out_base;
       const std::uint8_t* __restrict pixel_mask = b.mask + base;
-      const std::int32_t* __restrict word = code + base;
-      const std::int32_t* __restrict trusted = confident + base;
-      const std::int32_t* __restrict strong_row = b.strong[a] + base;
+      const std::uint16_t* __restrict word = code + base;
+      const std::uint16_t* __restrict trusted = confident + base;
+      const std::uint16_t* __restrict strong_row = b.strong[a] + base;
       const float* __restrict et0 = edge_t + base;
       const float* __restrict ec0 = edge_c + base;
       const std::ptrdiff_t line_step = std::ptrdiff_t(step);
@@ -513,9 +536,9 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
       }
       float* __restrict coordinate = b.coordinate[a] + out_base;
       float* __restrict residual = b.residual[a] + out_base;
-      const std::int32_t* __restrict word = code + base;
-      const std::int32_t* __restrict trusted = confident + base;
-      const float* __restrict reference = b.row_v0;
+      const std::uint16_t* __restrict word = code + base;
+      const std::uint16_t* __restrict trusted = confident + base;
+      const float* __restrict reference = b.row_reference;
       const bool row_end = !along_rows && (row < l_window || row >= image_rows - l_window);
       // The robust refit, for the few pixels whose l_window fits poorly (a
       // depth edge or a stray crossing inside it): drop the worst edge
