@@ -103,13 +103,14 @@ void BM_PolescanDecode(benchmark::State& state) {
   polescan::SpaceCodeOptions options;
   options.sub_stripe = state.range(1) != 0;
   const std::vector<polescan::ScanGeometry> scan = {{true, 1, kProjectorWidth}, {false, 1, kProjectorHeight}};
-  std::int64_t valid = 0;
+  // Steady state, as when decoding view after view (and as memcpy below
+  // reuses its destination): the result's arrays are reused.
+  polescan::SpaceCodeResult r;
   for (auto _ : state) {
-    const polescan::SpaceCodeResult r =
-        polescan::DecodeSpaceCode(s.frames.data(), kCameraWidth, kCameraHeight, s.sequence, 255.0, scan, options);
-    valid = r.valid_pixels;
+    polescan::DecodeSpaceCodeInto(s.frames.data(), kCameraWidth, kCameraHeight, s.sequence, 255.0, scan, options, &r);
     benchmark::DoNotOptimize(r.mask.data());
   }
+  const std::int64_t valid = r.valid_pixels;
   state.counters["valid_fraction"] = double(valid) / (Megapixels() * 1e6);
   SetCounters(state);
 }

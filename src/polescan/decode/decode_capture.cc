@@ -338,6 +338,7 @@ RangeBundle DecodeCapture(const std::string& capture_path, const DecodeOptions& 
   RangeBundle range =
       MakeRangeBundleHeader(capture.metadata(), capture_path, sha256, VersionLine("decode"), provenance);
   DecodeSummary local;
+  SpaceCodeResult decoded;  // reused from view to view (same outputs, no fresh allocation)
   for (int r = 0; r < capture.num_rangefinders(); ++r) {
     const RangefinderCapture& rf = capture.rangefinder(r);
     RangeImage& image = range.rangefinders[std::size_t(r)];
@@ -351,19 +352,18 @@ RangeBundle DecodeCapture(const std::string& capture_path, const DecodeOptions& 
     }
     const double full_scale = double((1 << rf.bit_depth) - 1);
     auto t = std::chrono::steady_clock::now();
-    SpaceCodeResult decoded;
     if (rf.pixel_type() == PixelType::kUint8) {
       const std::vector<std::uint8_t> stack = capture.ReadStack<std::uint8_t>(r);
       s.read_s = Seconds(t);
       t = std::chrono::steady_clock::now();
-      decoded = DecodeSpaceCode(stack.data(), rf.camera.width, rf.camera.height, rf.sequence, full_scale, scan,
-                                options.space_code);
+      DecodeSpaceCodeInto(stack.data(), rf.camera.width, rf.camera.height, rf.sequence, full_scale, scan,
+                          options.space_code, &decoded);
     } else {
       const std::vector<std::uint16_t> stack = capture.ReadStack<std::uint16_t>(r);
       s.read_s = Seconds(t);
       t = std::chrono::steady_clock::now();
-      decoded = DecodeSpaceCode(stack.data(), rf.camera.width, rf.camera.height, rf.sequence, full_scale, scan,
-                                options.space_code);
+      DecodeSpaceCodeInto(stack.data(), rf.camera.width, rf.camera.height, rf.sequence, full_scale, scan,
+                          options.space_code, &decoded);
     }
     s.decode_s = Seconds(t);
     t = std::chrono::steady_clock::now();

@@ -5,7 +5,6 @@
 #include <cmath>
 
 #include <tbb/blocked_range.h>
-#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
 #include "polescan/decode/space_code_kernel.h"
@@ -111,47 +110,38 @@ struct ThreadBuffers {
   std::vector<std::int16_t> row_threshold16, row_strong16, row_d016, row_d116;
   std::vector<float> row_reference;
   TileScratch scratch;
-  bool ready = false;
 
+  // Grows the buffers to the sizes asked (never shrinks them: a thread keeps
+  // them from call to call, so that decoding view after view allocates and
+  // first-touches nothing) and points the scratch at them. The kernel writes
+  // every element it reads, so nothing needs clearing.
   void Prepare(int num_axes, std::size_t padded, std::size_t out_pixels, std::size_t row) {
-    if (ready) return;
+    auto grow = [](auto& v, std::size_t size) {
+      if (v.size() < size) v.resize(size);
+      return v.data();
+    };
     for (int a = 0; a < num_axes; ++a) {
-      code[a].resize(padded);
-      confident[a].resize(padded);
-      strong[a].resize(padded);
-      edge_t[a].resize(padded);
-      edge_c[a].resize(padded);
-      edge_bit[a].resize(padded);
-      coordinate[a].resize(out_pixels);
-      residual[a].resize(out_pixels);
-      axis_mask[a].resize(out_pixels);
-      scratch.code[a] = code[a].data();
-      scratch.confident[a] = confident[a].data();
-      scratch.strong[a] = strong[a].data();
-      scratch.edge_t[a] = edge_t[a].data();
-      scratch.edge_c[a] = edge_c[a].data();
-      scratch.edge_bit[a] = edge_bit[a].data();
-      scratch.coordinate[a] = coordinate[a].data();
-      scratch.residual[a] = residual[a].data();
-      scratch.axis_mask[a] = axis_mask[a].data();
+      scratch.code[a] = grow(code[a], padded);
+      scratch.confident[a] = grow(confident[a], padded);
+      scratch.strong[a] = grow(strong[a], padded);
+      scratch.edge_t[a] = grow(edge_t[a], padded);
+      scratch.edge_c[a] = grow(edge_c[a], padded);
+      scratch.edge_bit[a] = grow(edge_bit[a], padded);
+      scratch.coordinate[a] = grow(coordinate[a], out_pixels);
+      scratch.residual[a] = grow(residual[a], out_pixels);
+      scratch.axis_mask[a] = grow(axis_mask[a], out_pixels);
     }
-    contrast.resize(padded);
-    mask.resize(padded);
-    for (std::vector<std::int32_t>* v : {&row_threshold, &row_strong, &row_d0, &row_d1}) v->resize(row);
-    for (std::vector<std::int16_t>* v : {&row_threshold16, &row_strong16, &row_d016, &row_d116}) v->resize(row);
-    row_reference.resize(row);
-    scratch.contrast = contrast.data();
-    scratch.mask = mask.data();
-    scratch.row_threshold = row_threshold.data();
-    scratch.row_strong = row_strong.data();
-    scratch.row_d0 = row_d0.data();
-    scratch.row_d1 = row_d1.data();
-    scratch.row_threshold16 = row_threshold16.data();
-    scratch.row_strong16 = row_strong16.data();
-    scratch.row_d016 = row_d016.data();
-    scratch.row_d116 = row_d116.data();
-    scratch.row_reference = row_reference.data();
-    ready = true;
+    scratch.contrast = grow(contrast, padded);
+    scratch.mask = grow(mask, padded);
+    scratch.row_threshold = grow(row_threshold, row);
+    scratch.row_strong = grow(row_strong, row);
+    scratch.row_d0 = grow(row_d0, row);
+    scratch.row_d1 = grow(row_d1, row);
+    scratch.row_threshold16 = grow(row_threshold16, row);
+    scratch.row_strong16 = grow(row_strong16, row);
+    scratch.row_d016 = grow(row_d016, row);
+    scratch.row_d116 = grow(row_d116, row);
+    scratch.row_reference = grow(row_reference, row);
   }
 };
 
@@ -253,10 +243,10 @@ void DecodeSpaceCodeInto(const T* stack, int width, int height, const PatternSeq
   const int most_rows = std::min(height, kTileRows + 2 * plan.halo);
   const std::size_t padded = std::size_t(most_rows + 2 * plan.pad) * std::size_t(plan.pitch);
   const std::size_t out_pixels = std::size_t(kTileRows) * std::size_t(width);
-  tbb::enumerable_thread_specific<ThreadBuffers> buffers;
   std::vector<std::array<std::int64_t, 7>> tile_counts(std::size_t(tiles), std::array<std::int64_t, 7>{});
   tbb::parallel_for(tbb::blocked_range<int>(0, tiles, 1), [&](const tbb::blocked_range<int>& tile_range) {
-    ThreadBuffers& b = buffers.local();
+    // Each thread's buffers outlive the call (see ThreadBuffers::Prepare).
+    static thread_local ThreadBuffers b;
     b.Prepare(plan.num_axes, padded, out_pixels, std::size_t(width));
     for (int tile = tile_range.begin(); tile != tile_range.end(); ++tile) {
       decode_tile(plan, options, stack, tile, b.scratch, out, tile_counts[std::size_t(tile)].data());

@@ -14,7 +14,7 @@ namespace polescan::space_code_detail {
 
 constexpr int kMaxAxes = 2;
 constexpr int kMaxBits = 16;
-constexpr int kTileRows = 64;  // output rows per tile
+constexpr int kTileRows = 128;  // output rows per tile
 
 // One coded axis, prepared: where its frames are and how its stripes map.
 struct KernelAxis {
