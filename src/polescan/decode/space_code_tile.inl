@@ -525,13 +525,25 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
       const std::size_t out_base = std::size_t(row - r0) * std::size_t(cols);
       std::uint8_t* __restrict axis_mask = b.axis_mask[a] + out_base;
       if (l_wide_window > l_window) {
-        // The wider window, in runs of 64 pixels that hold an unreliable one.
-        constexpr int kRun = 64;
-        for (int x0 = 0; x0 < cols; x0 += kRun) {
-          const int x1 = Min(cols, x0 + kRun);
-          int unreliable = 0;
-          for (int x = x0; x < x1; ++x) unreliable |= axis_mask[x] == kDecodeUnreliable;
-          if (unreliable) fit_row_with(row, l_wide_window, true, x0, x1);
+        // The wider window, over the runs of unreliable pixels only (it
+        // writes no other pixel; each pixel's fit is its own, so how the
+        // pixels are grouped does not change their bytes).
+        // Blocks of 64 pixels are screened with a vector test first.
+        constexpr int kBlock = 64;
+        for (int block = 0; block < cols; block += kBlock) {
+          const int block_end = Min(cols, block + kBlock);
+          int any = 0;
+          for (int x = block; x < block_end; ++x) any |= axis_mask[x] == kDecodeUnreliable;
+          for (int x0 = block; any && x0 < block_end;) {
+            if (axis_mask[x0] != kDecodeUnreliable) {
+              ++x0;
+              continue;
+            }
+            int x1 = x0 + 1;
+            while (x1 < block_end && axis_mask[x1] == kDecodeUnreliable) ++x1;
+            fit_row_with(row, l_wide_window, true, x0, x1);
+            x0 = x1;
+          }
         }
       }
       float* __restrict coordinate = b.coordinate[a] + out_base;
