@@ -9,6 +9,7 @@
 // (whole-stripe) and sub-stripe.
 #include <cstring>
 #include <random>
+#include <string>
 #include <vector>
 
 #include <benchmark/benchmark.h>
@@ -116,6 +117,29 @@ void BM_PolescanDecode(benchmark::State& state) {
 }
 // Arguments: threads, sub-stripe (0 whole-stripe, 1 sub-stripe).
 BENCHMARK(BM_PolescanDecode)->Args({1, 0})->Args({2, 0})->Args({1, 1})->Args({2, 1})->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// Sub-stripe at 2 threads with each instruction-set kernel this CPU runs
+// (the same bytes from each; DecodeSpaceCode picks the first).
+void BM_PolescanDecodeInstructionSet(benchmark::State& state) {
+  const Stack& s = TheStack();
+  const std::vector<std::string> sets = polescan::DecodeInstructionSets();
+  if (std::size_t(state.range(0)) >= sets.size()) {
+    state.SkipWithError("instruction set not available here");
+    return;
+  }
+  const std::string set = sets[std::size_t(state.range(0))];
+  state.SetLabel(set);
+  tbb::global_control threads(tbb::global_control::max_allowed_parallelism, 2);
+  const std::vector<polescan::ScanGeometry> scan = {{true, 1, kProjectorWidth}, {false, 1, kProjectorHeight}};
+  polescan::SpaceCodeResult r;
+  for (auto _ : state) {
+    polescan::DecodeSpaceCodeInto(s.frames.data(), kCameraWidth, kCameraHeight, s.sequence, 255.0, scan, {}, &r, set);
+    benchmark::DoNotOptimize(r.mask.data());
+  }
+  SetCounters(state);
+}
+// Argument: index into DecodeInstructionSets() (best first).
+BENCHMARK(BM_PolescanDecodeInstructionSet)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // The bound: reading the stack's bytes at the rate memcpy moves memory.
 void BM_MemcpyStack(benchmark::State& state) {

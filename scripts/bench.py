@@ -62,12 +62,14 @@ def bench_decode(work):
     out = subprocess.run([program, "--benchmark_repetitions=8", "--benchmark_format=json"],
                          capture_output=True, text=True, check=True).stdout
     best = {}
+    labels = {}
     for run in json.loads(out)["benchmarks"]:
-        if run.get("run_type") != "iteration":
+        if run.get("run_type") != "iteration" or run.get("error_occurred"):
             continue
         name = run["run_name"].replace("/real_time", "").replace("/iterations:2", "")
         assert run["time_unit"] == "ms", run["time_unit"]
         best[name] = min(best.get(name, 1e30), float(run["real_time"]))
+        labels[name] = run.get("label", "")
     megapixels = 1280 * 1024 / 1e6
     opencv = best["BM_OpenCvGetProjPixel"]
     memcpy = best["BM_MemcpyStack"]
@@ -81,6 +83,11 @@ def bench_decode(work):
                         ("1/1", "polescan sub-stripe (default)"), ("2/1", "polescan sub-stripe (default)")):
         t = best[f"BM_PolescanDecode/{args}"]
         report(f"| {label} | {args[0]} | {t / megapixels:.1f} | {opencv / t:.1f} | {t / memcpy:.1f} |")
+    for k in range(3):
+        name = f"BM_PolescanDecodeInstructionSet/{k}"
+        if name in best:
+            t = best[name]
+            report(f"| polescan sub-stripe, {labels[name]} kernel | 2 | {t / megapixels:.1f} | {opencv / t:.1f} | {t / memcpy:.1f} |")
     report(f"| memcpy of the stack (the bandwidth bound) | 1 | {memcpy / megapixels:.2f} | | 1.0 |")
     report("")
     report("Whole captures (read, decode, triangulate, write the range bundle):")

@@ -173,13 +173,13 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
           if (plan.inverse[bit] >= 0) {
             const T* __restrict q = l_frames + std::size_t(plan.inverse[bit]) * plane + global;
             #pragma omp simd
-            for (int x = 0; x < cols; ++x) code[x] |= p[x] > q[x] ? one : 0;
+            for (int x = 0; x < cols; ++x) code[x] |= std::uint16_t(one & std::uint16_t(-std::int32_t(p[x] > q[x])));
           } else {
             const T* __restrict wr = l_frames + std::size_t(l_white) * plane + global;
             const T* __restrict br = l_frames + std::size_t(l_black) * plane + global;
             #pragma omp simd
             for (int x = 0; x < cols; ++x) {
-              code[x] |= 2 * Lane(p[x]) > Lane(wr[x]) + Lane(br[x]) ? one : 0;
+              code[x] |= std::uint16_t(one & std::uint16_t(-std::int32_t(2 * Lane(p[x]) > Lane(wr[x]) + Lane(br[x]))));
             }
           }
         }
@@ -201,15 +201,15 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
           #pragma omp simd
           for (int x = 0; x < cols; ++x) {
             const Lane d = Lane(Lane(p[x]) - Lane(q[x]));
-            const Lane magnitude = Lane(d < 0 ? -d : d);
-            strong_threshold[x] = magnitude > strong_threshold[x] ? magnitude : strong_threshold[x];
+            const Lane magnitude = Max(d, Lane(-d));
+            strong_threshold[x] = Max(magnitude, strong_threshold[x]);
           }
         } else {
           #pragma omp simd
           for (int x = 0; x < cols; ++x) {
             const Lane d2 = Lane(2 * Lane(p[x]) - Lane(wr[x]) - Lane(br[x]));
-            const Lane magnitude = Lane((d2 < 0 ? -d2 : d2) / 2);
-            strong_threshold[x] = magnitude > strong_threshold[x] ? magnitude : strong_threshold[x];
+            const Lane magnitude = Lane(Max(d2, Lane(-d2)) / 2);
+            strong_threshold[x] = Max(magnitude, strong_threshold[x]);
           }
         }
       }
@@ -242,22 +242,23 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
           for (int x = 0; x < tracked; ++x) {
             const Lane d = Lane(Lane(p[x]) - Lane(q[x]));
             const Lane dn = Lane(Lane(pn[x]) - Lane(qn[x]));
-            const Lane magnitude = Lane(d < 0 ? -d : d);
-            code[x] |= d > 0 ? one : 0;
-            confident[x] |= magnitude >= threshold[x] ? one : 0;
-            strong[x] |= magnitude >= strong_threshold[x] ? one : 0;
-            const bool changes = (d > 0) != (dn > 0);
-            change_bit[x] = changes ? one : change_bit[x];
-            d0_row[x] = changes ? Lane(2 * d) : d0_row[x];
-            d1_row[x] = changes ? Lane(2 * dn) : d1_row[x];
+            const Lane magnitude = Max(d, Lane(-d));
+            code[x] |= std::uint16_t(one & std::uint16_t(-std::int32_t(d > 0)));
+            confident[x] |= std::uint16_t(one & std::uint16_t(-std::int32_t(magnitude >= threshold[x])));
+            strong[x] |= std::uint16_t(one & std::uint16_t(-std::int32_t(magnitude >= strong_threshold[x])));
+            // (Bit masks, not selects: selects stop vectorisation without AVX-512.)
+            const Lane changes = Lane(-Lane((d > 0) != (dn > 0)));
+            change_bit[x] = std::uint16_t((one & std::uint16_t(changes)) | (change_bit[x] & ~std::uint16_t(changes)));
+            d0_row[x] = Lane((Lane(2 * d) & changes) | (d0_row[x] & ~changes));
+            d1_row[x] = Lane((Lane(2 * dn) & changes) | (d1_row[x] & ~changes));
           }
           #pragma omp simd
           for (int x = tracked; x < cols; ++x) {
             const Lane d = Lane(Lane(p[x]) - Lane(q[x]));
-            const Lane magnitude = Lane(d < 0 ? -d : d);
-            code[x] |= d > 0 ? one : 0;
-            confident[x] |= magnitude >= threshold[x] ? one : 0;
-            strong[x] |= magnitude >= strong_threshold[x] ? one : 0;
+            const Lane magnitude = Max(d, Lane(-d));
+            code[x] |= std::uint16_t(one & std::uint16_t(-std::int32_t(d > 0)));
+            confident[x] |= std::uint16_t(one & std::uint16_t(-std::int32_t(magnitude >= threshold[x])));
+            strong[x] |= std::uint16_t(one & std::uint16_t(-std::int32_t(magnitude >= strong_threshold[x])));
           }
         } else {
           const T* __restrict wr = l_frames + std::size_t(l_white) * plane + global;
@@ -269,22 +270,22 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
           for (int x = 0; x < tracked; ++x) {
             const Lane d2 = Lane(2 * Lane(p[x]) - Lane(wr[x]) - Lane(br[x]));
             const Lane d2n = Lane(2 * Lane(pn[x]) - Lane(wn[x]) - Lane(bn[x]));
-            const Lane magnitude = Lane(d2 < 0 ? -d2 : d2);
-            code[x] |= d2 > 0 ? one : 0;
-            confident[x] |= magnitude >= 2 * threshold[x] ? one : 0;
-            strong[x] |= magnitude >= 2 * strong_threshold[x] ? one : 0;
-            const bool changes = (d2 > 0) != (d2n > 0);
-            change_bit[x] = changes ? one : change_bit[x];
-            d0_row[x] = changes ? d2 : d0_row[x];
-            d1_row[x] = changes ? d2n : d1_row[x];
+            const Lane magnitude = Max(d2, Lane(-d2));
+            code[x] |= std::uint16_t(one & std::uint16_t(-std::int32_t(d2 > 0)));
+            confident[x] |= std::uint16_t(one & std::uint16_t(-std::int32_t(magnitude >= 2 * threshold[x])));
+            strong[x] |= std::uint16_t(one & std::uint16_t(-std::int32_t(magnitude >= 2 * strong_threshold[x])));
+            const Lane changes = Lane(-Lane((d2 > 0) != (d2n > 0)));
+            change_bit[x] = std::uint16_t((one & std::uint16_t(changes)) | (change_bit[x] & ~std::uint16_t(changes)));
+            d0_row[x] = Lane((d2 & changes) | (d0_row[x] & ~changes));
+            d1_row[x] = Lane((d2n & changes) | (d1_row[x] & ~changes));
           }
           #pragma omp simd
           for (int x = tracked; x < cols; ++x) {
             const Lane d2 = Lane(2 * Lane(p[x]) - Lane(wr[x]) - Lane(br[x]));
-            const Lane magnitude = Lane(d2 < 0 ? -d2 : d2);
-            code[x] |= d2 > 0 ? one : 0;
-            confident[x] |= magnitude >= 2 * threshold[x] ? one : 0;
-            strong[x] |= magnitude >= 2 * strong_threshold[x] ? one : 0;
+            const Lane magnitude = Max(d2, Lane(-d2));
+            code[x] |= std::uint16_t(one & std::uint16_t(-std::int32_t(d2 > 0)));
+            confident[x] |= std::uint16_t(one & std::uint16_t(-std::int32_t(magnitude >= 2 * threshold[x])));
+            strong[x] |= std::uint16_t(one & std::uint16_t(-std::int32_t(magnitude >= 2 * strong_threshold[x])));
           }
         }
       }
