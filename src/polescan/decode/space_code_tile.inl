@@ -231,7 +231,56 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
       Fill(change_bit, change_bit + cols, std::uint16_t(0));
       Fill(d0_row, d0_row + cols, Lane(0));
       Fill(d1_row, d1_row + cols, Lane(0));
-      for (std::size_t bit = 0; bit < std::size_t(plan.bits); ++bit) {
+      std::size_t bit = 0;
+      // Two bits with inverses per sweep over the row's arrays (half their
+      // loads and stores), the lower one applied first.
+      for (; bit + 1 < std::size_t(plan.bits) && plan.inverse[bit] >= 0 && plan.inverse[bit + 1] >= 0; bit += 2) {
+        const std::uint16_t one_a = std::uint16_t(1u << bit), one_b = std::uint16_t(2u << bit);
+        const T* __restrict pa = l_frames + std::size_t(plan.plain[bit]) * plane + global;
+        const T* __restrict qa = l_frames + std::size_t(plan.inverse[bit]) * plane + global;
+        const T* __restrict pb = l_frames + std::size_t(plan.plain[bit + 1]) * plane + global;
+        const T* __restrict qb = l_frames + std::size_t(plan.inverse[bit + 1]) * plane + global;
+        const T* __restrict pna = pa + next;
+        const T* __restrict qna = qa + next;
+        const T* __restrict pnb = pb + next;
+        const T* __restrict qnb = qb + next;
+        #pragma omp simd
+        for (int x = 0; x < tracked; ++x) {
+          const Lane da = Lane(Lane(pa[x]) - Lane(qa[x])), db = Lane(Lane(pb[x]) - Lane(qb[x]));
+          const Lane dna = Lane(Lane(pna[x]) - Lane(qna[x])), dnb = Lane(Lane(pnb[x]) - Lane(qnb[x]));
+          const Lane ma = Max(da, Lane(-da)), mb = Max(db, Lane(-db));
+          code[x] |= std::uint16_t((one_a & std::uint16_t(-std::int32_t(da > 0))) |
+                                   (one_b & std::uint16_t(-std::int32_t(db > 0))));
+          confident[x] |= std::uint16_t((one_a & std::uint16_t(-std::int32_t(ma >= threshold[x]))) |
+                                        (one_b & std::uint16_t(-std::int32_t(mb >= threshold[x]))));
+          strong[x] |= std::uint16_t((one_a & std::uint16_t(-std::int32_t(ma >= strong_threshold[x]))) |
+                                     (one_b & std::uint16_t(-std::int32_t(mb >= strong_threshold[x]))));
+          const Lane ca = Lane(-Lane((da > 0) != (dna > 0))), cb = Lane(-Lane((db > 0) != (dnb > 0)));
+          std::uint16_t changed = change_bit[x];
+          changed = std::uint16_t((one_a & std::uint16_t(ca)) | (changed & ~std::uint16_t(ca)));
+          changed = std::uint16_t((one_b & std::uint16_t(cb)) | (changed & ~std::uint16_t(cb)));
+          change_bit[x] = changed;
+          Lane v0 = d0_row[x], v1 = d1_row[x];
+          v0 = Lane((Lane(2 * da) & ca) | (v0 & ~ca));
+          v0 = Lane((Lane(2 * db) & cb) | (v0 & ~cb));
+          v1 = Lane((Lane(2 * dna) & ca) | (v1 & ~ca));
+          v1 = Lane((Lane(2 * dnb) & cb) | (v1 & ~cb));
+          d0_row[x] = v0;
+          d1_row[x] = v1;
+        }
+        #pragma omp simd
+        for (int x = tracked; x < cols; ++x) {
+          const Lane da = Lane(Lane(pa[x]) - Lane(qa[x])), db = Lane(Lane(pb[x]) - Lane(qb[x]));
+          const Lane ma = Max(da, Lane(-da)), mb = Max(db, Lane(-db));
+          code[x] |= std::uint16_t((one_a & std::uint16_t(-std::int32_t(da > 0))) |
+                                   (one_b & std::uint16_t(-std::int32_t(db > 0))));
+          confident[x] |= std::uint16_t((one_a & std::uint16_t(-std::int32_t(ma >= threshold[x]))) |
+                                        (one_b & std::uint16_t(-std::int32_t(mb >= threshold[x]))));
+          strong[x] |= std::uint16_t((one_a & std::uint16_t(-std::int32_t(ma >= strong_threshold[x]))) |
+                                     (one_b & std::uint16_t(-std::int32_t(mb >= strong_threshold[x]))));
+        }
+      }
+      for (; bit < std::size_t(plan.bits); ++bit) {
         const std::uint16_t one = std::uint16_t(1u << bit);
         const T* __restrict p = l_frames + std::size_t(plan.plain[bit]) * plane + global;
         if (plan.inverse[bit] >= 0) {
