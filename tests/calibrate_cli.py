@@ -14,18 +14,13 @@ import tempfile
 import h5py
 import numpy as np
 
-from checks import check, finish, sha
+from checks import check, finish, nothing_written, one_line_error, sha
 
 calibrate, decode, acquire, rigs, target, board = sys.argv[1:7]
 
 
 def run(*args):
     return subprocess.run(list(args), capture_output=True, text=True)
-
-
-def one_line_error(r, *needles):
-    lines = [l for l in r.stderr.splitlines() if l.strip()]
-    return r.returncode == 2 and len(lines) == 1 and all(n in lines[0] for n in needles)
 
 
 def quaternion_matrix(w, x, y, z):
@@ -106,9 +101,6 @@ with tempfile.TemporaryDirectory() as work:
           f"{len(points)} target corners come back as points with tracks, {shared} seen by two or more rangefinders")
 
     # Bad input: one line naming the file, exit 2, nothing written.
-    def nothing_written(path):
-        return not os.path.exists(path) and not any(n.startswith(os.path.basename(path)) for n in os.listdir(work))
-
     bad_out = os.path.join(work, "bad.json")
     r = run(calibrate, os.path.join(work, "missing.h5"), "--target", target, "--out", bad_out)
     check(one_line_error(r, "missing.h5") and nothing_written(bad_out), "missing range bundle: one line, nothing written")

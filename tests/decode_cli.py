@@ -12,7 +12,7 @@ import tempfile
 import h5py
 import numpy as np
 
-from checks import check, finish, sha
+from checks import check, check_refused, finish, sha
 
 decode, acquire, inspect, rigs, fixtures = sys.argv[1:6]
 
@@ -93,12 +93,7 @@ with tempfile.TemporaryDirectory() as work:
     # Bad input: one line naming the file, exit 2, nothing written.
     def refused(args, needle, what):
         target = os.path.join(work, "never.h5")
-        r = run(decode, *args, "--out", target)
-        lines = [l for l in r.stderr.splitlines() if l.strip()]
-        check(r.returncode == 2, f"{what}: exit 2 (got {r.returncode})")
-        check(len(lines) == 1 and needle in lines[0], f"{what}: one line naming {needle!r}: {lines}")
-        check(not os.path.exists(target) and not [n for n in os.listdir(work) if n.startswith(".never")],
-              f"{what}: nothing written")
+        check_refused(run(decode, *args, "--out", target), target, needle, what)
 
     refused([os.path.join(work, "missing.h5")], "missing.h5", "missing capture")
     refused([os.path.join(fixtures, "invalid", "missing-frames.h5")], "missing-frames.h5", "capture without frames")

@@ -15,18 +15,13 @@ import tempfile
 import h5py
 import numpy as np
 
-from checks import check, finish, sha
+from checks import check, finish, one_line_error, sha
 
 fuse, decode, acquire, rigs = sys.argv[1:5]
 
 
 def run(*args):
     return subprocess.run(list(args), capture_output=True, text=True)
-
-
-def one_line_error(r, *needles):
-    lines = [l for l in r.stderr.splitlines() if l.strip()]
-    return r.returncode == 2 and len(lines) == 1 and all(n in lines[0] for n in needles)
 
 
 def calibration_from(range_h5, path, rig_id=None):

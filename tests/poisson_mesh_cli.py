@@ -12,7 +12,7 @@ import tempfile
 
 import numpy as np
 
-from checks import check, finish, sha
+from checks import check, check_refused, finish, sha
 
 tool, surface_data = sys.argv[1:3]
 
@@ -108,12 +108,7 @@ with tempfile.TemporaryDirectory() as work:
     # Bad input: one line naming the file, exit 2, nothing written.
     def refused(args, needle, what):
         target = os.path.join(work, "never.ply")
-        r = run(tool, *args, "--out", target)
-        lines = [l for l in r.stderr.splitlines() if l.strip()]
-        check(r.returncode == 2, f"{what}: exit 2 (got {r.returncode})")
-        check(len(lines) == 1 and needle in lines[0], f"{what}: one line naming {needle!r}: {lines}")
-        check(not os.path.exists(target) and not [n for n in os.listdir(work) if n.startswith(".never")],
-              f"{what}: nothing written")
+        check_refused(run(tool, *args, "--out", target), target, needle, what)
 
     empty = os.path.join(work, "empty.ply")
     with open(empty, "w") as f:
