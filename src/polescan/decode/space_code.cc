@@ -200,8 +200,7 @@ void DecodeSpaceCodeInto(const T* stack, int width, int height, const PatternSeq
     axis.coding = sequence.axes[std::size_t(a)];
     axis.scan = scan[std::size_t(a)];
     if (axis.coding.code_bits > kMaxBits) throw InputError("space-code decode: more than 16 code bits on an axis");
-    axis.bits = axis.coding.code_bits;
-    for (int bit = 0; bit < axis.bits; ++bit) {
+    for (int bit = 0; bit < axis.coding.code_bits; ++bit) {
       axis.plain[bit] = sequence.FindCodeFrame(axis.coding.axis, bit, false);
       axis.inverse[bit] = sequence.FindCodeFrame(axis.coding.axis, bit, true);
     }
@@ -214,7 +213,7 @@ void DecodeSpaceCodeInto(const T* stack, int width, int height, const PatternSeq
     // The interference test's bits: those whose runs (2^(bit+1) stripes)
     // exceed twice its margin.
     axis.coarse_bits = 0;
-    for (int bit = 0; options.interference_ratio > 0 && bit < axis.bits; ++bit) {
+    for (int bit = 0; options.interference_ratio > 0 && bit < axis.coding.code_bits; ++bit) {
       const double run = double(2L << bit);
       if (run > 2 * options.interference_margin_stripes && run <= options.interference_max_run_stripes) {
         axis.coarse_bits |= 1 << bit;

@@ -21,7 +21,6 @@ struct KernelAxis {
   AxisCoding coding;
   ScanGeometry scan;
   bool gray = true;
-  int bits = 0;                              // code bits (coding.code_bits)
   int plain[kMaxBits] = {}, inverse[kMaxBits] = {};  // frame per bit (inverse -1 when absent)
   long possible_stripes = 0;                 // stripes whose first pixel is inside the projector
   std::int32_t coarse_bits = 0;              // the bits the interference test looks at

@@ -143,7 +143,7 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
       for (int x = 0; x < cols; ++x) contrast[x] = 0;
       for (std::size_t a = 0; a < l_num_axes; ++a) {
         const KernelAxis& plan = axes[a];
-        for (std::size_t bit = 0; bit < std::size_t(plan.bits); ++bit) {
+        for (std::size_t bit = 0; bit < std::size_t(plan.coding.code_bits); ++bit) {
           const T* __restrict p = l_frames + std::size_t(plan.plain[bit]) * plane + global;
           const T* __restrict q = l_frames + std::size_t(plan.inverse[bit]) * plane + global;
           #pragma omp simd
@@ -167,7 +167,7 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
       Fill(code, code + cols, std::uint16_t(0));
       if (!l_sub_stripe) {
         // Whole stripes need the code words only.
-        for (std::size_t bit = 0; bit < std::size_t(plan.bits); ++bit) {
+        for (std::size_t bit = 0; bit < std::size_t(plan.coding.code_bits); ++bit) {
           const std::uint16_t one = std::uint16_t(1u << bit);
           const T* __restrict p = l_frames + std::size_t(plan.plain[bit]) * plane + global;
           if (plan.inverse[bit] >= 0) {
@@ -191,7 +191,7 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
       // coarse bits (not white - black, which also holds the scene's
       // global light, half of which pattern and inverse each get).
       Fill(strong_threshold, strong_threshold + cols, Lane(0));
-      for (std::size_t bit = 0; bit < std::size_t(plan.bits); ++bit) {
+      for (std::size_t bit = 0; bit < std::size_t(plan.coding.code_bits); ++bit) {
         if (!((plan.coarse_bits >> bit) & 1)) continue;
         const T* __restrict p = l_frames + std::size_t(plan.plain[bit]) * plane + global;
         const T* __restrict q = plan.inverse[bit] >= 0 ? l_frames + std::size_t(plan.inverse[bit]) * plane + global : nullptr;
@@ -234,7 +234,7 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
       std::size_t bit = 0;
       // Two bits with inverses per sweep over the row's arrays (half their
       // loads and stores), the lower one applied first.
-      for (; bit + 1 < std::size_t(plan.bits) && plan.inverse[bit] >= 0 && plan.inverse[bit + 1] >= 0; bit += 2) {
+      for (; bit + 1 < std::size_t(plan.coding.code_bits) && plan.inverse[bit] >= 0 && plan.inverse[bit + 1] >= 0; bit += 2) {
         const std::uint16_t one_a = std::uint16_t(1u << bit), one_b = std::uint16_t(2u << bit);
         const T* __restrict pa = l_frames + std::size_t(plan.plain[bit]) * plane + global;
         const T* __restrict qa = l_frames + std::size_t(plan.inverse[bit]) * plane + global;
@@ -280,7 +280,7 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
                                      (one_b & std::uint16_t(-std::int32_t(mb >= strong_threshold[x]))));
         }
       }
-      for (; bit < std::size_t(plan.bits); ++bit) {
+      for (; bit < std::size_t(plan.coding.code_bits); ++bit) {
         const std::uint16_t one = std::uint16_t(1u << bit);
         const T* __restrict p = l_frames + std::size_t(plan.plain[bit]) * plane + global;
         if (plan.inverse[bit] >= 0) {
