@@ -79,6 +79,12 @@ add_test(NAME decode/decode_cli
                  ${PROJECT_SOURCE_DIR}/datasets/rigs ${fixtures})
 set_tests_properties(decode/decode_cli PROPERTIES TIMEOUT 300)
 
+# Foreign light on the paper's rig: masked or right, never off by more than 5 mm.
+add_test(NAME decode/interference
+         COMMAND ${DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/decode_interference.py
+                 $<TARGET_FILE:polescan-decode> $<TARGET_FILE:polescan-acquire> ${PROJECT_SOURCE_DIR}/datasets/rigs)
+set_tests_properties(decode/interference PROPERTIES TIMEOUT 300)
+
 # Sub-stripe decoding of the real kamino410 captures (outside the project; skipped when absent).
 polescan_add_test(MODULE decode NAME kamino410 SOURCES decode_kamino410_test.cc
                   DEPS polescan::import polescan::decode opencv_core opencv_calib3d opencv_imgproc)

@@ -33,7 +33,13 @@ int main(int argc, char** argv) {
                  "wider half window for pixels with too few edges in the first (0: never; up to 8)");
   app.add_option("--max-residual-stripes", options.space_code.max_residual_stripes, "largest RMS residual of the fit, stripes");
   app.add_option("--interference-ratio", options.space_code.interference_ratio,
-                 "coarse-bit swing below this fraction of the contrast marks foreign light (0: off)");
+                 "medium-bit swing below this fraction of the pixel's largest medium swing marks foreign light (0: off)");
+  app.add_option("--interference-coarse-ratio", options.space_code.interference_coarse_ratio,
+                 "coarsest-bit swing below this fraction of white - black marks foreign light (0: off)");
+  app.add_option("--interference-grow-ratio", options.space_code.interference_grow_ratio,
+                 "looser bound by which the interference mark spreads to neighbours (0: no spreading)");
+  app.add_option("--failed-neighbours", options.space_code.failed_neighbours,
+                 "mask a pixel when at least this many of its 8 neighbours failed the fit's tests (0: off)");
   app.add_option("--foreign-code-tolerance-mm", options.foreign_code_tolerance_mm,
                  "experimental: mask points whose code, read as a slot-mate's, lands on its measured surface within this, mm (0: off)");
   app.add_option("--floating-fragment-max-px", options.floating_fragment_max_px,

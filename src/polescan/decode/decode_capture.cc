@@ -53,7 +53,10 @@ nlohmann::json DecodeOptions::ToJson() const {
           {"max_coarse_disagreement_stripes", space_code.max_coarse_disagreement_stripes},
           {"interference_ratio", space_code.interference_ratio},
           {"interference_margin_stripes", space_code.interference_margin_stripes},
-          {"interference_max_run_stripes", space_code.interference_max_run_stripes},
+          {"interference_reference_max_run_stripes", space_code.interference_reference_max_run_stripes},
+          {"interference_coarse_ratio", space_code.interference_coarse_ratio},
+          {"interference_grow_ratio", space_code.interference_grow_ratio},
+          {"failed_neighbours", space_code.failed_neighbours},
           {"sub_stripe", space_code.sub_stripe},
           {"scan_distance_mm", scan_distance_mm},
           {"min_depth_mm", min_depth_mm},
@@ -351,19 +354,25 @@ RangeBundle DecodeCapture(const std::string& capture_path, const DecodeOptions& 
                                      options.scan_distance_mm));
     }
     const double full_scale = double((1 << rf.bit_depth) - 1);
+    // Foreign light needs another projector firing in the view's time slot.
+    SpaceCodeOptions space_code = options.space_code;
+    space_code.foreign_projectors = false;
+    for (const RangefinderCapture& other : capture.metadata().rangefinders) {
+      if (other.id != rf.id && other.time_slot == rf.time_slot) space_code.foreign_projectors = true;
+    }
     auto t = std::chrono::steady_clock::now();
     if (rf.pixel_type() == PixelType::kUint8) {
       const std::vector<std::uint8_t> stack = capture.ReadStack<std::uint8_t>(r);
       s.read_s = Seconds(t);
       t = std::chrono::steady_clock::now();
       DecodeSpaceCodeInto(stack.data(), rf.camera.width, rf.camera.height, rf.sequence, full_scale, scan,
-                          options.space_code, &decoded);
+                          space_code, &decoded);
     } else {
       const std::vector<std::uint16_t> stack = capture.ReadStack<std::uint16_t>(r);
       s.read_s = Seconds(t);
       t = std::chrono::steady_clock::now();
       DecodeSpaceCodeInto(stack.data(), rf.camera.width, rf.camera.height, rf.sequence, full_scale, scan,
-                          options.space_code, &decoded);
+                          space_code, &decoded);
     }
     s.decode_s = Seconds(t);
     t = std::chrono::steady_clock::now();

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstring>
+#include <limits>
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -27,9 +29,14 @@ bool SpaceCodeOptions::Check(std::string* why) const {
   if (!(max_residual_stripes > 0)) return fail("max_residual_stripes must be > 0");
   if (!(max_coarse_disagreement_stripes > 0)) return fail("max_coarse_disagreement_stripes must be > 0");
   if (!(interference_ratio >= 0 && interference_ratio <= 1)) return fail("interference_ratio must be in [0, 1]");
-  if (!(interference_max_run_stripes > 2 * interference_margin_stripes)) {
-    return fail("interference_max_run_stripes must exceed twice interference_margin_stripes");
+  if (!(interference_grow_ratio >= 0 && interference_grow_ratio <= 1)) return fail("interference_grow_ratio must be in [0, 1]");
+  if (!(interference_coarse_ratio >= 0 && interference_coarse_ratio <= 1)) {
+    return fail("interference_coarse_ratio must be in [0, 1]");
   }
+  if (!(interference_reference_max_run_stripes > 2 * interference_margin_stripes)) {
+    return fail("interference_reference_max_run_stripes must exceed twice interference_margin_stripes");
+  }
+  if (failed_neighbours < 0 || failed_neighbours > 8) return fail("failed_neighbours must be in 0..8");
   if (!(interference_margin_stripes >= 1 && interference_margin_stripes <= 1000)) {
     return fail("interference_margin_stripes must be in [1, 1000]");
   }
@@ -106,8 +113,8 @@ struct ThreadBuffers {
   std::vector<std::uint8_t> axis_mask[kMaxAxes];
   std::vector<std::int32_t> contrast;
   std::vector<std::uint8_t> mask;
-  std::vector<std::int32_t> row_threshold, row_strong, row_d0, row_d1;
-  std::vector<std::int16_t> row_threshold16, row_strong16, row_d016, row_d116;
+  std::vector<std::int32_t> row_threshold, row_strong, row_coarse, row_d0, row_d1;
+  std::vector<std::int16_t> row_threshold16, row_strong16, row_coarse16, row_d016, row_d116;
   std::vector<float> row_reference;
   TileScratch scratch;
 
@@ -135,15 +142,264 @@ struct ThreadBuffers {
     scratch.mask = grow(mask, padded);
     scratch.row_threshold = grow(row_threshold, row);
     scratch.row_strong = grow(row_strong, row);
+    scratch.row_coarse = grow(row_coarse, row);
     scratch.row_d0 = grow(row_d0, row);
     scratch.row_d1 = grow(row_d1, row);
     scratch.row_threshold16 = grow(row_threshold16, row);
     scratch.row_strong16 = grow(row_strong16, row);
+    scratch.row_coarse16 = grow(row_coarse16, row);
     scratch.row_d016 = grow(row_d016, row);
     scratch.row_d116 = grow(row_d116, row);
     scratch.row_reference = grow(row_reference, row);
   }
 };
+
+// Masks valid pixel i for `reason` after the tiles (the result's arrays and counts).
+void MaskAfterTiles(SpaceCodeResult* result, std::size_t i, DecodeMask reason) {
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  result->mask[i] = reason;
+  for (std::vector<float>& axis : result->coordinate) axis[i] = nan;
+  for (std::vector<float>& axis : result->residual_px) axis[i] = nan;
+  --result->reason_count[0];
+  ++result->reason_count[__builtin_ctz(unsigned(reason))];
+}
+
+// Calls f(i) for each pixel i in [begin, end) whose mask has any of `bits`,
+// in order, skipping eight pixels at a time where none has.
+template <typename F>
+void ForEachMasked(const std::uint8_t* mask, std::size_t begin, std::size_t end, std::uint8_t bits, F&& f) {
+  const std::uint64_t word_bits = std::uint64_t(bits) * 0x0101010101010101ull;
+  std::size_t i = begin;
+  for (; i + 8 <= end; i += 8) {
+    std::uint64_t word;
+    std::memcpy(&word, mask + i, 8);
+    if (!(word & word_bits)) continue;
+    for (std::size_t j = i; j < i + 8; ++j) {
+      if (mask[j] & bits) f(j);
+    }
+  }
+  for (; i < end; ++i) {
+    if (mask[i] & bits) f(i);
+  }
+}
+
+// The interference test of the kernel, again for one pixel i, with the given
+// bounds (x 256) and, per axis, the projector coordinate that says which bits
+// are far from their edges: whether some such bit swings short.
+template <typename T>
+bool SwingsShort(const T* stack, const KernelPlan& plan, const SpaceCodeOptions& options, std::size_t i,
+                 const double* coordinates, std::int32_t medium_256, std::int32_t coarse_256) {
+  const std::size_t plane = std::size_t(plan.width) * std::size_t(plan.height);
+  auto sample = [&](int frame) { return std::int32_t(stack[std::size_t(frame) * plane + i]); };
+  // Doubled swings (2 |p - q|, or |2 p - white - black|), as the kernel's.
+  auto swing2 = [&](const KernelAxis& axis, int bit) {
+    const std::int32_t p = sample(axis.plain[bit]);
+    const std::int32_t d2 = axis.inverse[bit] >= 0 ? 2 * (p - sample(axis.inverse[bit]))
+                                                   : 2 * p - sample(plan.white) - sample(plan.black);
+    return d2 < 0 ? -d2 : d2;
+  };
+  std::int32_t contrast = 0;
+  if (plan.has_white_black) {
+    contrast = sample(plan.white) - sample(plan.black);
+  } else {
+    for (int a = 0; a < plan.num_axes; ++a) {
+      for (int bit = 0; bit < plan.axes[a].coding.code_bits; ++bit) contrast = std::max(contrast, swing2(plan.axes[a], bit) / 2);
+    }
+  }
+  for (int a = 0; a < plan.num_axes; ++a) {
+    const KernelAxis& axis = plan.axes[a];
+    const double shifted = (coordinates[a] + 0.5 - axis.coding.offset_px) / axis.coding.stripe_width_px + 65536.0;
+    auto word = [&](double v) {
+      const std::int32_t stripe = std::int32_t(v) - 65536;
+      return axis.gray ? stripe ^ (stripe >> 1) : stripe;
+    };
+    const double margin = options.interference_margin_stripes;
+    const std::int32_t middle = word(shifted);
+    const std::int32_t far = ~((word(shifted - margin) ^ middle) | (word(shifted + margin) ^ middle)) & axis.coarse_bits;
+    std::int32_t reference2 = 0;
+    for (int bit = 0; bit < axis.coding.code_bits; ++bit) {
+      if ((axis.reference_bits >> bit) & 1) reference2 = std::max(reference2, swing2(axis, bit));
+    }
+    for (int bit = 0; bit < axis.coding.code_bits; ++bit) {
+      if (!((far >> bit) & 1)) continue;
+      // (As the kernel's: a doubled swing against twice a bound in |d|
+      // units, or, for the coarsest bits, a fraction of the contrast, which
+      // a full swing without an inverse reaches undoubled.)
+      const bool medium = (axis.reference_bits >> bit) & 1;
+      const std::int32_t coarse_bound = (coarse_256 * contrast + 255) >> 8;
+      const std::int32_t bound2 = medium                      ? 2 * ((medium_256 * (reference2 / 2) + 255) >> 8)
+                                  : axis.inverse[bit] >= 0 ? 2 * coarse_bound
+                                                              : coarse_bound;
+      if (swing2(axis, bit) < bound2) return true;
+    }
+  }
+  return false;
+}
+
+// A pixel's plain decode per axis (stripe centres, from the signs of its
+// bits), for pixels the fit gave no coordinate.
+template <typename T>
+void PlainCoordinates(const T* stack, const KernelPlan& plan, std::size_t i, double* coordinates) {
+  const std::size_t plane = std::size_t(plan.width) * std::size_t(plan.height);
+  auto sample = [&](int frame) { return std::int32_t(stack[std::size_t(frame) * plane + i]); };
+  for (int a = 0; a < plan.num_axes; ++a) {
+    const KernelAxis& axis = plan.axes[a];
+    std::uint32_t code = 0;
+    for (int bit = 0; bit < axis.coding.code_bits; ++bit) {
+      const std::int32_t p = sample(axis.plain[bit]);
+      const bool one = axis.inverse[bit] >= 0 ? p > sample(axis.inverse[bit])
+                                              : 2 * p > sample(plan.white) + sample(plan.black);
+      code |= std::uint32_t(one) << bit;
+    }
+    if (axis.gray) {
+      for (int shift = 1; shift < 16; shift *= 2) code ^= code >> shift;
+    }
+    coordinates[a] = axis.coding.offset_px + (double(code) + 0.5) * axis.coding.stripe_width_px - 0.5;
+  }
+}
+
+// SpaceCodeOptions::interference_grow_ratio. The seeds: the pixels the
+// kernel marked interfered, and those it masked for another reason of the
+// fit (unreliable, inconsistent) that the kernel's test, at their plain
+// decode, finds interfered too. From them the mark spreads through valid
+// 8-neighbours whose bits swing short of the looser bound, to the end of
+// them (the set reached does not depend on the order of the search).
+template <typename T>
+void GrowInterference(const T* stack, const KernelPlan& plan, const SpaceCodeOptions& options,
+                      SpaceCodeResult* result) {
+  const int width = result->width, height = result->height;
+  const std::int32_t grow_256 = std::int32_t(std::lround(options.interference_grow_ratio * 256));
+  // The seeds, found per block of rows in parallel (testing one reads every
+  // frame at the pixel), in pixel order.
+  constexpr int kBlockRows = 32;
+  const int blocks = (height + kBlockRows - 1) / kBlockRows;
+  std::vector<std::vector<std::size_t>> seeds(static_cast<std::size_t>(blocks));
+  const std::uint8_t* mask = result->mask.data();
+  tbb::parallel_for(0, blocks, [&](int block) {
+    const std::size_t begin = std::size_t(block) * kBlockRows * std::size_t(width);
+    const std::size_t end = std::min(result->mask.size(), begin + std::size_t(kBlockRows) * std::size_t(width));
+    double coordinates[kMaxAxes];
+    ForEachMasked(mask, begin, end, kDecodeUnreliable | kDecodeInconsistent | kDecodeInterfered, [&](std::size_t i) {
+      if (mask[i] & kDecodeInterfered) {
+        seeds[std::size_t(block)].push_back(i);
+        return;
+      }
+      // A seed of another reason matters only next to a valid pixel.
+      const int y = int(i / std::size_t(width)), x = int(i % std::size_t(width));
+      bool next_to_valid = false;
+      for (int dy = -1; dy <= 1; ++dy) {
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int ny = y + dy, nx = x + dx;
+          if (ny >= 0 && ny < height && nx >= 0 && nx < width &&
+              mask[std::size_t(ny) * std::size_t(width) + std::size_t(nx)] == kDecodeValid) {
+            next_to_valid = true;
+          }
+        }
+      }
+      if (!next_to_valid) return;
+      PlainCoordinates(stack, plan, i, coordinates);
+      if (SwingsShort(stack, plan, options, i, coordinates, plan.ratio_256, plan.coarse_ratio_256)) {
+        seeds[std::size_t(block)].push_back(i);
+      }
+    });
+  });
+  std::vector<std::size_t> open;
+  for (const std::vector<std::size_t>& found : seeds) open.insert(open.end(), found.begin(), found.end());
+  double coordinates[kMaxAxes];
+  while (!open.empty()) {
+    const std::size_t i = open.back();
+    open.pop_back();
+    const int y = int(i / std::size_t(width)), x = int(i % std::size_t(width));
+    for (int dy = -1; dy <= 1; ++dy) {
+      for (int dx = -1; dx <= 1; ++dx) {
+        const int ny = y + dy, nx = x + dx;
+        if (ny < 0 || ny >= height || nx < 0 || nx >= width) continue;
+        const std::size_t j = std::size_t(ny) * std::size_t(width) + std::size_t(nx);
+        if (result->mask[j] != kDecodeValid) continue;
+        for (int a = 0; a < plan.num_axes; ++a) coordinates[a] = result->coordinate[std::size_t(a)][j];
+        if (!SwingsShort(stack, plan, options, j, coordinates, grow_256, grow_256)) continue;
+        MaskAfterTiles(result, j, kDecodeInterfered);
+        open.push_back(j);
+      }
+    }
+  }
+}
+
+// SpaceCodeOptions::interference_ratio, last: a valid pixel with an
+// interfered pixel within window_px along an axis's scan line fitted edges of
+// foreign-lit pixels, and is marked interfered too (found from the marks as
+// they stand, then marked).
+void SpreadInterferenceAlongScan(const KernelPlan& plan, int window, SpaceCodeResult* result) {
+  const int width = result->width, height = result->height;
+  std::vector<std::size_t> interfered;
+  ForEachMasked(result->mask.data(), 0, result->mask.size(), kDecodeInterfered,
+                [&](std::size_t i) { interfered.push_back(i); });
+  for (int a = 0; a < plan.num_axes; ++a) {
+    const bool along_rows = plan.axes[a].scan.along_rows;
+    for (std::size_t i : interfered) {
+      const int y = int(i / std::size_t(width)), x = int(i % std::size_t(width));
+      for (int k = -window; k <= window; ++k) {
+        const int ny = along_rows ? y : y + k, nx = along_rows ? x + k : x;
+        if (ny < 0 || ny >= height || nx < 0 || nx >= width) continue;
+        const std::size_t j = std::size_t(ny) * std::size_t(width) + std::size_t(nx);
+        if (result->mask[j] != kDecodeValid) continue;
+        MaskAfterTiles(result, j, kDecodeInterfered);
+      }
+    }
+  }
+}
+
+// One row of MaskAmongFailures: flag[x] = 1 where the row's pixel is valid
+// and at least `limit` of its 8 neighbours failed (bits 4..6). `sum` holds
+// width + 2 bytes. (A function of plain arguments: byte stores may alias
+// whatever a closure reaches, which would keep the loops scalar.)
+void FlagAmongFailures(const std::uint8_t* __restrict above, const std::uint8_t* __restrict row,
+                       const std::uint8_t* __restrict below, int width, std::uint8_t limit,
+                       std::uint8_t* __restrict sum, std::uint8_t* __restrict flag) {
+  static_assert((kDecodeUnreliable | kDecodeInconsistent | kDecodeInterfered) == 0x70, "failure bits are 4..6");
+  auto failed = [](std::uint8_t m) { return std::uint8_t(((m >> 4) | (m >> 5) | (m >> 6)) & 1); };
+  // Failed pixels of the three rows per column, then over three columns
+  // (the pixel itself, being valid, adds nothing).
+  sum[0] = 0;
+  sum[width + 1] = 0;
+  for (int x = 0; x < width; ++x) sum[x + 1] = std::uint8_t(failed(above[x]) + failed(row[x]) + failed(below[x]));
+  for (int x = 0; x < width; ++x) {
+    flag[x] = std::uint8_t((row[x] == kDecodeValid) & (std::uint8_t(sum[x] + sum[x + 1] + sum[x + 2]) >= limit));
+  }
+}
+
+// SpaceCodeOptions::failed_neighbours: finds the pixels from the masks as
+// the tiles left them, then masks them (so no pixel's verdict depends on
+// another's).
+void MaskAmongFailures(int failed_neighbours, SpaceCodeResult* result) {
+  const int width = result->width, height = result->height;
+  const std::uint8_t* mask = result->mask.data();
+  constexpr int kBlockRows = 64;
+  const int blocks = (height + kBlockRows - 1) / kBlockRows;
+  std::vector<std::vector<std::size_t>> found(static_cast<std::size_t>(blocks));
+  tbb::parallel_for(0, blocks, [&](int block) {
+    // (Rows beyond the image: zeros, which have no failure bit.)
+    std::vector<std::uint8_t> sum(std::size_t(width) + 2), flag(std::size_t(width) + 8, 0), outside(std::size_t(width), 0);
+    for (int y = block * kBlockRows; y < std::min(height, (block + 1) * kBlockRows); ++y) {
+      const std::uint8_t* row = mask + std::size_t(y) * std::size_t(width);
+      FlagAmongFailures(y > 0 ? row - width : outside.data(), row, y + 1 < height ? row + width : outside.data(), width,
+                        std::uint8_t(failed_neighbours), sum.data(), flag.data());
+      for (int x = 0; x < width; x += 8) {
+        std::uint64_t word;
+        std::memcpy(&word, flag.data() + x, 8);  // (flag has 8 spare zero bytes)
+        if (!word) continue;
+        for (int j = x; j < std::min(width, x + 8); ++j) {
+          if (flag[std::size_t(j)]) found[std::size_t(block)].push_back(std::size_t(y) * std::size_t(width) + std::size_t(j));
+        }
+      }
+    }
+  });
+  for (const std::vector<std::size_t>& pixels : found) {
+    for (std::size_t i : pixels) {
+      MaskAfterTiles(result, i, kDecodeUnreliable);
+    }
+  }
+}
 
 }  // namespace
 
@@ -191,6 +447,8 @@ void DecodeSpaceCodeInto(const T* stack, int width, int height, const PatternSeq
   plan.inverse_full_scale = float(1.0 / full_scale);
   plan.confidence_256 = std::int32_t(std::lround(options.bit_confidence * 256));
   plan.ratio_256 = std::int32_t(std::lround(options.interference_ratio * 256));
+  plan.coarse_ratio_256 =
+      options.foreign_projectors ? std::int32_t(std::lround(options.interference_coarse_ratio * 256)) : 0;
   plan.step_factor = float(options.edge_min_step * 0.5);
   plan.halo = std::max(options.window_px, options.wide_window_px) + 1;
   plan.pad = plan.halo;
@@ -211,12 +469,14 @@ void DecodeSpaceCodeInto(const T* stack, int width, int height, const PatternSeq
       axis.possible_stripes = std::min(axis.possible_stripes, long(std::ceil(extent)));
     }
     // The interference test's bits: those whose runs (2^(bit+1) stripes)
-    // exceed twice its margin.
+    // exceed twice its margin; the medium ones among them give the reference.
     axis.coarse_bits = 0;
+    axis.reference_bits = 0;
     for (int bit = 0; options.interference_ratio > 0 && bit < axis.coding.code_bits; ++bit) {
       const double run = double(2L << bit);
-      if (run > 2 * options.interference_margin_stripes && run <= options.interference_max_run_stripes) {
+      if (run > 2 * options.interference_margin_stripes) {
         axis.coarse_bits |= 1 << bit;
+        if (run <= options.interference_reference_max_run_stripes) axis.reference_bits |= 1 << bit;
       }
     }
   }
@@ -255,6 +515,12 @@ void DecodeSpaceCodeInto(const T* stack, int width, int height, const PatternSeq
   for (const auto& counts : tile_counts) {
     for (int bit = 0; bit < 7; ++bit) result.reason_count[bit] += counts[std::size_t(bit)];
   }
+  if (options.sub_stripe && options.foreign_projectors && options.interference_ratio > 0 &&
+      options.interference_grow_ratio > 0) {
+    GrowInterference(stack, plan, options, &result);
+    SpreadInterferenceAlongScan(plan, options.window_px, &result);
+  }
+  if (options.sub_stripe && options.failed_neighbours > 0) MaskAmongFailures(options.failed_neighbours, &result);
   result.valid_pixels = result.reason_count[0];
 }
 

@@ -49,7 +49,7 @@ enum DecodeMask : std::uint8_t {
   kDecodeLowContrast = 2,     // white - black below min_contrast: shadow, background, too dark
   kDecodeSaturated = 4,       // the white frame clips
   kDecodeImpossibleCode = 8,  // a code outside the projector's coded range
-  kDecodeUnreliable = 16,     // too few pattern edges around the pixel to measure its coordinate
+  kDecodeUnreliable = 16,     // too few pattern edges around the pixel to measure its coordinate, or most neighbours failed
   kDecodeInconsistent = 32,   // the edges disagree with each other, the geometry or the pixel's own bits
   kDecodeInterfered = 64,     // foreign light: coarse bits swing less than the white-black contrast
 };
@@ -80,20 +80,53 @@ struct SpaceCodeOptions {
   double max_coarse_disagreement_stripes = 2.5;
   // Foreign light (another projector lighting the point in the same time
   // slot): one projector swings every coarse bit equally far from the bit's
-  // edges; a second one adds to some bits' swings and cancels others'. A
-  // coarse bit whose pattern-inverse difference, at least
-  // interference_margin_stripes from its own edges, stays below
-  // interference_ratio x the largest coarse-bit swing of the pixel marks it
-  // kDecodeInterfered. (The largest swing, not white - black: the white frame
-  // also holds the scene's global light, of which pattern and inverse each
-  // get half.) 0 disables.
-  // Only bits whose runs are at most interference_max_run_stripes take part:
-  // the coarsest patterns light half the scene at once, and the light they
-  // scatter about the scene (global light) differs between pattern and
-  // inverse, so their swings differ even under one projector.
+  // edges; a second one adds to some bits' swings and cancels others'. The
+  // test looks at the coarse bits (runs above twice
+  // interference_margin_stripes), each at least interference_margin_stripes
+  // from its own edges; a bit that swings short marks the pixel
+  // kDecodeInterfered. interference_ratio = 0 disables it.
+  // - The medium bits (runs at most interference_reference_max_run_stripes)
+  //   must swing at least interference_ratio x the largest medium swing of
+  //   the pixel. (Their largest swing, not white - black: the white frame
+  //   also holds the scene's global light, half of which pattern and
+  //   inverse each get.)
+  // - The coarsest bits must swing at least interference_coarse_ratio x
+  //   white - black (or, without white and black frames, the largest swing).
+  //   They light half the scene at once, and the light they scatter about it
+  //   adds to or takes from their swings (on real captures they swing up to
+  //   1.3x the medium bits under one projector), hence the separate, looser
+  //   bound: below 0.7, a second projector lights the point with at least a
+  //   sixth of the own projector's light ((A - B) / (A + B) < 0.7).
+  // - Foreign light fades out over some pixels, and where it is weak the
+  //   bounds above miss it while it still shifts the pattern edges. So from
+  //   every pixel marked kDecodeInterfered the mark spreads to valid
+  //   8-neighbours, and on from them, whose bits swing short of the same
+  //   bounds with interference_grow_ratio in place of both ratios (the
+  //   hysteresis of an edge detector). Seeds are also the pixels masked for
+  //   another reason of the fit that the test, at their plain decode, finds
+  //   interfered. Then every valid pixel with an interfered one within
+  //   window_px along a scan line is marked too: its fit used that pixel's
+  //   edges. 0: no spreading.
+  // - The coarsest bits' bound and the spreading apply only when
+  //   foreign_projectors is true: another rangefinder's projector fires in
+  //   the same time slot (polescan-decode sets it per view from the
+  //   bundle's slots; off by default here). Without one there is no foreign
+  //   light to find, and on real captures under one projector the swings
+  //   spread too widely for them (kamino410: 20-40% of the board's pixels
+  //   have a coarse bit below 0.8 of the largest swing); the medium bits'
+  //   test stays, as a check of the pixel's swings.
   double interference_ratio = 0.7;
   double interference_margin_stripes = 6;
-  double interference_max_run_stripes = 64;
+  double interference_reference_max_run_stripes = 64;
+  double interference_coarse_ratio = 0.7;
+  double interference_grow_ratio = 0.8;
+  bool foreign_projectors = false;
+  // A pixel that passes every test but at least failed_neighbours of whose 8
+  // neighbours failed the fit's own tests (unreliable, inconsistent,
+  // interfered) is kDecodeUnreliable too: its edges are those its neighbours
+  // could not use, as where foreign light fades out or a surface turns away
+  // from the projector. 0 disables; 1..8.
+  int failed_neighbours = 4;
   // false: whole-stripe decode only (stripe centres), for comparison.
   bool sub_stripe = true;
   bool Check(std::string* why) const;

@@ -24,6 +24,7 @@ struct KernelAxis {
   int plain[kMaxBits] = {}, inverse[kMaxBits] = {};  // frame per bit (inverse -1 when absent)
   long possible_stripes = 0;                 // stripes whose first pixel is inside the projector
   std::int32_t coarse_bits = 0;              // the bits the interference test looks at
+  std::int32_t reference_bits = 0;           // the medium ones, whose largest swing is its reference
 };
 
 struct KernelPlan {
@@ -36,6 +37,7 @@ struct KernelPlan {
   float inverse_full_scale = 0;
   std::int32_t confidence_256 = 0;     // bit_confidence x 256
   std::int32_t ratio_256 = 0;          // interference_ratio x 256
+  std::int32_t coarse_ratio_256 = 0;   // interference_coarse_ratio x 256
   float step_factor = 0;               // edge_min_step / 2
   int halo = 0, pad = 0, pitch = 0;    // tile rows added either side; buffer padding; buffer row pitch
   KernelAxis axes[kMaxAxes];
@@ -56,9 +58,11 @@ struct TileScratch {
   std::uint8_t* axis_mask[kMaxAxes] = {};
   std::int32_t* contrast = nullptr;        // white - black in samples
   std::uint8_t* mask = nullptr;            // pixel-level reasons
-  std::int32_t *row_threshold = nullptr, *row_strong = nullptr, *row_d0 = nullptr, *row_d1 = nullptr;
+  std::int32_t *row_threshold = nullptr, *row_strong = nullptr, *row_coarse = nullptr, *row_d0 = nullptr,
+               *row_d1 = nullptr;
   // The same rows for the 16-bit lanes of 8-bit stacks.
-  std::int16_t *row_threshold16 = nullptr, *row_strong16 = nullptr, *row_d016 = nullptr, *row_d116 = nullptr;
+  std::int16_t *row_threshold16 = nullptr, *row_strong16 = nullptr, *row_coarse16 = nullptr, *row_d016 = nullptr,
+               *row_d116 = nullptr;
   float* row_reference = nullptr;
 };
 

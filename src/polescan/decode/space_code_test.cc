@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <cstring>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -199,39 +200,45 @@ TEST(SpaceCode, SameBytesWithEveryInstructionSetAndThreadCount) {
       {Sequence(true, false, true, WhiteBlackPlacement::kFirst), 4095, {{true, 1, 200}, {false, 1, 0}}},
       {Sequence(false, true, false, WhiteBlackPlacement::kNone), 255, {{true, 1, 0}}},
   };
-  for (const Case& c : cases) {
-    std::vector<std::uint16_t> stack = Render<std::uint16_t>(c.sequence, c.full_scale);
-    std::uint32_t state = 12345;
-    const std::size_t plane = std::size_t(kWidth) * kHeight;
-    for (std::size_t i = 0; i < stack.size(); ++i) {
-      state = state * 1664525u + 1013904223u;
-      const std::size_t pixel = i % plane, frame = i / plane;
-      const int x = int(pixel % kWidth), y = int(pixel / kWidth);
-      double v = double(stack[i]) + (double(state >> 24) - 127.5) * c.full_scale / 2000;
-      if (x > 120 && y > 80) v *= 0.04;                                        // shadow
-      if (x < 30 && y < 30 && (frame + std::size_t(x / 3)) % 3 == 0) v += 0.3 * c.full_scale;  // foreign light
-      stack[i] = std::uint16_t(std::lround(std::min(c.full_scale, std::max(0.0, v))));
-    }
-    std::vector<std::uint8_t> stack8(stack.begin(), stack.end());
-    SpaceCodeResult reference;
-    DecodeSpaceCodeInto(stack.data(), kWidth, kHeight, c.sequence, c.full_scale, c.scan, {}, &reference, "generic");
-    EXPECT_GT(reference.valid_pixels, 0);
-    EXPECT_GT(reference.reason_count[1] + reference.reason_count[4] + reference.reason_count[5], 0);
-    SpaceCodeResult reference8;
-    if (c.full_scale == 255) {
-      DecodeSpaceCodeInto(stack8.data(), kWidth, kHeight, c.sequence, 255.0, c.scan, {}, &reference8, "generic");
-      EXPECT_TRUE(SameBytes(reference8, reference)) << "8 and 16 bits";
-    }
-    for (const std::string& set : sets) {
-      for (int threads : {1, 2}) {
-        tbb::global_control limit(tbb::global_control::max_allowed_parallelism, std::size_t(threads));
-        SpaceCodeResult r;
-        DecodeSpaceCodeInto(stack.data(), kWidth, kHeight, c.sequence, c.full_scale, c.scan, {}, &r, set);
-        EXPECT_TRUE(SameBytes(r, reference)) << set << " at " << threads << " threads";
-        if (c.full_scale == 255) {
-          // Reusing a result's memory changes nothing either.
-          DecodeSpaceCodeInto(stack8.data(), kWidth, kHeight, c.sequence, 255.0, c.scan, {}, &r, set);
-          EXPECT_TRUE(SameBytes(r, reference8)) << set << " at " << threads << " threads, 8 bits, reused";
+  for (const bool slot_mates : {false, true}) {
+    SpaceCodeOptions options;
+    options.foreign_projectors = slot_mates;
+    for (const Case& c : cases) {
+      std::vector<std::uint16_t> stack = Render<std::uint16_t>(c.sequence, c.full_scale);
+      std::uint32_t state = 12345;
+      const std::size_t plane = std::size_t(kWidth) * kHeight;
+      for (std::size_t i = 0; i < stack.size(); ++i) {
+        state = state * 1664525u + 1013904223u;
+        const std::size_t pixel = i % plane, frame = i / plane;
+        const int x = int(pixel % kWidth), y = int(pixel / kWidth);
+        double v = double(stack[i]) + (double(state >> 24) - 127.5) * c.full_scale / 2000;
+        if (x > 120 && y > 80) v *= 0.04;  // shadow
+        if (x < 30 && y < 30 && (frame + std::size_t(x / 3)) % 3 == 0) {
+          v += 0.3 * c.full_scale;  // foreign light
+        }
+        stack[i] = std::uint16_t(std::lround(std::min(c.full_scale, std::max(0.0, v))));
+      }
+      std::vector<std::uint8_t> stack8(stack.begin(), stack.end());
+      SpaceCodeResult reference;
+      DecodeSpaceCodeInto(stack.data(), kWidth, kHeight, c.sequence, c.full_scale, c.scan, options, &reference, "generic");
+      EXPECT_GT(reference.valid_pixels, 0);
+      EXPECT_GT(reference.reason_count[1] + reference.reason_count[4] + reference.reason_count[5], 0);
+      SpaceCodeResult reference8;
+      if (c.full_scale == 255) {
+        DecodeSpaceCodeInto(stack8.data(), kWidth, kHeight, c.sequence, 255.0, c.scan, options, &reference8, "generic");
+        EXPECT_TRUE(SameBytes(reference8, reference)) << "8 and 16 bits";
+      }
+      for (const std::string& set : sets) {
+        for (int threads : {1, 2}) {
+          tbb::global_control limit(tbb::global_control::max_allowed_parallelism, std::size_t(threads));
+          SpaceCodeResult r;
+          DecodeSpaceCodeInto(stack.data(), kWidth, kHeight, c.sequence, c.full_scale, c.scan, options, &r, set);
+          EXPECT_TRUE(SameBytes(r, reference)) << set << " at " << threads << " threads";
+          if (c.full_scale == 255) {
+            // Reusing a result's memory changes nothing either.
+            DecodeSpaceCodeInto(stack8.data(), kWidth, kHeight, c.sequence, 255.0, c.scan, options, &r, set);
+            EXPECT_TRUE(SameBytes(r, reference8)) << set << " at " << threads << " threads, 8 bits, reused";
+          }
         }
       }
     }
@@ -240,6 +247,83 @@ TEST(SpaceCode, SameBytesWithEveryInstructionSetAndThreadCount) {
   const std::vector<std::uint8_t> stack = Render<std::uint8_t>(cases[0].sequence, 255);
   EXPECT_THROW(DecodeSpaceCodeInto(stack.data(), kWidth, kHeight, cases[0].sequence, 255.0, cases[0].scan, {}, &r, "sse9"),
                InputError);
+}
+
+// A second projector lighting part of the scene with the same sequence:
+// its light fades from `peak` x the own projector's at x = 0 to nothing at
+// x = 60 (as at the edge of its beam), its coordinate at a pixel is
+// `gain` x the own one + `offset`; the surface is steep for the own
+// projector (3 stripes per pixel: the finest bits blurred). Returns the
+// pixels of the patch off by more than a stripe, and the valid ones.
+std::pair<std::int64_t, std::int64_t> ForeignPatch(double peak, double gain, double offset,
+                                                   const SpaceCodeOptions& options) {
+  GrayCodeSequenceOptions o;
+  o.axes.push_back({PatternAxis::kU, 10, 1.0, 0.0});
+  const PatternSequence s = MakeGrayCodeSequence(o);
+  auto own = [](double x, double y) { return 20 + 3.0 * x + 0.2 * y; };
+  const std::size_t plane = std::size_t(kWidth) * kHeight;
+  std::vector<std::uint8_t> stack(std::size_t(s.num_frames()) * plane);
+  for (int f = 0; f < s.num_frames(); ++f) {
+    const FrameSpec& frame = s.frames[std::size_t(f)];
+    auto lit = [&](double c) {
+      if (frame.role != FrameRole::kGrayCode) return frame.role == FrameRole::kWhite;
+      const long stripe = StripeOfCoordinate(s.axes[0], c);
+      return (((stripe ^ (stripe >> 1)) >> frame.bit) & 1) != (frame.inverse ? 1 : 0);
+    };
+    for (int y = 0; y < kHeight; ++y) {
+      for (int x = 0; x < kWidth; ++x) {
+        const double fade = x < 60 ? peak * (1.0 - x / 60.0) : 0.0;
+        double light = 0;
+        for (int sy = 0; sy < 4; ++sy) {
+          for (int sx = 0; sx < 4; ++sx) {
+            const double px = x - 0.5 + (sx + 0.5) / 4, py = y - 0.5 + (sy + 0.5) / 4;
+            const double c = own(px, py);
+            light += (lit(c) + fade * lit(gain * c + offset)) / 16;
+          }
+        }
+        stack[std::size_t(f) * plane + std::size_t(y) * kWidth + std::size_t(x)] =
+            std::uint8_t(std::lround(std::min(255.0, 10 + 150 * light)));
+      }
+    }
+  }
+  const SpaceCodeResult r = DecodeSpaceCode(stack.data(), kWidth, kHeight, s, 255.0, {{true, 1, 0}}, options);
+  std::int64_t wrong = 0, valid = 0;
+  for (int y = 4; y < kHeight - 4; ++y) {
+    for (int x = 8; x < 70; ++x) {
+      const std::size_t i = std::size_t(y) * kWidth + std::size_t(x);
+      if (r.mask[i] != kDecodeValid) continue;
+      ++valid;
+      wrong += std::abs(r.coordinate[0][i] - own(x, y)) > 1.0;
+    }
+  }
+  return {wrong, valid};
+}
+
+// With slot-mates no pixel of the patch is off by a stripe; without the
+// interference test some are. (Not covered, and not detectable from the
+// swings: a foreign code within a few stripes of the own one, where every
+// coarse bit agrees; with gain 1 and offset 3 here, 28 of 6,944 pixels are
+// off by more than a stripe with or without the test.)
+TEST(SpaceCode, ForeignLightIsMaskedNotMeasured) {
+  SpaceCodeOptions with, without, alone;
+  with.foreign_projectors = true;      // without: the medium bits' test only
+  alone.interference_ratio = 0;
+  std::int64_t wrong_alone = 0;
+  for (double gain : {0.9, 1.1}) {
+    for (double offset : {40.0, 300.0}) {
+      const auto a = ForeignPatch(0.6, gain, offset, with), b = ForeignPatch(0.6, gain, offset, without),
+                 c = ForeignPatch(0.6, gain, offset, alone);
+      std::printf("foreign light 0.6, gain %.1f, offset %3.0f stripes: off by > 1 stripe / valid: %lld / %lld with "
+                  "slot-mates, %lld / %lld without, %lld / %lld with the interference test off\n",
+                  gain, offset, (long long)a.first, (long long)a.second, (long long)b.first, (long long)b.second,
+                  (long long)c.first, (long long)c.second);
+      EXPECT_EQ(a.first, 0) << "gain " << gain << " offset " << offset;
+      EXPECT_GT(a.second, 1000) << "the patch's weakly lit part still measures";
+      EXPECT_LE(b.first, c.first);
+      wrong_alone += c.first;
+    }
+  }
+  EXPECT_GT(wrong_alone, 0) << "the patch must be a case the test is needed for";
 }
 
 TEST(SpaceCode, RefusesBadOptions) {
@@ -254,6 +338,17 @@ TEST(SpaceCode, RefusesBadOptions) {
   o = SpaceCodeOptions();
   o.interference_ratio = 1.5;
   EXPECT_FALSE(o.Check(&why));
+  o = SpaceCodeOptions();
+  o.interference_coarse_ratio = -0.1;
+  EXPECT_FALSE(o.Check(&why));
+  EXPECT_NE(why.find("interference_coarse_ratio"), std::string::npos);
+  o = SpaceCodeOptions();
+  o.interference_grow_ratio = 2;
+  EXPECT_FALSE(o.Check(&why));
+  o = SpaceCodeOptions();
+  o.failed_neighbours = 9;
+  EXPECT_FALSE(o.Check(&why));
+  EXPECT_NE(why.find("failed_neighbours"), std::string::npos);
 }
 
 }  // namespace

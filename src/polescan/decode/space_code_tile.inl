@@ -92,6 +92,7 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
   const double l_full_scale = k.full_scale;
   const std::int32_t l_confidence_256 = k.confidence_256;
   const std::int32_t l_ratio_256 = k.ratio_256;
+  const std::int32_t l_coarse_ratio_256 = k.coarse_ratio_256;
   const float l_step_factor = k.step_factor;
   const int l_window = options.window_px, l_pitch = k.pitch, l_pad = k.pad, l_halo = k.halo;
   const T* const l_frames = stack;
@@ -188,11 +189,10 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
       Fill(confident, confident + cols, std::uint16_t(0));
       Fill(strong, strong + cols, std::uint16_t(0));
       // The interference test's reference: the largest swing among the
-      // coarse bits (not white - black, which also holds the scene's
-      // global light, half of which pattern and inverse each get).
+      // medium bits (see SpaceCodeOptions::interference_ratio).
       Fill(strong_threshold, strong_threshold + cols, Lane(0));
       for (std::size_t bit = 0; bit < std::size_t(plan.coding.code_bits); ++bit) {
-        if (!((plan.coarse_bits >> bit) & 1)) continue;
+        if (!((plan.reference_bits >> bit) & 1)) continue;
         const T* __restrict p = l_frames + std::size_t(plan.plain[bit]) * plane + global;
         const T* __restrict q = plan.inverse[bit] >= 0 ? l_frames + std::size_t(plan.inverse[bit]) * plane + global : nullptr;
         const T* __restrict wr = l_has_white_black ? l_frames + std::size_t(l_white) * plane + global : nullptr;
@@ -215,6 +215,15 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
       }
       #pragma omp simd
       for (int x = 0; x < cols; ++x) strong_threshold[x] = Lane((l_ratio_256 * std::int32_t(strong_threshold[x]) + 255) >> 8);
+      // The coarsest bits' bound: a fraction of the contrast.
+      Lane* __restrict coarse_threshold = LanePointer<Lane>(b.row_coarse, b.row_coarse16);
+      #pragma omp simd
+      for (int x = 0; x < cols; ++x) coarse_threshold[x] = Lane((l_coarse_ratio_256 * contrast[x] + 255) >> 8);
+      // Each bit's bound (the medium and finer bits: strong_threshold).
+      const std::int32_t coarsest_bits = plan.coarse_bits & ~plan.reference_bits;
+      auto bound_of = [&](std::size_t bit) -> const Lane* {
+        return ((coarsest_bits >> bit) & 1) ? coarse_threshold : strong_threshold;
+      };
       // The edges' raw material, in the same sweep (while the pixel's and
       // its scan-line neighbour's samples are in cache): per pixel, the
       // coarsest bit whose sign differs from the next pixel's along the scan
@@ -244,6 +253,8 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
         const T* __restrict qna = qa + next;
         const T* __restrict pnb = pb + next;
         const T* __restrict qnb = qb + next;
+        const Lane* __restrict bound_a = bound_of(bit);
+        const Lane* __restrict bound_b = bound_of(bit + 1);
         #pragma omp simd
         for (int x = 0; x < tracked; ++x) {
           const Lane da = Lane(Lane(pa[x]) - Lane(qa[x])), db = Lane(Lane(pb[x]) - Lane(qb[x]));
@@ -253,8 +264,8 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
                                    (one_b & std::uint16_t(-std::int32_t(db > 0))));
           confident[x] |= std::uint16_t((one_a & std::uint16_t(-std::int32_t(ma >= threshold[x]))) |
                                         (one_b & std::uint16_t(-std::int32_t(mb >= threshold[x]))));
-          strong[x] |= std::uint16_t((one_a & std::uint16_t(-std::int32_t(ma >= strong_threshold[x]))) |
-                                     (one_b & std::uint16_t(-std::int32_t(mb >= strong_threshold[x]))));
+          strong[x] |= std::uint16_t((one_a & std::uint16_t(-std::int32_t(ma >= bound_a[x]))) |
+                                     (one_b & std::uint16_t(-std::int32_t(mb >= bound_b[x]))));
           const Lane ca = Lane(-Lane((da > 0) != (dna > 0))), cb = Lane(-Lane((db > 0) != (dnb > 0)));
           std::uint16_t changed = change_bit[x];
           changed = std::uint16_t((one_a & std::uint16_t(ca)) | (changed & ~std::uint16_t(ca)));
@@ -276,13 +287,19 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
                                    (one_b & std::uint16_t(-std::int32_t(db > 0))));
           confident[x] |= std::uint16_t((one_a & std::uint16_t(-std::int32_t(ma >= threshold[x]))) |
                                         (one_b & std::uint16_t(-std::int32_t(mb >= threshold[x]))));
-          strong[x] |= std::uint16_t((one_a & std::uint16_t(-std::int32_t(ma >= strong_threshold[x]))) |
-                                     (one_b & std::uint16_t(-std::int32_t(mb >= strong_threshold[x]))));
+          strong[x] |= std::uint16_t((one_a & std::uint16_t(-std::int32_t(ma >= bound_a[x]))) |
+                                     (one_b & std::uint16_t(-std::int32_t(mb >= bound_b[x]))));
         }
       }
       for (; bit < std::size_t(plan.coding.code_bits); ++bit) {
         const std::uint16_t one = std::uint16_t(1u << bit);
         const T* __restrict p = l_frames + std::size_t(plan.plain[bit]) * plane + global;
+        const Lane* __restrict bound = bound_of(bit);
+        // Without an inverse the doubled difference 2 p - white - black
+        // swings by the contrast, |d| with one by the contrast too: the
+        // doubled magnitude is held against twice a bound in |d| units
+        // (strong_threshold), and against the contrast's fraction itself.
+        const Lane bound_factor = Lane(((coarsest_bits >> bit) & 1) ? 1 : 2);
         if (plan.inverse[bit] >= 0) {
           const T* __restrict q = l_frames + std::size_t(plan.inverse[bit]) * plane + global;
           const T* __restrict pn = p + next;
@@ -294,7 +311,7 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
             const Lane magnitude = Max(d, Lane(-d));
             code[x] |= std::uint16_t(one & std::uint16_t(-std::int32_t(d > 0)));
             confident[x] |= std::uint16_t(one & std::uint16_t(-std::int32_t(magnitude >= threshold[x])));
-            strong[x] |= std::uint16_t(one & std::uint16_t(-std::int32_t(magnitude >= strong_threshold[x])));
+            strong[x] |= std::uint16_t(one & std::uint16_t(-std::int32_t(magnitude >= bound[x])));
             // (Bit masks, not selects: selects stop vectorisation without AVX-512.)
             const Lane changes = Lane(-Lane((d > 0) != (dn > 0)));
             change_bit[x] = std::uint16_t((one & std::uint16_t(changes)) | (change_bit[x] & ~std::uint16_t(changes)));
@@ -307,7 +324,7 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
             const Lane magnitude = Max(d, Lane(-d));
             code[x] |= std::uint16_t(one & std::uint16_t(-std::int32_t(d > 0)));
             confident[x] |= std::uint16_t(one & std::uint16_t(-std::int32_t(magnitude >= threshold[x])));
-            strong[x] |= std::uint16_t(one & std::uint16_t(-std::int32_t(magnitude >= strong_threshold[x])));
+            strong[x] |= std::uint16_t(one & std::uint16_t(-std::int32_t(magnitude >= bound[x])));
           }
         } else {
           const T* __restrict wr = l_frames + std::size_t(l_white) * plane + global;
@@ -322,7 +339,7 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
             const Lane magnitude = Max(d2, Lane(-d2));
             code[x] |= std::uint16_t(one & std::uint16_t(-std::int32_t(d2 > 0)));
             confident[x] |= std::uint16_t(one & std::uint16_t(-std::int32_t(magnitude >= 2 * threshold[x])));
-            strong[x] |= std::uint16_t(one & std::uint16_t(-std::int32_t(magnitude >= 2 * strong_threshold[x])));
+            strong[x] |= std::uint16_t(one & std::uint16_t(-std::int32_t(magnitude >= bound_factor * bound[x])));
             const Lane changes = Lane(-Lane((d2 > 0) != (d2n > 0)));
             change_bit[x] = std::uint16_t((one & std::uint16_t(changes)) | (change_bit[x] & ~std::uint16_t(changes)));
             d0_row[x] = Lane((d2 & changes) | (d0_row[x] & ~changes));
@@ -334,7 +351,7 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
             const Lane magnitude = Max(d2, Lane(-d2));
             code[x] |= std::uint16_t(one & std::uint16_t(-std::int32_t(d2 > 0)));
             confident[x] |= std::uint16_t(one & std::uint16_t(-std::int32_t(magnitude >= 2 * threshold[x])));
-            strong[x] |= std::uint16_t(one & std::uint16_t(-std::int32_t(magnitude >= 2 * strong_threshold[x])));
+            strong[x] |= std::uint16_t(one & std::uint16_t(-std::int32_t(magnitude >= bound_factor * bound[x])));
           }
         }
       }
