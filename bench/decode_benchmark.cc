@@ -103,6 +103,7 @@ void BM_PolescanDecode(benchmark::State& state) {
   tbb::global_control threads(tbb::global_control::max_allowed_parallelism, std::size_t(state.range(0)));
   polescan::SpaceCodeOptions options;
   options.sub_stripe = state.range(1) != 0;
+  options.foreign_projectors = state.range(2) != 0;  // as for a view of a rig with slot-mates
   const std::vector<polescan::ScanGeometry> scan = {{true, 1, kProjectorWidth}, {false, 1, kProjectorHeight}};
   // Steady state, as when decoding view after view (and as memcpy below
   // reuses its destination): the result's arrays are reused.
@@ -115,8 +116,16 @@ void BM_PolescanDecode(benchmark::State& state) {
   state.counters["valid_fraction"] = double(valid) / (Megapixels() * 1e6);
   SetCounters(state);
 }
-// Arguments: threads, sub-stripe (0 whole-stripe, 1 sub-stripe).
-BENCHMARK(BM_PolescanDecode)->Args({1, 0})->Args({2, 0})->Args({1, 1})->Args({2, 1})->Unit(benchmark::kMillisecond)->UseRealTime();
+// Arguments: threads, sub-stripe (0 whole-stripe, 1 sub-stripe), slot-mates
+// (1: the foreign-light tests a view with slot-mates gets).
+BENCHMARK(BM_PolescanDecode)
+    ->Args({1, 0, 0})
+    ->Args({2, 0, 0})
+    ->Args({1, 1, 0})
+    ->Args({2, 1, 0})
+    ->Args({2, 1, 1})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 // Sub-stripe at 2 threads with each instruction-set kernel this CPU runs
 // (the same bytes from each; DecodeSpaceCode picks the first).

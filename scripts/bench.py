@@ -79,8 +79,9 @@ def bench_decode(work):
     report("| decoder | threads | ms / MP | OpenCV / this | this / memory bound |")
     report("|---|---|---|---|---|")
     report(f"| OpenCV 4.6 GrayCodePattern::getProjPixel, every pixel | 1 | {opencv / megapixels:.1f} | 1.0 | {opencv / memcpy:.1f} |")
-    for args, label in (("1/0", "polescan whole-stripe"), ("2/0", "polescan whole-stripe"),
-                        ("1/1", "polescan sub-stripe (default)"), ("2/1", "polescan sub-stripe (default)")):
+    for args, label in (("1/0/0", "polescan whole-stripe"), ("2/0/0", "polescan whole-stripe"),
+                        ("1/1/0", "polescan sub-stripe (default)"), ("2/1/0", "polescan sub-stripe (default)"),
+                        ("2/1/1", "polescan sub-stripe, slot-mates' foreign-light tests")):
         t = best[f"BM_PolescanDecode/{args}"]
         report(f"| {label} | {args[0]} | {t / megapixels:.1f} | {opencv / t:.1f} | {t / memcpy:.1f} |")
     for k in range(3):
