@@ -327,28 +327,20 @@ TEST(SpaceCode, ForeignLightIsMaskedNotMeasured) {
 }
 
 TEST(SpaceCode, RefusesBadOptions) {
-  SpaceCodeOptions o;
-  std::string why;
-  o.window_px = 0;
-  EXPECT_FALSE(o.Check(&why));
-  EXPECT_NE(why.find("window_px"), std::string::npos);
-  o = SpaceCodeOptions();
-  o.wide_window_px = 2;
-  EXPECT_FALSE(o.Check(&why));
-  o = SpaceCodeOptions();
-  o.interference_ratio = 1.5;
-  EXPECT_FALSE(o.Check(&why));
-  o = SpaceCodeOptions();
-  o.interference_coarse_ratio = -0.1;
-  EXPECT_FALSE(o.Check(&why));
-  EXPECT_NE(why.find("interference_coarse_ratio"), std::string::npos);
-  o = SpaceCodeOptions();
-  o.interference_grow_ratio = 2;
-  EXPECT_FALSE(o.Check(&why));
-  o = SpaceCodeOptions();
-  o.failed_neighbours = 9;
-  EXPECT_FALSE(o.Check(&why));
-  EXPECT_NE(why.find("failed_neighbours"), std::string::npos);
+  // Each bad value is refused with a reason naming its option.
+  auto refused = [](const char* name, void (*spoil)(SpaceCodeOptions*)) {
+    SpaceCodeOptions o;
+    spoil(&o);
+    std::string why;
+    EXPECT_FALSE(o.Check(&why)) << name;
+    EXPECT_NE(why.find(name), std::string::npos) << why;
+  };
+  refused("window_px", [](SpaceCodeOptions* o) { o->window_px = 0; });
+  refused("wide_window_px", [](SpaceCodeOptions* o) { o->wide_window_px = 2; });
+  refused("interference_ratio", [](SpaceCodeOptions* o) { o->interference_ratio = 1.5; });
+  refused("interference_coarse_ratio", [](SpaceCodeOptions* o) { o->interference_coarse_ratio = -0.1; });
+  refused("interference_grow_ratio", [](SpaceCodeOptions* o) { o->interference_grow_ratio = 2; });
+  refused("failed_neighbours", [](SpaceCodeOptions* o) { o->failed_neighbours = 9; });
 }
 
 }  // namespace
