@@ -57,6 +57,7 @@ nlohmann::json DecodeOptions::ToJson() const {
           {"interference_coarse_ratio", space_code.interference_coarse_ratio},
           {"interference_grow_ratio", space_code.interference_grow_ratio},
           {"failed_neighbours", space_code.failed_neighbours},
+          {"foreign_projectors", "per view: whether another rangefinder shares its time slot"},
           {"sub_stripe", space_code.sub_stripe},
           {"scan_distance_mm", scan_distance_mm},
           {"min_depth_mm", min_depth_mm},
