@@ -622,7 +622,18 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
       // The robust refit, for the few pixels whose l_window fits poorly (a
       // depth edge or a stray crossing inside it): drop the worst edge
       // while the fit stays poor.
+      // (Screened 64 pixels at a time: few pixels need it.)
+      constexpr int kRefitBlock = 64;
       for (int x = 0; x < cols; ++x) {
+        if (x % kRefitBlock == 0) {
+          const int block_end = Min(cols, x + kRefitBlock);
+          int any = 0;
+          for (int k = x; k < block_end; ++k) any |= axis_mask[k] == 255;
+          if (!any) {
+            x = block_end - 1;
+            continue;
+          }
+        }
         if (axis_mask[x] != 255) continue;
         double ft[16], fc[16];  // at most 2 x window_px (<= 8) edges
         int nf = 0;
@@ -704,24 +715,43 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
     }
   }
 
-  // The tile's output: a pixel is valid only when every axis is.
-        const std::size_t global0 = std::size_t(r0) * std::size_t(cols);
+  // The tile's output: a pixel is valid only when every axis is. One pass
+  // for the masks, the contrast and the reason counts, one per axis for the
+  // coordinates.
+  const std::size_t global0 = std::size_t(r0) * std::size_t(cols);
   std::uint8_t* __restrict mask_out = out.mask + global0;
   float* __restrict contrast_out = out.contrast + global0;
+  const std::uint8_t* __restrict axis_mask0 = b.axis_mask[0];
+  const std::uint8_t* __restrict axis_mask1 = l_num_axes > 1 ? b.axis_mask[1] : b.axis_mask[0];
+  std::int64_t n0 = 0, n1 = 0, n2 = 0, n3 = 0, n4 = 0, n5 = 0, n6 = 0;
   for (int row = r0; row < r1; ++row) {
     const std::size_t local = at(row - h0, 0);
-    const std::size_t out = std::size_t(row - r0) * std::size_t(cols);
-    #pragma omp simd
+    const std::size_t out_row = std::size_t(row - r0) * std::size_t(cols);
+    const std::uint8_t* __restrict pixel_mask = b.mask + local;
+    const std::int32_t* __restrict contrast = b.contrast + local;
+    #pragma omp simd reduction(+ : n0, n1, n2, n3, n4, n5, n6)
     for (int x = 0; x < cols; ++x) {
-      mask_out[out + std::size_t(x)] = b.mask[local + std::size_t(x)];
-      contrast_out[out + std::size_t(x)] = float(b.contrast[local + std::size_t(x)]) * l_inverse_full_scale;
+      const std::size_t j = out_row + std::size_t(x);
+      const std::uint8_t reasons = std::uint8_t(pixel_mask[x] | axis_mask0[j] | axis_mask1[j]);
+      const std::uint8_t m = reasons ? reasons : std::uint8_t(kDecodeValid);
+      mask_out[j] = m;
+      contrast_out[j] = float(contrast[x]) * l_inverse_full_scale;
+      n0 += m & 1;
+      n1 += (m >> 1) & 1;
+      n2 += (m >> 2) & 1;
+      n3 += (m >> 3) & 1;
+      n4 += (m >> 4) & 1;
+      n5 += (m >> 5) & 1;
+      n6 += (m >> 6) & 1;
     }
   }
-  for (std::size_t a = 0; a < l_num_axes; ++a) {
-    const std::uint8_t* __restrict axis_mask = b.axis_mask[a];
-    #pragma omp simd
-    for (std::size_t j = 0; j < out_pixels; ++j) mask_out[j] |= axis_mask[j];
-  }
+  counts[0] += n0;
+  counts[1] += n1;
+  counts[2] += n2;
+  counts[3] += n3;
+  counts[4] += n4;
+  counts[5] += n5;
+  counts[6] += n6;
   for (std::size_t a = 0; a < l_num_axes; ++a) {
     float* __restrict coordinate_out = out.coordinate[a] + global0;
     float* __restrict residual_out = out.residual[a] + global0;
@@ -729,22 +759,11 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
     const float* __restrict residual = b.residual[a];
     #pragma omp simd
     for (std::size_t j = 0; j < out_pixels; ++j) {
-      const bool masked = mask_out[j] != 0;
+      const bool masked = mask_out[j] != kDecodeValid;
       const float c = coordinate[j], r = residual[j];
       coordinate_out[j] = masked ? kNaN : c;
       residual_out[j] = masked ? kNaN : r;
     }
-  }
-  #pragma omp simd
-  for (std::size_t j = 0; j < out_pixels; ++j) {
-    const std::uint8_t m = mask_out[j];
-    mask_out[j] = m ? m : std::uint8_t(kDecodeValid);
-  }
-  for (int bit = 0; bit < 7; ++bit) {
-    std::int64_t n_bit = 0;
-    #pragma omp simd reduction(+ : n_bit)
-    for (std::size_t j = 0; j < out_pixels; ++j) n_bit += (mask_out[j] >> bit) & 1;
-    counts[bit] += n_bit;
   }
 }
 
