@@ -165,9 +165,9 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
       std::uint16_t* __restrict confident = b.confident[a] + local;
       std::uint16_t* __restrict strong = b.strong[a] + local;
       Lane* __restrict strong_threshold = LanePointer<Lane>(b.row_strong, b.row_strong16);
-      Fill(code, code + cols, std::uint16_t(0));
       if (!l_sub_stripe) {
         // Whole stripes need the code words only.
+        Fill(code, code + cols, std::uint16_t(0));
         for (std::size_t bit = 0; bit < std::size_t(plan.coding.code_bits); ++bit) {
           const std::uint16_t one = std::uint16_t(1u << bit);
           const T* __restrict p = l_frames + std::size_t(plan.plain[bit]) * plane + global;
@@ -186,8 +186,14 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
         }
         continue;
       }
-      Fill(confident, confident + cols, std::uint16_t(0));
-      Fill(strong, strong + cols, std::uint16_t(0));
+      // When bits 0 and 1 both have inverses the first two-bit sweep below
+      // writes the row's arrays instead of adding to them (no clearing pass).
+      const bool pair_first = plan.coding.code_bits >= 2 && plan.inverse[0] >= 0 && plan.inverse[1] >= 0;
+      if (!pair_first) {
+        Fill(code, code + cols, std::uint16_t(0));
+        Fill(confident, confident + cols, std::uint16_t(0));
+        Fill(strong, strong + cols, std::uint16_t(0));
+      }
       // The interference test's reference: the largest swing among the
       // medium bits (see SpaceCodeOptions::interference_ratio).
       Fill(strong_threshold, strong_threshold + cols, Lane(0));
@@ -237,9 +243,11 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
       std::uint16_t* __restrict change_bit = b.edge_bit[a] + local;
       Lane* __restrict d0_row = LanePointer<Lane>(b.row_d0, b.row_d016);
       Lane* __restrict d1_row = LanePointer<Lane>(b.row_d1, b.row_d116);
-      Fill(change_bit, change_bit + cols, std::uint16_t(0));
-      Fill(d0_row, d0_row + cols, Lane(0));
-      Fill(d1_row, d1_row + cols, Lane(0));
+      if (!pair_first) {
+        Fill(change_bit, change_bit + cols, std::uint16_t(0));
+        Fill(d0_row, d0_row + cols, Lane(0));
+        Fill(d1_row, d1_row + cols, Lane(0));
+      }
       std::size_t bit = 0;
       // Two bits with inverses per sweep over the row's arrays (half their
       // loads and stores), the lower one applied first.
@@ -255,23 +263,26 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
         const T* __restrict qnb = qb + next;
         const Lane* __restrict bound_a = bound_of(bit);
         const Lane* __restrict bound_b = bound_of(bit + 1);
+        // What the arrays keep of what they hold: nothing on the first sweep.
+        const std::uint16_t keep = bit == 0 ? std::uint16_t(0) : std::uint16_t(0xffff);
+        const Lane keep_lane = bit == 0 ? Lane(0) : Lane(-1);
         #pragma omp simd
         for (int x = 0; x < tracked; ++x) {
           const Lane da = Lane(Lane(pa[x]) - Lane(qa[x])), db = Lane(Lane(pb[x]) - Lane(qb[x]));
           const Lane dna = Lane(Lane(pna[x]) - Lane(qna[x])), dnb = Lane(Lane(pnb[x]) - Lane(qnb[x]));
           const Lane ma = Max(da, Lane(-da)), mb = Max(db, Lane(-db));
-          code[x] |= std::uint16_t((one_a & std::uint16_t(-std::int32_t(da > 0))) |
-                                   (one_b & std::uint16_t(-std::int32_t(db > 0))));
-          confident[x] |= std::uint16_t((one_a & std::uint16_t(-std::int32_t(ma >= threshold[x]))) |
-                                        (one_b & std::uint16_t(-std::int32_t(mb >= threshold[x]))));
-          strong[x] |= std::uint16_t((one_a & std::uint16_t(-std::int32_t(ma >= bound_a[x]))) |
-                                     (one_b & std::uint16_t(-std::int32_t(mb >= bound_b[x]))));
+          code[x] = std::uint16_t((code[x] & keep) | (one_a & std::uint16_t(-std::int32_t(da > 0))) |
+                                  (one_b & std::uint16_t(-std::int32_t(db > 0))));
+          confident[x] = std::uint16_t((confident[x] & keep) | (one_a & std::uint16_t(-std::int32_t(ma >= threshold[x]))) |
+                                       (one_b & std::uint16_t(-std::int32_t(mb >= threshold[x]))));
+          strong[x] = std::uint16_t((strong[x] & keep) | (one_a & std::uint16_t(-std::int32_t(ma >= bound_a[x]))) |
+                                    (one_b & std::uint16_t(-std::int32_t(mb >= bound_b[x]))));
           const Lane ca = Lane(-Lane((da > 0) != (dna > 0))), cb = Lane(-Lane((db > 0) != (dnb > 0)));
-          std::uint16_t changed = change_bit[x];
+          std::uint16_t changed = std::uint16_t(change_bit[x] & keep);
           changed = std::uint16_t((one_a & std::uint16_t(ca)) | (changed & ~std::uint16_t(ca)));
           changed = std::uint16_t((one_b & std::uint16_t(cb)) | (changed & ~std::uint16_t(cb)));
           change_bit[x] = changed;
-          Lane v0 = d0_row[x], v1 = d1_row[x];
+          Lane v0 = Lane(d0_row[x] & keep_lane), v1 = Lane(d1_row[x] & keep_lane);
           v0 = Lane((Lane(2 * da) & ca) | (v0 & ~ca));
           v0 = Lane((Lane(2 * db) & cb) | (v0 & ~cb));
           v1 = Lane((Lane(2 * dna) & ca) | (v1 & ~ca));
@@ -283,12 +294,12 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
         for (int x = tracked; x < cols; ++x) {
           const Lane da = Lane(Lane(pa[x]) - Lane(qa[x])), db = Lane(Lane(pb[x]) - Lane(qb[x]));
           const Lane ma = Max(da, Lane(-da)), mb = Max(db, Lane(-db));
-          code[x] |= std::uint16_t((one_a & std::uint16_t(-std::int32_t(da > 0))) |
-                                   (one_b & std::uint16_t(-std::int32_t(db > 0))));
-          confident[x] |= std::uint16_t((one_a & std::uint16_t(-std::int32_t(ma >= threshold[x]))) |
-                                        (one_b & std::uint16_t(-std::int32_t(mb >= threshold[x]))));
-          strong[x] |= std::uint16_t((one_a & std::uint16_t(-std::int32_t(ma >= bound_a[x]))) |
-                                     (one_b & std::uint16_t(-std::int32_t(mb >= bound_b[x]))));
+          code[x] = std::uint16_t((code[x] & keep) | (one_a & std::uint16_t(-std::int32_t(da > 0))) |
+                                  (one_b & std::uint16_t(-std::int32_t(db > 0))));
+          confident[x] = std::uint16_t((confident[x] & keep) | (one_a & std::uint16_t(-std::int32_t(ma >= threshold[x]))) |
+                                       (one_b & std::uint16_t(-std::int32_t(mb >= threshold[x]))));
+          strong[x] = std::uint16_t((strong[x] & keep) | (one_a & std::uint16_t(-std::int32_t(ma >= bound_a[x]))) |
+                                    (one_b & std::uint16_t(-std::int32_t(mb >= bound_b[x]))));
         }
       }
       for (; bit < std::size_t(plan.coding.code_bits); ++bit) {
