@@ -519,10 +519,15 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
           suux += wu * u;
           suvx += wu * v;
           svvx += v * v;
-          n_before += has & std::int32_t(u <= 0);
-          n_after += has & std::int32_t(u >= 0);
-          const float distance = Abs(u) + (1.0f - weight) * 1e30f;
-          near = distance < near ? distance : near;
+          // An edge's f is in [0, 1], so only the intervals next to the pixel
+          // (j = -1, 0) can lie on either side, and only j = -2..1 within a
+          // pixel of it (the loop is unrolled: j is a constant here).
+          n_before += j < -1 ? has : (j > 0 ? 0 : has & std::int32_t(u <= 0));
+          n_after += j > 0 ? has : (j < -1 ? 0 : has & std::int32_t(u >= 0));
+          if (j >= -2 && j <= 1) {
+            const float distance = Abs(u) + (1.0f - weight) * 1e30f;
+            near = distance < near ? distance : near;
+          }
         }
         const std::int32_t line_end = row_end_flag | std::int32_t(x < first_inner) | std::int32_t(x >= last_inner);
         const std::int32_t word_x = std::int32_t(g), trusted_x = trusted[x], strong_x = strong_row[x];
