@@ -7,6 +7,7 @@
 // and with noise. OpenCV decodes it pixel by pixel with getProjPixel (what
 // its decode() does inside); polescan decodes the whole stack, plain
 // (whole-stripe) and sub-stripe.
+#include <algorithm>
 #include <cstring>
 #include <random>
 #include <string>
@@ -16,6 +17,7 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/structured_light.hpp>
 #include <tbb/global_control.h>
+#include <tbb/parallel_for.h>
 
 #include "polescan/decode/space_code.h"
 #include "polescan/rig/sequence.h"
@@ -150,18 +152,30 @@ void BM_PolescanDecodeInstructionSet(benchmark::State& state) {
 // Argument: index into DecodeInstructionSets() (best first).
 BENCHMARK(BM_PolescanDecodeInstructionSet)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
-// The bound: reading the stack's bytes at the rate memcpy moves memory.
+// The bound: reading the stack's bytes at the rate memcpy moves memory, on
+// one thread, and on two (each copying half; the decode's own 2 threads
+// share the memory bus the same way).
 void BM_MemcpyStack(benchmark::State& state) {
   const Stack& s = TheStack();
   std::vector<std::uint8_t> copy(s.frames.size());
+  const int threads = int(state.range(0));
   for (auto _ : state) {
-    std::memcpy(copy.data(), s.frames.data(), s.frames.size());
+    if (threads == 1) {
+      std::memcpy(copy.data(), s.frames.data(), s.frames.size());
+    } else {
+      tbb::global_control limit(tbb::global_control::max_allowed_parallelism, std::size_t(threads));
+      const std::size_t part = (s.frames.size() + std::size_t(threads) - 1) / std::size_t(threads);
+      tbb::parallel_for(0, threads, [&](int t) {
+        const std::size_t begin = std::size_t(t) * part, end = std::min(s.frames.size(), begin + part);
+        if (begin < end) std::memcpy(copy.data() + begin, s.frames.data() + begin, end - begin);
+      });
+    }
     benchmark::ClobberMemory();
   }
   state.counters["GB_per_s"] = benchmark::Counter(double(s.frames.size()) / 1e9, benchmark::Counter::kIsIterationInvariantRate);
   SetCounters(state);
 }
-BENCHMARK(BM_MemcpyStack)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_MemcpyStack)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 

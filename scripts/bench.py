@@ -72,7 +72,8 @@ def bench_decode(work):
         labels[name] = run.get("label", "")
     megapixels = 1280 * 1024 / 1e6
     opencv = best["BM_OpenCvGetProjPixel"]
-    memcpy = best["BM_MemcpyStack"]
+    memcpy = best["BM_MemcpyStack/1"]
+    memcpy2 = best["BM_MemcpyStack/2"]
     report("Stack: 1280 x 1024 camera, OpenCV GrayCodePattern for a 1024 x 768 projector (10 + 10 bits with inverses,")
     report("white, black: 42 frames, 55 MB), blurred and noisy. Minimum over 8 repetitions, ms per megapixel.")
     report("")
@@ -90,6 +91,11 @@ def bench_decode(work):
             t = best[name]
             report(f"| polescan sub-stripe, {labels[name]} kernel | 2 | {t / megapixels:.1f} | {opencv / t:.1f} | {t / memcpy:.1f} |")
     report(f"| memcpy of the stack (the bandwidth bound) | 1 | {memcpy / megapixels:.2f} | | 1.0 |")
+    report(f"| memcpy of the stack, two halves at once | 2 | {memcpy2 / megapixels:.2f} | | {memcpy2 / memcpy:.2f} |")
+    report("")
+    report(f"Against the 2-thread memcpy, the 2-thread sub-stripe decode is at "
+           f"{best['BM_PolescanDecode/2/1/0'] / memcpy2:.1f}x, the 2-thread whole-stripe decode at "
+           f"{best['BM_PolescanDecode/2/0/0'] / memcpy2:.1f}x.")
     report("")
     report("Whole captures (read, decode, triangulate, write the range bundle):")
     report("")
