@@ -183,19 +183,46 @@ void ForEachMasked(const std::uint8_t* mask, std::size_t begin, std::size_t end,
   }
 }
 
+// One pixel's samples through the stack, for the scalar tests after the tiles.
+template <typename T>
+struct PixelSamples {
+  const T* stack;
+  const KernelPlan& plan;
+  std::size_t i;
+  std::int32_t operator()(int frame) const {
+    return std::int32_t(stack[std::size_t(frame) * std::size_t(plan.width) * std::size_t(plan.height) + i]);
+  }
+  // Pattern minus inverse, doubled (or 2 pattern - white - black without one).
+  std::int32_t Difference2(const KernelAxis& axis, int bit) const {
+    const std::int32_t p = (*this)(axis.plain[bit]);
+    return axis.inverse[bit] >= 0 ? 2 * (p - (*this)(axis.inverse[bit])) : 2 * p - (*this)(plan.white) - (*this)(plan.black);
+  }
+};
+
+// Calls f(j) for each 8-neighbour j of pixel i inside the image.
+template <typename F>
+void ForEachNeighbour(std::size_t i, int width, int height, F&& f) {
+  const int y = int(i / std::size_t(width)), x = int(i % std::size_t(width));
+  for (int dy = -1; dy <= 1; ++dy) {
+    for (int dx = -1; dx <= 1; ++dx) {
+      const int ny = y + dy, nx = x + dx;
+      if ((dy != 0 || dx != 0) && ny >= 0 && ny < height && nx >= 0 && nx < width) {
+        f(std::size_t(ny) * std::size_t(width) + std::size_t(nx));
+      }
+    }
+  }
+}
+
 // The interference test of the kernel, again for one pixel i, with the given
 // bounds (x 256) and, per axis, the projector coordinate that says which bits
 // are far from their edges: whether some such bit swings short.
 template <typename T>
 bool SwingsShort(const T* stack, const KernelPlan& plan, const SpaceCodeOptions& options, std::size_t i,
                  const double* coordinates, std::int32_t medium_256, std::int32_t coarse_256) {
-  const std::size_t plane = std::size_t(plan.width) * std::size_t(plan.height);
-  auto sample = [&](int frame) { return std::int32_t(stack[std::size_t(frame) * plane + i]); };
+  const PixelSamples<T> sample{stack, plan, i};
   // Doubled swings (2 |p - q|, or |2 p - white - black|), as the kernel's.
   auto swing2 = [&](const KernelAxis& axis, int bit) {
-    const std::int32_t p = sample(axis.plain[bit]);
-    const std::int32_t d2 = axis.inverse[bit] >= 0 ? 2 * (p - sample(axis.inverse[bit]))
-                                                   : 2 * p - sample(plan.white) - sample(plan.black);
+    const std::int32_t d2 = sample.Difference2(axis, bit);
     return d2 < 0 ? -d2 : d2;
   };
   std::int32_t contrast = 0;
@@ -206,6 +233,7 @@ bool SwingsShort(const T* stack, const KernelPlan& plan, const SpaceCodeOptions&
       for (int bit = 0; bit < plan.axes[a].coding.code_bits; ++bit) contrast = std::max(contrast, swing2(plan.axes[a], bit) / 2);
     }
   }
+  const std::int32_t coarse_bound = (coarse_256 * contrast + 255) >> 8;
   for (int a = 0; a < plan.num_axes; ++a) {
     const KernelAxis& axis = plan.axes[a];
     const double shifted = (coordinates[a] + 0.5 - axis.coding.offset_px) / axis.coding.stripe_width_px + 65536.0;
@@ -226,7 +254,6 @@ bool SwingsShort(const T* stack, const KernelPlan& plan, const SpaceCodeOptions&
       // units, or, for the coarsest bits, a fraction of the contrast, which
       // a full swing without an inverse reaches undoubled.)
       const bool medium = (axis.reference_bits >> bit) & 1;
-      const std::int32_t coarse_bound = (coarse_256 * contrast + 255) >> 8;
       const std::int32_t bound2 = medium                      ? 2 * ((medium_256 * (reference2 / 2) + 255) >> 8)
                                   : axis.inverse[bit] >= 0 ? 2 * coarse_bound
                                                               : coarse_bound;
@@ -240,17 +267,11 @@ bool SwingsShort(const T* stack, const KernelPlan& plan, const SpaceCodeOptions&
 // bits), for pixels the fit gave no coordinate.
 template <typename T>
 void PlainCoordinates(const T* stack, const KernelPlan& plan, std::size_t i, double* coordinates) {
-  const std::size_t plane = std::size_t(plan.width) * std::size_t(plan.height);
-  auto sample = [&](int frame) { return std::int32_t(stack[std::size_t(frame) * plane + i]); };
+  const PixelSamples<T> sample{stack, plan, i};
   for (int a = 0; a < plan.num_axes; ++a) {
     const KernelAxis& axis = plan.axes[a];
     std::uint32_t code = 0;
-    for (int bit = 0; bit < axis.coding.code_bits; ++bit) {
-      const std::int32_t p = sample(axis.plain[bit]);
-      const bool one = axis.inverse[bit] >= 0 ? p > sample(axis.inverse[bit])
-                                              : 2 * p > sample(plan.white) + sample(plan.black);
-      code |= std::uint32_t(one) << bit;
-    }
+    for (int bit = 0; bit < axis.coding.code_bits; ++bit) code |= std::uint32_t(sample.Difference2(axis, bit) > 0) << bit;
     if (axis.gray) {
       for (int shift = 1; shift < 16; shift *= 2) code ^= code >> shift;
     }
@@ -285,17 +306,8 @@ void GrowInterference(const T* stack, const KernelPlan& plan, const SpaceCodeOpt
         return;
       }
       // A seed of another reason matters only next to a valid pixel.
-      const int y = int(i / std::size_t(width)), x = int(i % std::size_t(width));
       bool next_to_valid = false;
-      for (int dy = -1; dy <= 1; ++dy) {
-        for (int dx = -1; dx <= 1; ++dx) {
-          const int ny = y + dy, nx = x + dx;
-          if (ny >= 0 && ny < height && nx >= 0 && nx < width &&
-              mask[std::size_t(ny) * std::size_t(width) + std::size_t(nx)] == kDecodeValid) {
-            next_to_valid = true;
-          }
-        }
-      }
+      ForEachNeighbour(i, width, height, [&](std::size_t j) { next_to_valid |= mask[j] == kDecodeValid; });
       if (!next_to_valid) return;
       PlainCoordinates(stack, plan, i, coordinates);
       if (SwingsShort(stack, plan, options, i, coordinates, plan.ratio_256, plan.coarse_ratio_256)) {
@@ -309,19 +321,13 @@ void GrowInterference(const T* stack, const KernelPlan& plan, const SpaceCodeOpt
   while (!open.empty()) {
     const std::size_t i = open.back();
     open.pop_back();
-    const int y = int(i / std::size_t(width)), x = int(i % std::size_t(width));
-    for (int dy = -1; dy <= 1; ++dy) {
-      for (int dx = -1; dx <= 1; ++dx) {
-        const int ny = y + dy, nx = x + dx;
-        if (ny < 0 || ny >= height || nx < 0 || nx >= width) continue;
-        const std::size_t j = std::size_t(ny) * std::size_t(width) + std::size_t(nx);
-        if (result->mask[j] != kDecodeValid) continue;
-        for (int a = 0; a < plan.num_axes; ++a) coordinates[a] = result->coordinate[std::size_t(a)][j];
-        if (!SwingsShort(stack, plan, options, j, coordinates, grow_256, grow_256)) continue;
-        MaskAfterTiles(result, j, kDecodeInterfered);
-        open.push_back(j);
-      }
-    }
+    ForEachNeighbour(i, width, height, [&](std::size_t j) {
+      if (result->mask[j] != kDecodeValid) return;
+      for (int a = 0; a < plan.num_axes; ++a) coordinates[a] = result->coordinate[std::size_t(a)][j];
+      if (!SwingsShort(stack, plan, options, j, coordinates, grow_256, grow_256)) return;
+      MaskAfterTiles(result, j, kDecodeInterfered);
+      open.push_back(j);
+    });
   }
 }
 
