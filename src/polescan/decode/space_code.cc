@@ -115,7 +115,8 @@ struct ThreadBuffers {
   std::vector<std::uint8_t> mask;
   std::vector<std::int32_t> row_threshold, row_strong, row_coarse, row_d0, row_d1;
   std::vector<std::int16_t> row_threshold16, row_strong16, row_coarse16, row_d016, row_d116;
-  std::vector<float> row_reference;
+  std::vector<float> row_reference, row_alpha, row_mean_square;
+  std::vector<std::int32_t> row_fit_flags;
   TileScratch scratch;
 
   // Grows the buffers to the sizes asked (never shrinks them: a thread keeps
@@ -151,6 +152,9 @@ struct ThreadBuffers {
     scratch.row_d016 = grow(row_d016, row);
     scratch.row_d116 = grow(row_d116, row);
     scratch.row_reference = grow(row_reference, row);
+    scratch.row_alpha = grow(row_alpha, row);
+    scratch.row_mean_square = grow(row_mean_square, row);
+    scratch.row_fit_flags = grow(row_fit_flags, row);
   }
 };
 

@@ -64,6 +64,9 @@ struct TileScratch {
   std::int16_t *row_threshold16 = nullptr, *row_strong16 = nullptr, *row_coarse16 = nullptr, *row_d016 = nullptr,
                *row_d116 = nullptr;
   float* row_reference = nullptr;
+  // The line fit's results per pixel of a row (its float loop to its integer one).
+  float *row_alpha = nullptr, *row_mean_square = nullptr;
+  std::int32_t* row_fit_flags = nullptr;
 };
 
 // The whole image's outputs (SpaceCodeResult's arrays).

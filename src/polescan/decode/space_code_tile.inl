@@ -495,13 +495,23 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
       const std::int32_t row_end_flag = row_end ? 1 : 0;
       const int first_inner = along_rows ? kWindow : 0;
       const int last_inner = along_rows ? line_length - kWindow : cols;
+      float* __restrict fit_alpha = b.row_alpha;
+      float* __restrict fit_mean_square = b.row_mean_square;
+      std::int32_t* __restrict fit_flags = b.row_fit_flags;
+      // Three loops, so that the float one touches only 32-bit data and
+      // vectorises at the float width (with the 8- and 16-bit words in it the
+      // vector factor follows the narrowest type and the moments spill).
+      // Every value is computed by the same expression as in one loop.
+      #pragma omp simd
+      for (int x = x_begin; x < x_end; ++x) {
+        const std::uint32_t g = std::uint32_t(word[x]);
+        const std::int32_t stripe_x = std::int32_t(g ^ (gray_mask & (GrayToBinary(g) ^ g)));
+        reference[x] = offset_px + (float(stripe_x) + 0.5f) * w - 0.5f;
+      }
       #pragma omp simd
       for (int x = x_begin; x < x_end; ++x) {
         // Every load unconditional (conditional loads stop vectorisation).
-        const std::uint32_t g = std::uint32_t(word[x]);
-        const std::int32_t stripe_x = std::int32_t(g ^ (gray_mask & (GrayToBinary(g) ^ g)));
-        const float ref = offset_px + (float(stripe_x) + 0.5f) * w - 0.5f;
-        reference[x] = ref;
+        const float ref = reference[x];
         float mx = 0, sux = 0, svx = 0, suux = 0, suvx = 0, svvx = 0, near = 1e30f;
         std::int32_t n_before = 0, n_after = 0;
         _Pragma("GCC unroll 16") for (int j = -kWindow; j < kWindow; ++j) {
@@ -530,8 +540,6 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
           }
         }
         const std::int32_t line_end = row_end_flag | std::int32_t(x < first_inner) | std::int32_t(x >= last_inner);
-        const std::int32_t word_x = std::int32_t(g), trusted_x = trusted[x], strong_x = strong_row[x];
-        const std::int32_t masked = pixel_mask[x] != 0;
         const std::int32_t enough = mx >= 2;
         const std::int32_t both_sides = std::int32_t(n_before > 0) & std::int32_t(n_after > 0);
         const std::int32_t bracketed = enough & (both_sides | (line_end & std::int32_t(near <= 1.0f)));
@@ -541,8 +549,21 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
         const float inverse_m = 1.0f / (mx > 1.0f ? mx : 1.0f);
         const float alpha_rel = (svx - beta * sux) * inverse_m;
         const float raw_square = (svvx - alpha_rel * svx - beta * suvx) * inverse_m;
-        const float mean_square = raw_square > 0.0f ? raw_square : 0.0f;
-        const float alpha = ref + alpha_rel;
+        fit_mean_square[x] = raw_square > 0.0f ? raw_square : 0.0f;
+        fit_alpha[x] = ref + alpha_rel;
+        const std::int32_t shape_ok = std::int32_t(beta * sign > 0) & std::int32_t(alpha_rel <= max_coarse) &
+                                      std::int32_t(alpha_rel >= -max_coarse);
+        fit_flags[x] = bracketed | (shape_ok << 1) | (std::int32_t(mx > 3) << 2);
+      }
+      #pragma omp simd
+      for (int x = x_begin; x < x_end; ++x) {
+        const std::uint32_t g = std::uint32_t(word[x]);
+        const std::int32_t stripe_x = std::int32_t(g ^ (gray_mask & (GrayToBinary(g) ^ g)));
+        const std::int32_t word_x = std::int32_t(g), trusted_x = trusted[x], strong_x = strong_row[x];
+        const std::int32_t masked = pixel_mask[x] != 0;
+        const std::int32_t flags = fit_flags[x];
+        const std::int32_t bracketed = flags & 1, shape_ok = (flags >> 1) & 1, over_three = (flags >> 2) & 1;
+        const float mean_square = fit_mean_square[x], alpha = fit_alpha[x];
         // Every bit the pixel decodes with confidence must agree, up to
         // half a stripe either side (the pixel's own footprint); stripe
         // indices are floored through a positive shift.
@@ -565,11 +586,9 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
         const std::int32_t far_bits = ~((g_before ^ g_mid) | (g_after ^ g_mid)) & coarse_bits;
         const std::int32_t interfered = (far_bits & ~strong_x) != 0;
         const std::int32_t fit_ok = mean_square <= max_mean_square;
-        const std::int32_t consistent = fit_ok & std::int32_t(beta * sign > 0) &
-                                        std::int32_t(alpha_rel <= max_coarse) & std::int32_t(alpha_rel >= -max_coarse) &
-                                        bits_agree;
+        const std::int32_t consistent = fit_ok & shape_ok & bits_agree;
         const std::int32_t impossible = stripe_x >= possible;
-        const std::int32_t refit = (fit_ok ^ 1) & std::int32_t(mx > 3) & std::int32_t(!wide);
+        const std::int32_t refit = (fit_ok ^ 1) & over_three & std::int32_t(!wide);
         // Reason, in order of precedence; 255: the robust refit decides (below).
         // (Written with bit masks, -flag = all ones, which vectorise where selects do not.)
         std::int32_t reason = kDecodeInconsistent & ~(-consistent);
