@@ -117,6 +117,7 @@ struct ThreadBuffers {
   std::vector<std::int16_t> row_threshold16, row_strong16, row_coarse16, row_d016, row_d116;
   std::vector<float> row_reference, row_alpha, row_mean_square;
   std::vector<std::int32_t> row_fit_flags;
+  std::vector<std::uint8_t> row_bytes;
   TileScratch scratch;
 
   // Grows the buffers to the sizes asked (never shrinks them: a thread keeps
@@ -155,6 +156,7 @@ struct ThreadBuffers {
     scratch.row_alpha = grow(row_alpha, row);
     scratch.row_mean_square = grow(row_mean_square, row);
     scratch.row_fit_flags = grow(row_fit_flags, row);
+    scratch.row_bytes = grow(row_bytes, 13 * row);
   }
 };
 

@@ -67,6 +67,7 @@ struct TileScratch {
   // The line fit's results per pixel of a row (its float loop to its integer one).
   float *row_alpha = nullptr, *row_mean_square = nullptr;
   std::int32_t* row_fit_flags = nullptr;
+  std::uint8_t* row_bytes = nullptr;  // 13 rows: pass 1's 8-bit planes and bounds
 };
 
 // The whole image's outputs (SpaceCodeResult's arrays).

@@ -195,8 +195,13 @@ TEST(SpaceCode, SameBytesWithEveryInstructionSetAndThreadCount) {
     double full_scale;
     std::vector<ScanGeometry> scan;
   };
+  // Ten and nine bits whose stripes cross 256 (the 8-bit kernel's second
+  // byte plane, bits 8 and up).
+  GrayCodeSequenceOptions wide;
+  wide.axes = {{PatternAxis::kU, 10, 1.0, -200.0}, {PatternAxis::kV, 9, 1.0, -250.0}};
   const std::vector<Case> cases = {
       {Sequence(true, true, true, WhiteBlackPlacement::kLast), 255, {{true, 1, 0}, {false, 1, 0}}},
+      {MakeGrayCodeSequence(wide), 255, {{true, 1, 0}, {false, 1, 0}}},
       {Sequence(true, false, true, WhiteBlackPlacement::kFirst), 4095, {{true, 1, 200}, {false, 1, 0}}},
       {Sequence(false, true, false, WhiteBlackPlacement::kNone), 255, {{true, 1, 0}}},
   };

@@ -121,6 +121,15 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
   FillPadding(b.contrast, rows, cols, l_pad, 0);
   FillPadding(b.mask, rows, cols, l_pad, std::uint8_t(kDecodeLowContrast));
 
+  // Which axes run pass 1's sweep in 8-bit lanes (8-bit samples, every bit
+  // with an inverse).
+  bool byte_lanes[kMaxAxes] = {};
+  for (std::size_t a = 0; a < l_num_axes; ++a) {
+    bool all_inverses = sizeof(T) == 1 && l_sub_stripe;
+    for (int bit = 0; bit < axes[a].coding.code_bits; ++bit) all_inverses = all_inverses && axes[a].inverse[bit] >= 0;
+    byte_lanes[a] = all_inverses;
+  }
+
   // Pass 1, row by row over the tile and its l_halo: contrast, pixel
   // masks, code words and the bits trusted on their own.
   for (int row = h0; row < h1; ++row) {
@@ -185,6 +194,169 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
           }
         }
         continue;
+      }
+      if constexpr (sizeof(T) == 1) {
+        if (byte_lanes[a]) {
+          // 8-bit samples whose bits all have inverses: the sweep in 8-bit
+          // lanes (twice the lanes of the 16-bit one below, and the same
+          // words, edges and bits). p > q is the code bit, |p - q| = max -
+          // min the magnitude, and every bound is at most 255 (the ratios
+          // are at most 1); the words are built in two byte planes, bits
+          // 0-7 and 8-15, and the edges keep the coarsest changed bit (as a
+          // power of two, in the planes of its byte) and both magnitudes:
+          // the signs follow from the code bit, since they differ.
+          std::uint8_t* __restrict code_lo = b.row_bytes + 0 * std::size_t(cols);
+          std::uint8_t* __restrict code_hi = b.row_bytes + 1 * std::size_t(cols);
+          std::uint8_t* __restrict trust_lo = b.row_bytes + 2 * std::size_t(cols);
+          std::uint8_t* __restrict trust_hi = b.row_bytes + 3 * std::size_t(cols);
+          std::uint8_t* __restrict full_lo = b.row_bytes + 4 * std::size_t(cols);
+          std::uint8_t* __restrict full_hi = b.row_bytes + 5 * std::size_t(cols);
+          std::uint8_t* __restrict change_lo = b.row_bytes + 6 * std::size_t(cols);
+          std::uint8_t* __restrict change_hi = b.row_bytes + 7 * std::size_t(cols);
+          std::uint8_t* __restrict m0_row = b.row_bytes + 8 * std::size_t(cols);
+          std::uint8_t* __restrict m1_row = b.row_bytes + 9 * std::size_t(cols);
+          std::uint8_t* __restrict trust_bound = b.row_bytes + 10 * std::size_t(cols);
+          std::uint8_t* __restrict medium_bound = b.row_bytes + 11 * std::size_t(cols);
+          std::uint8_t* __restrict coarse_bound = b.row_bytes + 12 * std::size_t(cols);
+          const int bits = plan.coding.code_bits;
+          #pragma omp simd
+          for (int x = 0; x < cols; ++x) {
+            const Lane t = threshold[x];
+            trust_bound[x] = std::uint8_t(t < 0 ? 0 : t);
+            const std::int32_t c = contrast[x] < 0 ? 0 : contrast[x];
+            coarse_bound[x] = std::uint8_t((l_coarse_ratio_256 * c + 255) >> 8);
+            medium_bound[x] = 0;
+          }
+          for (int bit = 0; bit < bits; ++bit) {
+            if (!((plan.reference_bits >> bit) & 1)) continue;
+            const std::uint8_t* __restrict p = l_frames + std::size_t(plan.plain[bit]) * plane + global;
+            const std::uint8_t* __restrict q = l_frames + std::size_t(plan.inverse[bit]) * plane + global;
+            #pragma omp simd
+            for (int x = 0; x < cols; ++x) {
+              const std::uint8_t magnitude = std::uint8_t(Max(p[x], q[x]) - Min(p[x], q[x]));
+              medium_bound[x] = Max(magnitude, medium_bound[x]);
+            }
+          }
+          #pragma omp simd
+          for (int x = 0; x < cols; ++x) medium_bound[x] = std::uint8_t((l_ratio_256 * std::int32_t(medium_bound[x]) + 255) >> 8);
+          const std::int32_t coarsest_bits = plan.coarse_bits & ~plan.reference_bits;
+          auto bound8_of = [&](int bit) -> const std::uint8_t* {
+            return ((coarsest_bits >> bit) & 1) ? coarse_bound : medium_bound;
+          };
+          const bool along_rows = plan.scan.along_rows;
+          const std::size_t next = along_rows ? 1 : std::size_t(cols);
+          const int tracked = along_rows ? cols - 1 : (row + 1 < h1 ? cols : 0);
+          // One sweep per bit or pair of bits (a pair never straddles the
+          // byte planes: it starts at an even bit).
+          for (int bit = 0; bit < bits;) {
+            const int width = bit + 1 < bits ? 2 : 1;
+            const bool high = bit >= 8;
+            const int shift = bit & 7;
+            const std::uint8_t one_a = std::uint8_t(1u << shift), one_b = std::uint8_t(width == 2 ? 2u << shift : 0u);
+            std::uint8_t* __restrict code8 = high ? code_hi : code_lo;
+            std::uint8_t* __restrict trust8 = high ? trust_hi : trust_lo;
+            std::uint8_t* __restrict full8 = high ? full_hi : full_lo;
+            // What the planes keep of what they hold: nothing on their first sweep.
+            const std::uint8_t keep = (bit == 0 || bit == 8) ? 0 : 0xff;
+            const std::uint8_t keep_edge = bit == 0 ? 0 : 0xff;
+            const std::uint8_t* __restrict pa = l_frames + std::size_t(plan.plain[bit]) * plane + global;
+            const std::uint8_t* __restrict qa = l_frames + std::size_t(plan.inverse[bit]) * plane + global;
+            const int bit_b = width == 2 ? bit + 1 : bit;
+            const std::uint8_t* __restrict pb = l_frames + std::size_t(plan.plain[bit_b]) * plane + global;
+            const std::uint8_t* __restrict qb = l_frames + std::size_t(plan.inverse[bit_b]) * plane + global;
+            const std::uint8_t* __restrict bound_a = bound8_of(bit);
+            const std::uint8_t* __restrict bound_b = bound8_of(bit_b);
+            const std::uint8_t *pa_row = pa, *qa_row = qa, *pb_row = pb, *qb_row = qb, *trust_row = trust_bound;
+            std::uint8_t *code_row = code8, *trust_row8 = trust8, *full_row = full8, *m0_plane = m0_row, *m1_plane = m1_row;
+            // (A single bit runs as a pair whose second bit has no weight.)
+            const std::uint8_t use_b = width == 2 ? 0xff : 0;
+            // The sweep, for a pair in the low plane or in the high one (which
+            // also clears the low plane's changes: the coarsest wins).
+            // (Every pointer a local restrict copy: captured ones are not.)
+            auto sweep = [&](auto high_constant) {
+              constexpr bool kHigh = decltype(high_constant)::value;
+              const std::uint8_t *__restrict pa = pa_row, *__restrict qa = qa_row, *__restrict pb = pb_row,
+                                 *__restrict qb = qb_row, *__restrict pna = pa_row + next, *__restrict qna = qa_row + next,
+                                 *__restrict pnb = pb_row + next, *__restrict qnb = qb_row + next;
+              const std::uint8_t *__restrict bound_a = bound8_of(bit), *__restrict bound_b = bound8_of(bit_b),
+                                 *__restrict trust_bound = trust_row;
+              std::uint8_t *__restrict code8 = code_row, *__restrict trust8 = trust_row8, *__restrict full8 = full_row;
+              std::uint8_t *__restrict m0_row = m0_plane, *__restrict m1_row = m1_plane;
+              std::uint8_t* __restrict change8 = kHigh ? change_hi : change_lo;
+              std::uint8_t* __restrict cleared = kHigh ? change_lo : nullptr;
+              #pragma omp simd
+              for (int x = 0; x < tracked; ++x) {
+                const std::uint8_t ga = std::uint8_t(-std::int32_t(pa[x] > qa[x]));
+                const std::uint8_t gb = std::uint8_t(-std::int32_t(pb[x] > qb[x]) & use_b);
+                const std::uint8_t gna = std::uint8_t(-std::int32_t(pna[x] > qna[x]));
+                const std::uint8_t gnb = std::uint8_t(-std::int32_t(pnb[x] > qnb[x]) & use_b);
+                const std::uint8_t ma = std::uint8_t(Max(pa[x], qa[x]) - Min(pa[x], qa[x]));
+                const std::uint8_t mb = std::uint8_t(Max(pb[x], qb[x]) - Min(pb[x], qb[x]));
+                const std::uint8_t mna = std::uint8_t(Max(pna[x], qna[x]) - Min(pna[x], qna[x]));
+                const std::uint8_t mnb = std::uint8_t(Max(pnb[x], qnb[x]) - Min(pnb[x], qnb[x]));
+                code8[x] = std::uint8_t((code8[x] & keep) | (one_a & ga) | (one_b & gb));
+                trust8[x] = std::uint8_t((trust8[x] & keep) | (one_a & -std::int32_t(ma >= trust_bound[x])) |
+                                         (one_b & -std::int32_t(mb >= trust_bound[x])));
+                full8[x] = std::uint8_t((full8[x] & keep) | (one_a & -std::int32_t(ma >= bound_a[x])) |
+                                        (one_b & -std::int32_t(mb >= bound_b[x])));
+                const std::uint8_t ca = std::uint8_t(ga ^ gna), cb = std::uint8_t(gb ^ gnb);
+                std::uint8_t changed = std::uint8_t(change8[x] & keep);
+                changed = std::uint8_t((one_a & ca) | (changed & ~ca));
+                changed = std::uint8_t((one_b & cb) | (changed & ~cb));
+                change8[x] = changed;
+                if constexpr (kHigh) cleared[x] = std::uint8_t(cleared[x] & ~(ca | cb));
+                std::uint8_t v0 = std::uint8_t(m0_row[x] & keep_edge), v1 = std::uint8_t(m1_row[x] & keep_edge);
+                v0 = std::uint8_t((ma & ca) | (v0 & ~ca));
+                v0 = std::uint8_t((mb & cb) | (v0 & ~cb));
+                v1 = std::uint8_t((mna & ca) | (v1 & ~ca));
+                v1 = std::uint8_t((mnb & cb) | (v1 & ~cb));
+                m0_row[x] = v0;
+                m1_row[x] = v1;
+              }
+            };
+            if (high) {
+              sweep(std::true_type());
+            } else {
+              sweep(std::false_type());
+            }
+            #pragma omp simd
+            for (int x = tracked; x < cols; ++x) {
+              const std::uint8_t ga = std::uint8_t(-std::int32_t(pa[x] > qa[x]));
+              const std::uint8_t gb = std::uint8_t(-std::int32_t(pb[x] > qb[x]) & use_b);
+              const std::uint8_t ma = std::uint8_t(Max(pa[x], qa[x]) - Min(pa[x], qa[x]));
+              const std::uint8_t mb = std::uint8_t(Max(pb[x], qb[x]) - Min(pb[x], qb[x]));
+              code8[x] = std::uint8_t((code8[x] & keep) | (one_a & ga) | (one_b & gb));
+              trust8[x] = std::uint8_t((trust8[x] & keep) | (one_a & -std::int32_t(ma >= trust_bound[x])) |
+                                       (one_b & -std::int32_t(mb >= trust_bound[x])));
+              full8[x] = std::uint8_t((full8[x] & keep) | (one_a & -std::int32_t(ma >= bound_a[x])) |
+                                      (one_b & -std::int32_t(mb >= bound_b[x])));
+            }
+            bit += width;
+          }
+          // The words, edges and magnitudes in the 16-bit and float arrays
+          // of the passes after this one (the high planes hold nothing for
+          // eight bits or fewer).
+          const std::uint8_t high_used = bits > 8 ? 0xff : 0;
+          std::uint16_t* __restrict change_bit = b.edge_bit[a] + local;
+          float* __restrict v0_out = b.edge_t[a] + local;
+          float* __restrict v1_out = b.edge_c[a] + local;
+          #pragma omp simd
+          for (int x = 0; x < cols; ++x) {
+            code[x] = std::uint16_t(code_lo[x] | ((code_hi[x] & high_used) << 8));
+            confident[x] = std::uint16_t(trust_lo[x] | ((trust_hi[x] & high_used) << 8));
+            strong[x] = std::uint16_t(full_lo[x] | ((full_hi[x] & high_used) << 8));
+          }
+          #pragma omp simd
+          for (int x = 0; x < tracked; ++x) {
+            const std::int32_t h = change_lo[x] | ((change_hi[x] & high_used) << 8);
+            const std::int32_t positive = (code[x] & h) != 0;  // d > 0 at the pixel, so dn <= 0
+            const std::int32_t m0 = m0_row[x], m1 = m1_row[x];
+            change_bit[x] = std::uint16_t(h);
+            v0_out[x] = float(positive ? m0 : -m0);
+            v1_out[x] = float(positive ? -m1 : m1);
+          }
+          continue;
+        }
       }
       // When bits 0 and 1 both have inverses the first two-bit sweep below
       // writes the row's arrays instead of adding to them (no clearing pass).
