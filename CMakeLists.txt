@@ -10,6 +10,12 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
+# Archival re-runs must give the same bytes on other machines: no fusing of
+# a * b + c into one rounding where the target has fused multiply-adds (GCC
+# fuses by default there, on aarch64 for one; x86-64's baseline has none, so
+# the bytes here do not change).
+add_compile_options(-ffp-contract=off)
+
 option(POLESCAN_BUILD_TESTS "Build the unit and integration tests" ON)
 option(POLESCAN_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 
