@@ -108,7 +108,7 @@ const std::vector<InstructionSet>& InstructionSets() {
 // One thread's buffers behind a TileScratch, sized for the largest tile.
 struct ThreadBuffers {
   std::vector<std::uint16_t> code[kMaxAxes], confident[kMaxAxes], strong[kMaxAxes];
-  std::vector<float> edge_t[kMaxAxes], edge_c[kMaxAxes], coordinate[kMaxAxes], residual[kMaxAxes];
+  std::vector<float> edge_t[kMaxAxes], edge_c[kMaxAxes];
   std::vector<std::uint16_t> edge_bit[kMaxAxes];
   std::vector<std::uint8_t> axis_mask[kMaxAxes];
   std::vector<std::int32_t> contrast;
@@ -136,8 +136,6 @@ struct ThreadBuffers {
       scratch.edge_t[a] = grow(edge_t[a], padded);
       scratch.edge_c[a] = grow(edge_c[a], padded);
       scratch.edge_bit[a] = grow(edge_bit[a], padded);
-      scratch.coordinate[a] = grow(coordinate[a], out_pixels);
-      scratch.residual[a] = grow(residual[a], out_pixels);
       scratch.axis_mask[a] = grow(axis_mask[a], out_pixels);
     }
     scratch.contrast = grow(contrast, padded);

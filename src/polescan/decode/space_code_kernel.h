@@ -44,7 +44,7 @@ struct KernelPlan {
 };
 
 // One thread's buffers, each sized for the largest tile ((kTileRows + 2 halo
-// + 2 pad) x pitch, or kTileRows x width for the per-axis outputs, or width
+// + 2 pad) x pitch, or kTileRows x width for the per-axis masks, or width
 // for the row scratch).
 struct TileScratch {
   std::uint16_t* code[kMaxAxes] = {};       // code word (at most 16 bits)
@@ -53,9 +53,7 @@ struct TileScratch {
   float* edge_t[kMaxAxes] = {};            // edge between a pixel and the next along the scan line, in [0, 1]; < 0: none
   float* edge_c[kMaxAxes] = {};            // its projector coordinate
   std::uint16_t* edge_bit[kMaxAxes] = {};  // the coarsest bit changing towards the next pixel (pass 1 to pass 2)
-  float* coordinate[kMaxAxes] = {};        // output rows of the tile (unpadded)
-  float* residual[kMaxAxes] = {};
-  std::uint8_t* axis_mask[kMaxAxes] = {};
+  std::uint8_t* axis_mask[kMaxAxes] = {};  // per output row of the tile (unpadded)
   std::int32_t* contrast = nullptr;        // white - black in samples
   std::uint8_t* mask = nullptr;            // pixel-level reasons
   std::int32_t *row_threshold = nullptr, *row_strong = nullptr, *row_coarse = nullptr, *row_d0 = nullptr,

@@ -107,7 +107,6 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
   const int r0 = tile * kTileRows, r1 = Min(image_rows, r0 + kTileRows);
   const int h0 = Max(0, r0 - l_halo), h1 = Min(image_rows, r1 + l_halo);
   const int rows = h1 - h0;
-  const std::size_t out_pixels = std::size_t(r1 - r0) * std::size_t(cols);
   auto at = [&](int r, int x) { return std::size_t(r + l_pad) * std::size_t(l_pitch) + std::size_t(x + l_pad); };
   for (std::size_t a = 0; a < l_num_axes; ++a) {
     // Only the padding needs values up front; the passes write every
@@ -572,8 +571,8 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
         const std::uint8_t* __restrict pixel_mask = b.mask + base;
         const std::uint16_t* __restrict word = code + base;
         std::uint8_t* __restrict axis_mask = b.axis_mask[a] + out_base;
-        float* __restrict coordinate = b.coordinate[a] + out_base;
-        float* __restrict residual = b.residual[a] + out_base;
+        float* __restrict coordinate = out.coordinate[a] + std::size_t(row) * std::size_t(cols);
+        float* __restrict residual = out.residual[a] + std::size_t(row) * std::size_t(cols);
         #pragma omp simd
         for (int x = 0; x < cols; ++x) {
           const std::uint32_t g = std::uint32_t(word[x]);
@@ -653,8 +652,8 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
       float* __restrict reference = b.row_reference;
       const std::size_t out_base = std::size_t(row - r0) * std::size_t(cols);
       std::uint8_t* __restrict axis_mask = b.axis_mask[a] + out_base;
-      float* __restrict coordinate = b.coordinate[a] + out_base;
-      float* __restrict residual = b.residual[a] + out_base;
+      float* __restrict coordinate = out.coordinate[a] + std::size_t(row) * std::size_t(cols);
+      float* __restrict residual = out.residual[a] + std::size_t(row) * std::size_t(cols);
       const std::uint8_t* __restrict pixel_mask = b.mask + base;
       const std::uint16_t* __restrict word = code + base;
       const std::uint16_t* __restrict trusted = confident + base;
@@ -820,8 +819,8 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
           }
         }
       }
-      float* __restrict coordinate = b.coordinate[a] + out_base;
-      float* __restrict residual = b.residual[a] + out_base;
+      float* __restrict coordinate = out.coordinate[a] + std::size_t(row) * std::size_t(cols);
+      float* __restrict residual = out.residual[a] + std::size_t(row) * std::size_t(cols);
       const std::uint16_t* __restrict word = code + base;
       const std::uint16_t* __restrict trusted = confident + base;
       const float* __restrict reference = b.row_reference;
@@ -923,8 +922,8 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
   }
 
   // The tile's output: a pixel is valid only when every axis is. One pass
-  // for the masks, the contrast and the reason counts, one per axis for the
-  // coordinates.
+  // for the masks, the contrast and the reason counts, one to mask the
+  // coordinates of pixels only one axis decoded.
   const std::size_t global0 = std::size_t(r0) * std::size_t(cols);
   std::uint8_t* __restrict mask_out = out.mask + global0;
   float* __restrict contrast_out = out.contrast + global0;
@@ -959,17 +958,30 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
   counts[4] += n4;
   counts[5] += n5;
   counts[6] += n6;
-  for (std::size_t a = 0; a < l_num_axes; ++a) {
-    float* __restrict coordinate_out = out.coordinate[a] + global0;
-    float* __restrict residual_out = out.residual[a] + global0;
-    const float* __restrict coordinate = b.coordinate[a];
-    const float* __restrict residual = b.residual[a];
-    #pragma omp simd
-    for (std::size_t j = 0; j < out_pixels; ++j) {
-      const bool masked = mask_out[j] != kDecodeValid;
-      const float c = coordinate[j], r = residual[j];
-      coordinate_out[j] = masked ? kNaN : c;
-      residual_out[j] = masked ? kNaN : r;
+  // The passes wrote the coordinates and residuals straight into the
+  // output, NaN wherever the pixel or the axis is masked; left to mask are
+  // the pixels an axis decoded while the other did not (few: screened 64 at
+  // a time).
+  if (l_num_axes > 1) {
+    for (int row = r0; row < r1; ++row) {
+      const std::uint8_t* __restrict pixel_mask = b.mask + at(row - h0, 0);
+      const std::size_t out_row = std::size_t(row - r0) * std::size_t(cols);
+      for (int block = 0; block < cols; block += 64) {
+        const int block_end = Min(cols, block + 64);
+        int any = 0;
+        for (int x = block; x < block_end; ++x) {
+          any |= int(pixel_mask[x] == 0) & int((axis_mask0[out_row + std::size_t(x)] == 0) != (axis_mask1[out_row + std::size_t(x)] == 0));
+        }
+        if (!any) continue;
+        for (int x = block; x < block_end; ++x) {
+          const std::size_t j = out_row + std::size_t(x);
+          if (pixel_mask[x] != 0 || mask_out[j] == kDecodeValid) continue;
+          for (std::size_t a = 0; a < l_num_axes; ++a) {
+            out.coordinate[a][global0 + j] = kNaN;
+            out.residual[a][global0 + j] = kNaN;
+          }
+        }
+      }
     }
   }
 }
