@@ -88,17 +88,25 @@ void BM_OpenCvGetProjPixel(benchmark::State& state) {
   params.width = kProjectorWidth;
   params.height = kProjectorHeight;
   cv::Ptr<cv::structured_light::GrayCodePattern> gray = cv::structured_light::GrayCodePattern::create(params);
+  // OpenCV's decode() calls it row after row on one thread; with more, the
+  // rows are shared out (getProjPixel is const and keeps no state), so that
+  // each of polescan's rows has an OpenCV row at the same thread count.
+  tbb::global_control threads(tbb::global_control::max_allowed_parallelism, std::size_t(state.range(0)));
+  std::vector<cv::Mat> patterns = s.patterns;
   for (auto _ : state) {
-    std::int64_t decoded = 0;
-    cv::Point p;
-    for (int y = 0; y < kCameraHeight; ++y) {
-      for (int x = 0; x < kCameraWidth; ++x) decoded += !gray->getProjPixel(s.patterns, x, y, p);
-    }
-    benchmark::DoNotOptimize(decoded);
+    std::vector<std::int64_t> decoded(kCameraHeight, 0);
+    tbb::parallel_for(0, kCameraHeight, [&](int y) {
+      cv::Point p;
+      std::int64_t n = 0;
+      for (int x = 0; x < kCameraWidth; ++x) n += !gray->getProjPixel(patterns, x, y, p);
+      decoded[std::size_t(y)] = n;
+    });
+    benchmark::DoNotOptimize(decoded.data());
   }
   SetCounters(state);
 }
-BENCHMARK(BM_OpenCvGetProjPixel)->Unit(benchmark::kMillisecond)->Iterations(2)->UseRealTime();
+// Argument: threads.
+BENCHMARK(BM_OpenCvGetProjPixel)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->Iterations(2)->UseRealTime();
 
 void BM_PolescanDecode(benchmark::State& state) {
   const Stack& s = TheStack();

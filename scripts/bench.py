@@ -71,31 +71,36 @@ def bench_decode(work):
         best[name] = min(best.get(name, 1e30), float(run["real_time"]))
         labels[name] = run.get("label", "")
     megapixels = 1280 * 1024 / 1e6
-    opencv = best["BM_OpenCvGetProjPixel"]
-    memcpy = best["BM_MemcpyStack/1"]
-    memcpy2 = best["BM_MemcpyStack/2"]
+    opencv = {n: best[f"BM_OpenCvGetProjPixel/{n}"] for n in (1, 2)}
+    memcpy = {n: best[f"BM_MemcpyStack/{n}"] for n in (1, 2)}
     report("Stack: 1280 x 1024 camera, OpenCV GrayCodePattern for a 1024 x 768 projector (10 + 10 bits with inverses,")
     report("white, black: 42 frames, 55 MB), blurred and noisy. Minimum over 8 repetitions, ms per megapixel.")
+    report("Ratios thread for thread: against OpenCV and the memcpy of the stack at the row's thread count.")
     report("")
     report("| decoder | threads | ms / MP | OpenCV / this | this / memory bound |")
     report("|---|---|---|---|---|")
-    report(f"| OpenCV 4.6 GrayCodePattern::getProjPixel, every pixel | 1 | {opencv / megapixels:.1f} | 1.0 | {opencv / memcpy:.1f} |")
+
+    def row(label, threads, t):
+        report(f"| {label} | {threads} | {t / megapixels:.1f} | {opencv[threads] / t:.1f} | {t / memcpy[threads]:.1f} |")
+
+    for n in (1, 2):
+        row("OpenCV 4.6 GrayCodePattern::getProjPixel, every pixel", n, opencv[n])
     for args, label in (("1/0/0", "polescan whole-stripe"), ("2/0/0", "polescan whole-stripe"),
                         ("1/1/0", "polescan sub-stripe (default)"), ("2/1/0", "polescan sub-stripe (default)"),
                         ("2/1/1", "polescan sub-stripe, slot-mates' foreign-light tests")):
-        t = best[f"BM_PolescanDecode/{args}"]
-        report(f"| {label} | {args[0]} | {t / megapixels:.1f} | {opencv / t:.1f} | {t / memcpy:.1f} |")
+        row(label, int(args[0]), best[f"BM_PolescanDecode/{args}"])
     for k in range(3):
         name = f"BM_PolescanDecodeInstructionSet/{k}"
         if name in best:
-            t = best[name]
-            report(f"| polescan sub-stripe, {labels[name]} kernel | 2 | {t / megapixels:.1f} | {opencv / t:.1f} | {t / memcpy:.1f} |")
-    report(f"| memcpy of the stack (the bandwidth bound) | 1 | {memcpy / megapixels:.2f} | | 1.0 |")
-    report(f"| memcpy of the stack, two halves at once | 2 | {memcpy2 / megapixels:.2f} | | {memcpy2 / memcpy:.2f} |")
+            row(f"polescan sub-stripe, {labels[name]} kernel", 2, best[name])
+    for n in (1, 2):
+        label = "memcpy of the stack (the bandwidth bound)" if n == 1 else "memcpy of the stack, two halves at once"
+        report(f"| {label} | {n} | {memcpy[n] / megapixels:.2f} | | 1.0 |")
     report("")
-    report(f"Against the 2-thread memcpy, the 2-thread sub-stripe decode is at "
-           f"{best['BM_PolescanDecode/2/1/0'] / memcpy2:.1f}x, the 2-thread whole-stripe decode at "
-           f"{best['BM_PolescanDecode/2/0/0'] / memcpy2:.1f}x.")
+    report(f"At 2 threads the sub-stripe decode is {opencv[2] / best['BM_PolescanDecode/2/1/0']:.1f}x as fast as OpenCV "
+           f"and at {best['BM_PolescanDecode/2/1/0'] / memcpy[2]:.1f}x the memcpy bound; the whole-stripe decode "
+           f"{opencv[2] / best['BM_PolescanDecode/2/0/0']:.1f}x and {best['BM_PolescanDecode/2/0/0'] / memcpy[2]:.1f}x. "
+           f"One thread against OpenCV's one: {opencv[1] / best['BM_PolescanDecode/1/1/0']:.1f}x sub-stripe.")
     report("")
     report("Whole captures (read, decode, triangulate, write the range bundle):")
     report("")
