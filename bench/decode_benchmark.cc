@@ -92,13 +92,12 @@ void BM_OpenCvGetProjPixel(benchmark::State& state) {
   // rows are shared out (getProjPixel is const and keeps no state), so that
   // each of polescan's rows has an OpenCV row at the same thread count.
   tbb::global_control threads(tbb::global_control::max_allowed_parallelism, std::size_t(state.range(0)));
-  std::vector<cv::Mat> patterns = s.patterns;
   for (auto _ : state) {
     std::vector<std::int64_t> decoded(kCameraHeight, 0);
     tbb::parallel_for(0, kCameraHeight, [&](int y) {
       cv::Point p;
       std::int64_t n = 0;
-      for (int x = 0; x < kCameraWidth; ++x) n += !gray->getProjPixel(patterns, x, y, p);
+      for (int x = 0; x < kCameraWidth; ++x) n += !gray->getProjPixel(s.patterns, x, y, p);
       decoded[std::size_t(y)] = n;
     });
     benchmark::DoNotOptimize(decoded.data());

@@ -154,7 +154,7 @@ struct ThreadBuffers {
     scratch.row_alpha = grow(row_alpha, row);
     scratch.row_mean_square = grow(row_mean_square, row);
     scratch.row_fit_flags = grow(row_fit_flags, row);
-    scratch.row_bytes = grow(row_bytes, 13 * row);
+    scratch.row_bytes = grow(row_bytes, std::size_t(space_code_detail::kBytePlanes) * row);
   }
 };
 
@@ -389,19 +389,14 @@ void MaskAmongFailures(int failed_neighbours, SpaceCodeResult* result) {
   std::vector<std::vector<std::size_t>> found(static_cast<std::size_t>(blocks));
   tbb::parallel_for(0, blocks, [&](int block) {
     // (Rows beyond the image: zeros, which have no failure bit.)
-    std::vector<std::uint8_t> sum(std::size_t(width) + 2), flag(std::size_t(width) + 8, 0), outside(std::size_t(width), 0);
+    std::vector<std::uint8_t> sum(std::size_t(width) + 2), flag(std::size_t(width), 0), outside(std::size_t(width), 0);
     for (int y = block * kBlockRows; y < std::min(height, (block + 1) * kBlockRows); ++y) {
       const std::uint8_t* row = mask + std::size_t(y) * std::size_t(width);
       FlagAmongFailures(y > 0 ? row - width : outside.data(), row, y + 1 < height ? row + width : outside.data(), width,
                         std::uint8_t(failed_neighbours), sum.data(), flag.data());
-      for (int x = 0; x < width; x += 8) {
-        std::uint64_t word;
-        std::memcpy(&word, flag.data() + x, 8);  // (flag has 8 spare zero bytes)
-        if (!word) continue;
-        for (int j = x; j < std::min(width, x + 8); ++j) {
-          if (flag[std::size_t(j)]) found[std::size_t(block)].push_back(std::size_t(y) * std::size_t(width) + std::size_t(j));
-        }
-      }
+      const std::size_t row_start = std::size_t(y) * std::size_t(width);
+      ForEachMasked(flag.data(), 0, std::size_t(width), 1,
+                    [&](std::size_t x) { found[std::size_t(block)].push_back(row_start + x); });
     }
   });
   for (const std::vector<std::size_t>& pixels : found) {

@@ -15,6 +15,7 @@ namespace polescan::space_code_detail {
 constexpr int kMaxAxes = 2;
 constexpr int kMaxBits = 16;
 constexpr int kTileRows = 128;  // output rows per tile
+constexpr int kBytePlanes = 13;  // row planes of the 8-bit sweep (TileScratch::row_bytes)
 
 // One coded axis, prepared: where its frames are and how its stripes map.
 struct KernelAxis {
@@ -62,10 +63,10 @@ struct TileScratch {
   std::int16_t *row_threshold16 = nullptr, *row_strong16 = nullptr, *row_coarse16 = nullptr, *row_d016 = nullptr,
                *row_d116 = nullptr;
   float* row_reference = nullptr;
-  // The line fit's results per pixel of a row (its float loop to its integer one).
+  // The line fit's results per pixel of a row (its first two loops to its integer one).
   float *row_alpha = nullptr, *row_mean_square = nullptr;
   std::int32_t* row_fit_flags = nullptr;
-  std::uint8_t* row_bytes = nullptr;  // 13 rows: pass 1's 8-bit planes and bounds
+  std::uint8_t* row_bytes = nullptr;  // kBytePlanes rows: pass 1's 8-bit planes and bounds
 };
 
 // The whole image's outputs (SpaceCodeResult's arrays).

@@ -194,6 +194,15 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
         }
         continue;
       }
+      // The bits above the reference's (runs beyond
+      // interference_reference_max_run_stripes), bound by the contrast.
+      const std::int32_t coarsest_bits = plan.coarse_bits & ~plan.reference_bits;
+      // Each pixel's next one along the scan line; the last pixel of a scan
+      // line (and the tile's last row for a column scan) has none, so the
+      // edges' raw material is tracked for pixels [0, tracked).
+      const bool along_rows = plan.scan.along_rows;
+      const std::size_t next = along_rows ? 1 : std::size_t(cols);
+      const int tracked = along_rows ? cols - 1 : (row + 1 < h1 ? cols : 0);
       if constexpr (sizeof(T) == 1) {
         if (byte_lanes[a]) {
           // 8-bit samples whose bits all have inverses: the sweep in 8-bit
@@ -204,19 +213,16 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
           // 0-7 and 8-15, and the edges keep the coarsest changed bit (as a
           // power of two, in the planes of its byte) and both magnitudes:
           // the signs follow from the code bit, since they differ.
-          std::uint8_t* __restrict code_lo = b.row_bytes + 0 * std::size_t(cols);
-          std::uint8_t* __restrict code_hi = b.row_bytes + 1 * std::size_t(cols);
-          std::uint8_t* __restrict trust_lo = b.row_bytes + 2 * std::size_t(cols);
-          std::uint8_t* __restrict trust_hi = b.row_bytes + 3 * std::size_t(cols);
-          std::uint8_t* __restrict full_lo = b.row_bytes + 4 * std::size_t(cols);
-          std::uint8_t* __restrict full_hi = b.row_bytes + 5 * std::size_t(cols);
-          std::uint8_t* __restrict change_lo = b.row_bytes + 6 * std::size_t(cols);
-          std::uint8_t* __restrict change_hi = b.row_bytes + 7 * std::size_t(cols);
-          std::uint8_t* __restrict m0_row = b.row_bytes + 8 * std::size_t(cols);
-          std::uint8_t* __restrict m1_row = b.row_bytes + 9 * std::size_t(cols);
-          std::uint8_t* __restrict trust_bound = b.row_bytes + 10 * std::size_t(cols);
-          std::uint8_t* __restrict medium_bound = b.row_bytes + 11 * std::size_t(cols);
-          std::uint8_t* __restrict coarse_bound = b.row_bytes + 12 * std::size_t(cols);
+          // The row planes (kBytePlanes of them).
+          auto plane_row = [&](int index) { return b.row_bytes + std::size_t(index) * std::size_t(cols); };
+          std::uint8_t *__restrict code_lo = plane_row(0), *__restrict code_hi = plane_row(1);
+          std::uint8_t *__restrict trust_lo = plane_row(2), *__restrict trust_hi = plane_row(3);
+          std::uint8_t *__restrict full_lo = plane_row(4), *__restrict full_hi = plane_row(5);
+          std::uint8_t *__restrict change_lo = plane_row(6), *__restrict change_hi = plane_row(7);
+          std::uint8_t *__restrict m0_row = plane_row(8), *__restrict m1_row = plane_row(9);
+          std::uint8_t* __restrict trust_bound = plane_row(10);
+          std::uint8_t* __restrict medium_bound = plane_row(11);
+          std::uint8_t* __restrict coarse_bound = plane_row(kBytePlanes - 1);
           const int bits = plan.coding.code_bits;
           #pragma omp simd
           for (int x = 0; x < cols; ++x) {
@@ -238,13 +244,9 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
           }
           #pragma omp simd
           for (int x = 0; x < cols; ++x) medium_bound[x] = std::uint8_t((l_ratio_256 * std::int32_t(medium_bound[x]) + 255) >> 8);
-          const std::int32_t coarsest_bits = plan.coarse_bits & ~plan.reference_bits;
           auto bound8_of = [&](int bit) -> const std::uint8_t* {
             return ((coarsest_bits >> bit) & 1) ? coarse_bound : medium_bound;
           };
-          const bool along_rows = plan.scan.along_rows;
-          const std::size_t next = along_rows ? 1 : std::size_t(cols);
-          const int tracked = along_rows ? cols - 1 : (row + 1 < h1 ? cols : 0);
           // One sweep per bit or pair of bits (a pair never straddles the
           // byte planes: it starts at an even bit).
           for (int bit = 0; bit < bits;) {
@@ -397,7 +399,6 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
       #pragma omp simd
       for (int x = 0; x < cols; ++x) coarse_threshold[x] = Lane((l_coarse_ratio_256 * contrast[x] + 255) >> 8);
       // Each bit's bound (the medium and finer bits: strong_threshold).
-      const std::int32_t coarsest_bits = plan.coarse_bits & ~plan.reference_bits;
       auto bound_of = [&](std::size_t bit) -> const Lane* {
         return ((coarsest_bits >> bit) & 1) ? coarse_threshold : strong_threshold;
       };
@@ -406,11 +407,7 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
       // coarsest bit whose sign differs from the next pixel's along the scan
       // line, and both pixels' doubled differences for it (2 (p - q), or
       // 2 p - white - black), bits taken finest first so that the coarsest
-      // changed one is left. Pass 2 turns them into edges. The last pixel of
-      // a scan line (and the tile's last row for a column scan) has none.
-      const bool along_rows = plan.scan.along_rows;
-      const std::size_t next = along_rows ? 1 : std::size_t(cols);
-      const int tracked = along_rows ? cols - 1 : (row + 1 < h1 ? cols : 0);
+      // changed one is left. Pass 2 turns them into edges.
       std::uint16_t* __restrict change_bit = b.edge_bit[a] + local;
       Lane* __restrict d0_row = LanePointer<Lane>(b.row_d0, b.row_d016);
       Lane* __restrict d1_row = LanePointer<Lane>(b.row_d1, b.row_d116);
@@ -678,6 +675,7 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
         const std::uint32_t g = std::uint32_t(word[x]);
         const std::int32_t stripe_x = std::int32_t(g ^ (gray_mask & (GrayToBinary(g) ^ g)));
         reference[x] = offset_px + (float(stripe_x) + 0.5f) * w - 0.5f;
+        fit_flags[x] = std::int32_t(stripe_x >= possible) << 3;
       }
       #pragma omp simd
       for (int x = x_begin; x < x_end; ++x) {
@@ -724,16 +722,15 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
         fit_alpha[x] = ref + alpha_rel;
         const std::int32_t shape_ok = std::int32_t(beta * sign > 0) & std::int32_t(alpha_rel <= max_coarse) &
                                       std::int32_t(alpha_rel >= -max_coarse);
-        fit_flags[x] = bracketed | (shape_ok << 1) | (std::int32_t(mx > 3) << 2);
+        fit_flags[x] |= bracketed | (shape_ok << 1) | (std::int32_t(mx > 3) << 2);
       }
       #pragma omp simd
       for (int x = x_begin; x < x_end; ++x) {
-        const std::uint32_t g = std::uint32_t(word[x]);
-        const std::int32_t stripe_x = std::int32_t(g ^ (gray_mask & (GrayToBinary(g) ^ g)));
-        const std::int32_t word_x = std::int32_t(g), trusted_x = trusted[x], strong_x = strong_row[x];
+        const std::int32_t word_x = word[x], trusted_x = trusted[x], strong_x = strong_row[x];
         const std::int32_t masked = pixel_mask[x] != 0;
         const std::int32_t flags = fit_flags[x];
         const std::int32_t bracketed = flags & 1, shape_ok = (flags >> 1) & 1, over_three = (flags >> 2) & 1;
+        const std::int32_t impossible = (flags >> 3) & 1;
         const float mean_square = fit_mean_square[x], alpha = fit_alpha[x];
         // Every bit the pixel decodes with confidence must agree, up to
         // half a stripe either side (the pixel's own footprint); stripe
@@ -758,7 +755,6 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
         const std::int32_t interfered = (far_bits & ~strong_x) != 0;
         const std::int32_t fit_ok = mean_square <= max_mean_square;
         const std::int32_t consistent = fit_ok & shape_ok & bits_agree;
-        const std::int32_t impossible = stripe_x >= possible;
         const std::int32_t refit = (fit_ok ^ 1) & over_three & std::int32_t(!wide);
         // Reason, in order of precedence; 255: the robust refit decides (below).
         // (Written with bit masks, -flag = all ones, which vectorise where selects do not.)
@@ -966,19 +962,20 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
     for (int row = r0; row < r1; ++row) {
       const std::uint8_t* __restrict pixel_mask = b.mask + at(row - h0, 0);
       const std::size_t out_row = std::size_t(row - r0) * std::size_t(cols);
+      auto one_axis_only = [&](int x) {
+        const std::size_t j = out_row + std::size_t(x);
+        return int(pixel_mask[x] == 0) & int((axis_mask0[j] == 0) != (axis_mask1[j] == 0));
+      };
       for (int block = 0; block < cols; block += 64) {
         const int block_end = Min(cols, block + 64);
         int any = 0;
-        for (int x = block; x < block_end; ++x) {
-          any |= int(pixel_mask[x] == 0) & int((axis_mask0[out_row + std::size_t(x)] == 0) != (axis_mask1[out_row + std::size_t(x)] == 0));
-        }
+        for (int x = block; x < block_end; ++x) any |= one_axis_only(x);
         if (!any) continue;
         for (int x = block; x < block_end; ++x) {
-          const std::size_t j = out_row + std::size_t(x);
-          if (pixel_mask[x] != 0 || mask_out[j] == kDecodeValid) continue;
+          if (!one_axis_only(x)) continue;
           for (std::size_t a = 0; a < l_num_axes; ++a) {
-            out.coordinate[a][global0 + j] = kNaN;
-            out.residual[a][global0 + j] = kNaN;
+            out.coordinate[a][global0 + out_row + std::size_t(x)] = kNaN;
+            out.residual[a][global0 + out_row + std::size_t(x)] = kNaN;
           }
         }
       }
