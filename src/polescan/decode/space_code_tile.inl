@@ -931,21 +931,35 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
     const std::size_t out_row = std::size_t(row - r0) * std::size_t(cols);
     const std::uint8_t* __restrict pixel_mask = b.mask + local;
     const std::int32_t* __restrict contrast = b.contrast + local;
-    #pragma omp simd reduction(+ : n0, n1, n2, n3, n4, n5, n6)
+    #pragma omp simd
     for (int x = 0; x < cols; ++x) {
       const std::size_t j = out_row + std::size_t(x);
       const std::uint8_t reasons = std::uint8_t(pixel_mask[x] | axis_mask0[j] | axis_mask1[j]);
-      const std::uint8_t m = reasons ? reasons : std::uint8_t(kDecodeValid);
-      mask_out[j] = m;
+      mask_out[j] = reasons ? reasons : std::uint8_t(kDecodeValid);
       contrast_out[j] = float(contrast[x]) * l_inverse_full_scale;
-      n0 += m & 1;
-      n1 += (m >> 1) & 1;
-      n2 += (m >> 2) & 1;
-      n3 += (m >> 3) & 1;
-      n4 += (m >> 4) & 1;
-      n5 += (m >> 5) & 1;
-      n6 += (m >> 6) & 1;
     }
+    // The reason counts, in 32-bit lanes within the row (64-bit ones
+    // across 64 byte lanes took 56 registers).
+    const std::uint8_t* __restrict written = mask_out + out_row;
+    std::int32_t c0 = 0, c1 = 0, c2 = 0, c3 = 0, c4 = 0, c5 = 0, c6 = 0;
+    #pragma omp simd reduction(+ : c0, c1, c2, c3, c4, c5, c6)
+    for (int x = 0; x < cols; ++x) {
+      const std::int32_t m = written[x];
+      c0 += m & 1;
+      c1 += (m >> 1) & 1;
+      c2 += (m >> 2) & 1;
+      c3 += (m >> 3) & 1;
+      c4 += (m >> 4) & 1;
+      c5 += (m >> 5) & 1;
+      c6 += (m >> 6) & 1;
+    }
+    n0 += c0;
+    n1 += c1;
+    n2 += c2;
+    n3 += c3;
+    n4 += c4;
+    n5 += c5;
+    n6 += c6;
   }
   counts[0] += n0;
   counts[1] += n1;
