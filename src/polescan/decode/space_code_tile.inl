@@ -105,7 +105,9 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
   // bits (twice the lanes per vector), those of 16-bit samples need 32.
   using Lane = std::conditional_t<sizeof(T) == 1, std::int16_t, std::int32_t>;
   const int r0 = tile * kTileRows, r1 = Min(image_rows, r0 + kTileRows);
-  const int h0 = Max(0, r0 - l_halo), h1 = Min(image_rows, r1 + l_halo);
+  // The halo serves the sub-stripe fits only (whole stripes need no neighbours).
+  const int l_rows_halo = l_sub_stripe ? l_halo : 0;
+  const int h0 = Max(0, r0 - l_rows_halo), h1 = Min(image_rows, r1 + l_rows_halo);
   const int rows = h1 - h0;
   auto at = [&](int r, int x) { return std::size_t(r + l_pad) * std::size_t(l_pitch) + std::size_t(x + l_pad); };
   for (std::size_t a = 0; a < l_num_axes; ++a) {
@@ -167,8 +169,12 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
     // |d| >= threshold: d trusted on its own.
     #pragma omp simd
     for (int x = 0; x < cols; ++x) threshold[x] = Lane((l_confidence_256 * contrast[x] + 255) >> 8);
+    const bool halo_row = row < r0 || row >= r1;
     for (std::size_t a = 0; a < l_num_axes; ++a) {
       const KernelAxis& plan = axes[a];
+      // The halo rows serve only the fits of an axis scanned along columns:
+      // one scanned along rows reads nothing of them.
+      if (halo_row && plan.scan.along_rows) continue;
       std::uint16_t* __restrict code = b.code[a] + local;
       std::uint16_t* __restrict confident = b.confident[a] + local;
       std::uint16_t* __restrict strong = b.strong[a] + local;
@@ -595,7 +601,10 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
       Fill(edge_t + at(rows - 1, 0), edge_t + at(rows - 1, 0) + cols, -1.0f);
     }
     const std::uint16_t* __restrict change_bit = b.edge_bit[a];
-    for (int r = 0; r < edge_rows; ++r) {
+    // (Along rows, only the tile's own rows: pass 1 skipped the halo's.)
+    const int first_edge_row = along_rows ? r0 - h0 : 0;
+    const int end_edge_row = along_rows ? r1 - h0 : edge_rows;
+    for (int r = first_edge_row; r < end_edge_row; ++r) {
       const std::size_t base = at(r, 0);
       const std::uint8_t* __restrict pixel_mask = b.mask;
       const std::int32_t* __restrict contrast = b.contrast;
