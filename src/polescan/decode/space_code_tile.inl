@@ -8,7 +8,9 @@
 //
 // Floating point is evaluated as written (no contraction into fused
 // multiply-adds, no reassociation), so every instruction set gives the same
-// bytes (test decode/space_code, SameBytesWithEveryInstructionSet).
+// bytes (test decode/space_code, SameBytesWithEveryInstructionSet). The
+// AVX-512 copy runs its hottest loops in intrinsics (FitMomentsAvx512), the
+// same operations on the same values as the portable loops beside them.
 #ifndef POLESCAN_DECODE_ISA
 #error "space_code_tile.inl is included by space_code_tile_<isa>.cc only"
 #endif
@@ -19,6 +21,10 @@
 #include <type_traits>
 
 #include "polescan/decode/space_code_kernel.h"
+
+#if defined(__AVX512F__)
+#include <immintrin.h>
+#endif
 
 namespace polescan::space_code_detail::POLESCAN_DECODE_ISA {
 namespace {
@@ -77,6 +83,107 @@ void FillPadding(V* buffer, int rows, int cols, int pad, V value) {
     Fill(row + pad + cols, row + pitch, value);
   }
 }
+
+#if defined(__AVX512F__)
+// The fit's float loop (pass 3) in AVX-512 intrinsics, 16 pixels at a time:
+// the same operations on the same values as the portable loop in
+// DecodeTileImpl, which runs the pixels left over (fewer than 16), so the
+// same bytes (decode/space_code compares the instruction sets). Each edge's
+// terms go in by masked adds, in a loop over the window that is not
+// unrolled. GCC's own vectorisation of the portable loop (unrolled, the
+// weights converted from the masks and multiplied in, the sums' registers
+// renamed through copies) makes the whole decode 4-6% slower. Returns the
+// first pixel it left.
+struct FitRowArgs {
+  const float* reference;
+  const float* edge_t;  // at the row's first pixel
+  const float* edge_c;
+  std::ptrdiff_t line_step;
+  std::int32_t row_end_flag, first_inner, last_inner;
+  float sign, max_coarse;
+  float* mean_square;
+  float* alpha;
+  std::int32_t* flags;
+};
+
+template <int kWindow>
+int FitMomentsAvx512(const FitRowArgs& a, int x_begin, int x_end) {
+  const __m512 zero = _mm512_setzero_ps(), one = _mm512_set1_ps(1.0f);
+  const __m512 abs_mask = _mm512_castsi512_ps(_mm512_set1_epi32(0x7fffffff));
+  const __m512i lane = _mm512_set_epi32(15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0);
+  const __m512 sign = _mm512_set1_ps(a.sign), max_coarse = _mm512_set1_ps(a.max_coarse),
+               min_coarse = _mm512_set1_ps(-a.max_coarse);
+  const float* __restrict reference = a.reference;
+  const float* __restrict edge_t = a.edge_t;
+  const float* __restrict edge_c = a.edge_c;
+  float* __restrict mean_square = a.mean_square;
+  float* __restrict alpha = a.alpha;
+  std::int32_t* __restrict flags_row = a.flags;
+  const std::ptrdiff_t line_step = a.line_step;
+  const std::int32_t row_end_flag = a.row_end_flag, first_inner = a.first_inner, last_inner = a.last_inner;
+  int x = x_begin;
+  for (; x + 16 <= x_end; x += 16) {
+    const __m512 ref = _mm512_loadu_ps(reference + x);
+    __m512 mx = zero, sux = zero, svx = zero, suux = zero, suvx = zero, svvx = zero, near = _mm512_set1_ps(1e30f);
+    __mmask16 before = 0, after = 0;
+    const float* __restrict et = edge_t + x - kWindow * line_step;
+    const float* __restrict ec = edge_c + x - kWindow * line_step;
+    __m512 jf = _mm512_set1_ps(float(-kWindow));
+    // A rolled loop over the window (unrolled, GCC renames the merge-masked
+    // sums' registers through copies). The sides and the nearest edge need
+    // no cases by j here: with f in [0, 1], u <= 0 holds for every j < -1
+    // and for none > 0, u >= 0 the other way round, and |u| <= 1 only for
+    // j = -2..1 (near is read only as near <= 1).
+    _Pragma("GCC unroll 1") for (int j = 0; j < 2 * kWindow; ++j) {
+      const __m512 f = _mm512_loadu_ps(et + j * line_step);
+      const __m512 c = _mm512_loadu_ps(ec + j * line_step);
+      const __mmask16 has = _mm512_cmp_ps_mask(f, zero, _CMP_GE_OQ);
+      const __m512 u = _mm512_add_ps(jf, f);
+      const __m512 v = _mm512_sub_ps(c, ref);
+      mx = _mm512_mask_add_ps(mx, has, mx, one);
+      sux = _mm512_mask_add_ps(sux, has, sux, u);
+      svx = _mm512_mask_add_ps(svx, has, svx, v);
+      suux = _mm512_mask_add_ps(suux, has, suux, _mm512_mul_ps(u, u));
+      suvx = _mm512_mask_add_ps(suvx, has, suvx, _mm512_mul_ps(u, v));
+      svvx = _mm512_mask_add_ps(svvx, has, svvx, _mm512_mul_ps(v, v));
+      before = __mmask16(before | _mm512_mask_cmp_ps_mask(has, u, zero, _CMP_LE_OQ));
+      after = __mmask16(after | _mm512_mask_cmp_ps_mask(has, u, zero, _CMP_GE_OQ));
+      near = _mm512_mask_min_ps(near, has, near, _mm512_and_ps(u, abs_mask));
+      jf = _mm512_add_ps(jf, one);
+    }
+    const __m512i index = _mm512_add_epi32(_mm512_set1_epi32(x), lane);
+    const __mmask16 line_end = __mmask16(
+        (row_end_flag ? 0xffff : 0) | _mm512_cmplt_epi32_mask(index, _mm512_set1_epi32(first_inner)) |
+        _mm512_cmpge_epi32_mask(index, _mm512_set1_epi32(last_inner)));
+    const __mmask16 enough = _mm512_cmp_ps_mask(mx, _mm512_set1_ps(2.0f), _CMP_GE_OQ);
+    const __mmask16 bracketed = __mmask16(
+        enough & ((before & after) | (line_end & _mm512_cmp_ps_mask(near, one, _CMP_LE_OQ))));
+    const __m512 det = _mm512_sub_ps(_mm512_mul_ps(mx, suux), _mm512_mul_ps(sux, sux));
+    const __mmask16 solvable = _mm512_cmp_ps_mask(det, _mm512_set1_ps(1e-6f), _CMP_GT_OQ);
+    const __m512 safe_det = _mm512_mask_blend_ps(solvable, one, det);
+    const __m512 beta = _mm512_maskz_div_ps(
+        solvable, _mm512_sub_ps(_mm512_mul_ps(mx, suvx), _mm512_mul_ps(sux, svx)), safe_det);
+    const __m512 inverse_m =
+        _mm512_div_ps(one, _mm512_mask_blend_ps(_mm512_cmp_ps_mask(mx, one, _CMP_GT_OQ), one, mx));
+    const __m512 alpha_rel = _mm512_mul_ps(_mm512_sub_ps(svx, _mm512_mul_ps(beta, sux)), inverse_m);
+    const __m512 raw_square = _mm512_mul_ps(
+        _mm512_sub_ps(_mm512_sub_ps(svvx, _mm512_mul_ps(alpha_rel, svx)), _mm512_mul_ps(beta, suvx)), inverse_m);
+    _mm512_storeu_ps(mean_square + x,
+                     _mm512_maskz_mov_ps(_mm512_cmp_ps_mask(raw_square, zero, _CMP_GT_OQ), raw_square));
+    _mm512_storeu_ps(alpha + x, _mm512_add_ps(ref, alpha_rel));
+    const __mmask16 shape_ok = __mmask16(_mm512_cmp_ps_mask(_mm512_mul_ps(beta, sign), zero, _CMP_GT_OQ) &
+                                         _mm512_cmp_ps_mask(alpha_rel, max_coarse, _CMP_LE_OQ) &
+                                         _mm512_cmp_ps_mask(alpha_rel, min_coarse, _CMP_GE_OQ));
+    const __mmask16 over_three = _mm512_cmp_ps_mask(mx, _mm512_set1_ps(3.0f), _CMP_GT_OQ);
+    __m512i flags = _mm512_loadu_si512(flags_row + x);
+    flags = _mm512_mask_or_epi32(flags, bracketed, flags, _mm512_set1_epi32(1));
+    flags = _mm512_mask_or_epi32(flags, shape_ok, flags, _mm512_set1_epi32(2));
+    flags = _mm512_mask_or_epi32(flags, over_three, flags, _mm512_set1_epi32(4));
+    _mm512_storeu_si512(flags_row + x, flags);
+  }
+  return x;
+}
+#endif
 
 template <typename T>
 void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const T* stack, int tile,
@@ -686,8 +793,15 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
         reference[x] = offset_px + (float(stripe_x) + 0.5f) * w - 0.5f;
         fit_flags[x] = std::int32_t(stripe_x >= possible) << 3;
       }
+      int x_float = x_begin;
+#if defined(__AVX512F__)
+      x_float = FitMomentsAvx512<kWindow>(
+          FitRowArgs{reference, et0, ec0, line_step, row_end_flag, first_inner, last_inner, sign, max_coarse,
+                     fit_mean_square, fit_alpha, fit_flags},
+          x_begin, x_end);
+#endif
       #pragma omp simd
-      for (int x = x_begin; x < x_end; ++x) {
+      for (int x = x_float; x < x_end; ++x) {
         // Every load unconditional (conditional loads stop vectorisation).
         const float ref = reference[x];
         float mx = 0, sux = 0, svx = 0, suux = 0, suvx = 0, svvx = 0, near = 1e30f;
