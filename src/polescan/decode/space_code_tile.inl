@@ -85,6 +85,10 @@ void FillPadding(V* buffer, int rows, int cols, int pad, V value) {
 }
 
 #if defined(__AVX512F__)
+// (GCC 12 warns of the intrinsics headers' own undefined vector operands,
+// a false positive: gcc.gnu.org/bugzilla/show_bug.cgi?id=105593.)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 // The fit's float loop (pass 3) in AVX-512 intrinsics, 16 pixels at a time:
 // the same operations on the same values as the portable loop in
 // DecodeTileImpl, which runs the pixels left over (fewer than 16), so the
@@ -183,6 +187,97 @@ int FitMomentsAvx512(const FitRowArgs& a, int x_begin, int x_end) {
   }
   return x;
 }
+
+// The fit's tests (pass 3's third loop) in AVX-512 intrinsics, 16 pixels at
+// a time, the same operations on the same values as the portable loop
+// (whose vectorisation runs at the 8-bit masks' 64 lanes, four vectors per
+// 32-bit value, and spills). wide: the second pass, which writes only the
+// pixels the first left unreliable. Returns the first pixel it left.
+struct TestRowArgs {
+  const std::uint16_t *word, *trusted, *strong;
+  const std::uint8_t* pixel_mask;
+  const std::int32_t* flags;
+  const float *mean_square, *alpha;
+  float offset_px, inverse_w, margin, max_mean_square;
+  std::int32_t gray_mask, coarse_bits;
+  std::uint8_t* axis_mask;
+  float *coordinate, *residual;
+};
+
+template <bool kWide>
+int FitTestsAvx512(const TestRowArgs& a, int x_begin, int x_end) {
+  const std::uint16_t *__restrict word = a.word, *__restrict trusted = a.trusted, *__restrict strong = a.strong;
+  const std::uint8_t* __restrict pixel_mask = a.pixel_mask;
+  const std::int32_t* __restrict flags_row = a.flags;
+  const float *__restrict mean_square_row = a.mean_square, *__restrict alpha_row = a.alpha;
+  std::uint8_t* __restrict axis_mask = a.axis_mask;
+  float *__restrict coordinate = a.coordinate, *__restrict residual = a.residual;
+  const __m512 half = _mm512_set1_ps(0.5f), offset_px = _mm512_set1_ps(a.offset_px),
+               inverse_w = _mm512_set1_ps(a.inverse_w), lift = _mm512_set1_ps(65536.0f),
+               margin = _mm512_set1_ps(a.margin), max_mean_square = _mm512_set1_ps(a.max_mean_square),
+               nan = _mm512_set1_ps(kNaN);
+  const __m512i ilift = _mm512_set1_epi32(65536), gray_mask = _mm512_set1_epi32(a.gray_mask),
+                coarse_bits = _mm512_set1_epi32(a.coarse_bits), one = _mm512_set1_epi32(1),
+                two = _mm512_set1_epi32(2), four = _mm512_set1_epi32(4), eight = _mm512_set1_epi32(8);
+  // s -> its code word: s ^ (gray_mask & (s >> 1)) (ternary logic a ^ (b & c)).
+  auto code_of = [&](__m512i s) { return _mm512_ternarylogic_epi32(s, gray_mask, _mm512_srai_epi32(s, 1), 0x78); };
+  // int(v) - 65536, v's floor moved back (v is lifted by 65536).
+  auto floor_of = [&](__m512 v) { return _mm512_sub_epi32(_mm512_cvttps_epi32(v), ilift); };
+  int x = x_begin;
+  for (; x + 16 <= x_end; x += 16) {
+    const __m512i word_x = _mm512_cvtepu16_epi32(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(word + x)));
+    const __m512i trusted_x =
+        _mm512_cvtepu16_epi32(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(trusted + x)));
+    const __m512i strong_x = _mm512_cvtepu16_epi32(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(strong + x)));
+    const __m128i mask_bytes = _mm_loadu_si128(reinterpret_cast<const __m128i*>(pixel_mask + x));
+    const __mmask16 masked = _mm_test_epi8_mask(mask_bytes, mask_bytes);
+    const __m512i flags = _mm512_loadu_si512(flags_row + x);
+    const __mmask16 bracketed = _mm512_test_epi32_mask(flags, one), shape_ok = _mm512_test_epi32_mask(flags, two),
+                    over_three = _mm512_test_epi32_mask(flags, four), impossible = _mm512_test_epi32_mask(flags, eight);
+    const __m512 mean_square = _mm512_loadu_ps(mean_square_row + x), alpha = _mm512_loadu_ps(alpha_row + x);
+    const __m512 shifted = _mm512_add_ps(_mm512_mul_ps(_mm512_sub_ps(_mm512_add_ps(alpha, half), offset_px), inverse_w), lift);
+    const __m512i word_lo = code_of(floor_of(_mm512_sub_ps(shifted, half)));
+    const __m512i word_hi = code_of(floor_of(_mm512_add_ps(shifted, half)));
+    // (trusted & (word_lo ^ word) & (word_hi ^ word)) == 0
+    const __mmask16 bits_agree = _mm512_testn_epi32_mask(
+        trusted_x, _mm512_and_si512(_mm512_xor_si512(word_lo, word_x), _mm512_xor_si512(word_hi, word_x)));
+    const __m512i g_mid = code_of(floor_of(shifted));
+    const __m512i g_before = code_of(floor_of(_mm512_sub_ps(shifted, margin)));
+    const __m512i g_after = code_of(floor_of(_mm512_add_ps(shifted, margin)));
+    // far_bits & ~strong != 0, far_bits = ~((g_before ^ g_mid) | (g_after ^ g_mid)) & coarse_bits
+    const __m512i changed =
+        _mm512_or_si512(_mm512_xor_si512(g_before, g_mid), _mm512_xor_si512(g_after, g_mid));
+    const __mmask16 interfered = _mm512_test_epi32_mask(_mm512_andnot_si512(_mm512_or_si512(changed, strong_x), coarse_bits),
+                                                        coarse_bits);
+    const __mmask16 fit_ok = _mm512_cmp_ps_mask(mean_square, max_mean_square, _CMP_LE_OQ);
+    const __mmask16 consistent = __mmask16(fit_ok & shape_ok & bits_agree);
+    const __mmask16 refit = kWide ? __mmask16(0) : __mmask16(~fit_ok & over_three);
+    __m512i reason = _mm512_mask_mov_epi32(_mm512_set1_epi32(kDecodeInconsistent), consistent, _mm512_setzero_si512());
+    reason = _mm512_mask_mov_epi32(reason, __mmask16(interfered & consistent), _mm512_set1_epi32(kDecodeInterfered));
+    reason = _mm512_mask_mov_epi32(reason, refit, _mm512_set1_epi32(255));
+    reason = _mm512_mask_mov_epi32(reason, __mmask16(~bracketed), _mm512_set1_epi32(kDecodeUnreliable));
+    reason = _mm512_mask_mov_epi32(reason, impossible, _mm512_set1_epi32(kDecodeImpossibleCode));
+    reason = _mm512_mask_mov_epi32(reason, masked, _mm512_setzero_si512());
+    const __mmask16 valid = __mmask16(~masked & ~impossible & bracketed & consistent & ~interfered);
+    const __m512 new_coordinate = _mm512_mask_mov_ps(nan, valid, alpha);
+    const __m512 new_residual = _mm512_mask_mov_ps(nan, valid, _mm512_sqrt_ps(mean_square));
+    if constexpr (kWide) {
+      // (The second pass keeps what the first decided.)
+      const __m128i previous = _mm_loadu_si128(reinterpret_cast<const __m128i*>(axis_mask + x));
+      const __mmask16 write = _mm_cmpeq_epi8_mask(previous, _mm_set1_epi8(char(kDecodeUnreliable)));
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(axis_mask + x),
+                       _mm_mask_mov_epi8(previous, write, _mm512_cvtepi32_epi8(reason)));
+      _mm512_mask_storeu_ps(coordinate + x, write, new_coordinate);
+      _mm512_mask_storeu_ps(residual + x, write, new_residual);
+    } else {
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(axis_mask + x), _mm512_cvtepi32_epi8(reason));
+      _mm512_storeu_ps(coordinate + x, new_coordinate);
+      _mm512_storeu_ps(residual + x, new_residual);
+    }
+  }
+  return x;
+}
+#pragma GCC diagnostic pop
 #endif
 
 template <typename T>
@@ -847,8 +942,15 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
                                       std::int32_t(alpha_rel >= -max_coarse);
         fit_flags[x] |= bracketed | (shape_ok << 1) | (std::int32_t(mx > 3) << 2);
       }
+      int x_tests = x_begin;
+#if defined(__AVX512F__)
+      const TestRowArgs test_args{word, trusted, strong_row, pixel_mask, fit_flags, fit_mean_square, fit_alpha,
+                                  offset_px, inverse_w, margin, max_mean_square, gray_mask_signed, coarse_bits,
+                                  axis_mask, coordinate, residual};
+      x_tests = wide ? FitTestsAvx512<true>(test_args, x_begin, x_end) : FitTestsAvx512<false>(test_args, x_begin, x_end);
+#endif
       #pragma omp simd
-      for (int x = x_begin; x < x_end; ++x) {
+      for (int x = x_tests; x < x_end; ++x) {
         const std::int32_t word_x = word[x], trusted_x = trusted[x], strong_x = strong_row[x];
         const std::int32_t masked = pixel_mask[x] != 0;
         const std::int32_t flags = fit_flags[x];
