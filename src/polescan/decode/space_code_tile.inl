@@ -277,6 +277,67 @@ int FitTestsAvx512(const TestRowArgs& a, int x_begin, int x_end) {
   }
   return x;
 }
+
+// Pass 1's 8-bit sweep of one pair of bits (see DecodeTileImpl) in AVX-512
+// intrinsics, 64 pixels at a time: the same values as the portable loop,
+// which runs the pixels left over (fewer than 64). Returns the first pixel
+// it left.
+struct SweepArgs {
+  const std::uint8_t *pa, *qa, *pb, *qb;  // the pair's patterns and inverses at the row
+  std::size_t next;                       // to the next pixel along the scan line
+  const std::uint8_t *trust_bound, *bound_a, *bound_b;
+  std::uint8_t *code8, *trust8, *full8, *change8, *cleared, *m0, *m1;
+  std::uint8_t one_a, one_b, keep, keep_edge;
+  bool use_b;
+};
+
+template <bool kHigh>
+int SweepPairAvx512(const SweepArgs& a, int tracked) {
+  const std::uint8_t *__restrict pa = a.pa, *__restrict qa = a.qa, *__restrict pb = a.pb, *__restrict qb = a.qb;
+  const std::uint8_t *__restrict pna = a.pa + a.next, *__restrict qna = a.qa + a.next, *__restrict pnb = a.pb + a.next,
+                     *__restrict qnb = a.qb + a.next;
+  const std::uint8_t *__restrict trust_bound = a.trust_bound, *__restrict bound_a = a.bound_a,
+                     *__restrict bound_b = a.bound_b;
+  std::uint8_t *__restrict code8 = a.code8, *__restrict trust8 = a.trust8, *__restrict full8 = a.full8,
+               *__restrict change8 = a.change8, *__restrict cleared = a.cleared, *__restrict m0 = a.m0,
+               *__restrict m1 = a.m1;
+  const __m512i one_a = _mm512_set1_epi8(char(a.one_a)), one_b = _mm512_set1_epi8(char(a.one_b)),
+                keep = _mm512_set1_epi8(char(a.keep)), keep_edge = _mm512_set1_epi8(char(a.keep_edge));
+  const __mmask64 use_b = a.use_b ? ~__mmask64(0) : __mmask64(0);
+  // plane = (plane & keep) | (bit a's mask ? one_a : 0) | (bit b's ? one_b : 0)
+  auto merge = [&](__m512i plane, __mmask64 bit_a, __mmask64 bit_b) {
+    return _mm512_ternarylogic_epi32(_mm512_and_si512(plane, keep), _mm512_maskz_mov_epi8(bit_a, one_a),
+                                     _mm512_maskz_mov_epi8(bit_b, one_b), 0xFE);
+  };
+  auto magnitude = [](__m512i p, __m512i q) { return _mm512_sub_epi8(_mm512_max_epu8(p, q), _mm512_min_epu8(p, q)); };
+  auto load = [](const std::uint8_t* p) { return _mm512_loadu_si512(p); };
+  int x = 0;
+  for (; x + 64 <= tracked; x += 64) {
+    const __m512i va = load(pa + x), wa = load(qa + x), vb = load(pb + x), wb = load(qb + x);
+    const __m512i vna = load(pna + x), wna = load(qna + x), vnb = load(pnb + x), wnb = load(qnb + x);
+    const __mmask64 ga = _mm512_cmpgt_epu8_mask(va, wa), gb = _mm512_cmpgt_epu8_mask(vb, wb) & use_b;
+    const __mmask64 gna = _mm512_cmpgt_epu8_mask(vna, wna), gnb = _mm512_cmpgt_epu8_mask(vnb, wnb) & use_b;
+    const __m512i ma = magnitude(va, wa), mb = magnitude(vb, wb);
+    const __m512i mna = magnitude(vna, wna), mnb = magnitude(vnb, wnb);
+    _mm512_storeu_si512(code8 + x, merge(load(code8 + x), ga, gb));
+    const __m512i tb = load(trust_bound + x);
+    _mm512_storeu_si512(trust8 + x, merge(load(trust8 + x), _mm512_cmpge_epu8_mask(ma, tb), _mm512_cmpge_epu8_mask(mb, tb)));
+    _mm512_storeu_si512(full8 + x, merge(load(full8 + x), _mm512_cmpge_epu8_mask(ma, load(bound_a + x)),
+                                         _mm512_cmpge_epu8_mask(mb, load(bound_b + x))));
+    const __mmask64 ca = ga ^ gna, cb = gb ^ gnb;
+    __m512i changed = _mm512_and_si512(load(change8 + x), keep);
+    changed = _mm512_mask_mov_epi8(changed, ca, one_a);
+    changed = _mm512_mask_mov_epi8(changed, cb, one_b);
+    _mm512_storeu_si512(change8 + x, changed);
+    if constexpr (kHigh) _mm512_storeu_si512(cleared + x, _mm512_mask_mov_epi8(load(cleared + x), ca | cb, _mm512_setzero_si512()));
+    __m512i v0 = _mm512_and_si512(load(m0 + x), keep_edge), v1 = _mm512_and_si512(load(m1 + x), keep_edge);
+    v0 = _mm512_mask_mov_epi8(_mm512_mask_mov_epi8(v0, ca, ma), cb, mb);
+    v1 = _mm512_mask_mov_epi8(_mm512_mask_mov_epi8(v1, ca, mna), cb, mnb);
+    _mm512_storeu_si512(m0 + x, v0);
+    _mm512_storeu_si512(m1 + x, v1);
+  }
+  return x;
+}
 #pragma GCC diagnostic pop
 #endif
 
@@ -493,8 +554,15 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
               std::uint8_t *__restrict m0_row = m0_plane, *__restrict m1_row = m1_plane;
               std::uint8_t* __restrict change8 = kHigh ? change_hi : change_lo;
               std::uint8_t* __restrict cleared = kHigh ? change_lo : nullptr;
+              int x_sweep = 0;
+#if defined(__AVX512F__)
+              x_sweep = SweepPairAvx512<kHigh>(SweepArgs{pa, qa, pb, qb, next, trust_bound, bound_a, bound_b, code8,
+                                                         trust8, full8, change8, cleared, m0_row, m1_row, one_a,
+                                                         one_b, keep, keep_edge, use_b != 0},
+                                               tracked);
+#endif
               #pragma omp simd
-              for (int x = 0; x < tracked; ++x) {
+              for (int x = x_sweep; x < tracked; ++x) {
                 const std::uint8_t ga = std::uint8_t(-std::int32_t(pa[x] > qa[x]));
                 const std::uint8_t gb = std::uint8_t(-std::int32_t(pb[x] > qb[x]) & use_b);
                 const std::uint8_t gna = std::uint8_t(-std::int32_t(pna[x] > qna[x]));
