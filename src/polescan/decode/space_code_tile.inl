@@ -89,9 +89,10 @@ void FillPadding(V* buffer, int rows, int cols, int pad, V value) {
 // a false positive: gcc.gnu.org/bugzilla/show_bug.cgi?id=105593.)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
-// The fit's float loop (pass 3) in AVX-512 intrinsics, 16 pixels at a time:
-// the same operations on the same values as the portable loop in
-// DecodeTileImpl, which runs the pixels left over (fewer than 16), so the
+// The fit's first two loops (pass 3: each pixel's plain decode, then the
+// moments and the line) in AVX-512 intrinsics, 16 pixels at a time: the
+// same operations on the same values as the portable loops in
+// DecodeTileImpl, which run the pixels left over (fewer than 16), so the
 // same bytes (decode/space_code compares the instruction sets). Each edge's
 // terms go in by masked adds, in a loop over the window that is not
 // unrolled. GCC's own vectorisation of the portable loop (unrolled, the
@@ -99,7 +100,11 @@ void FillPadding(V* buffer, int rows, int cols, int pad, V value) {
 // renamed through copies) makes the whole decode 4-6% slower. Returns the
 // first pixel it left.
 struct FitRowArgs {
-  const float* reference;
+  const std::uint16_t* word;  // the row's code words
+  std::uint32_t gray_mask;    // all ones for Gray code, else zero
+  float offset_px, w;
+  std::int32_t possible;
+  float* reference;           // out: each pixel's plain decode
   const float* edge_t;  // at the row's first pixel
   const float* edge_c;
   std::ptrdiff_t line_step;
@@ -117,7 +122,11 @@ int FitMomentsAvx512(const FitRowArgs& a, int x_begin, int x_end) {
   const __m512i lane = _mm512_set_epi32(15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0);
   const __m512 sign = _mm512_set1_ps(a.sign), max_coarse = _mm512_set1_ps(a.max_coarse),
                min_coarse = _mm512_set1_ps(-a.max_coarse);
-  const float* __restrict reference = a.reference;
+  const std::uint16_t* __restrict word = a.word;
+  float* __restrict reference = a.reference;
+  const bool gray = a.gray_mask != 0;
+  const __m512 offset_px = _mm512_set1_ps(a.offset_px), w = _mm512_set1_ps(a.w), half = _mm512_set1_ps(0.5f);
+  const __m512i possible = _mm512_set1_epi32(a.possible);
   const float* __restrict edge_t = a.edge_t;
   const float* __restrict edge_c = a.edge_c;
   float* __restrict mean_square = a.mean_square;
@@ -127,7 +136,17 @@ int FitMomentsAvx512(const FitRowArgs& a, int x_begin, int x_end) {
   const std::int32_t row_end_flag = a.row_end_flag, first_inner = a.first_inner, last_inner = a.last_inner;
   int x = x_begin;
   for (; x + 16 <= x_end; x += 16) {
-    const __m512 ref = _mm512_loadu_ps(reference + x);
+    // The plain decode (the portable reference loop's values).
+    const __m512i g = _mm512_cvtepu16_epi32(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(word + x)));
+    __m512i binary = _mm512_xor_si512(g, _mm512_srli_epi32(g, 1));
+    binary = _mm512_xor_si512(binary, _mm512_srli_epi32(binary, 2));
+    binary = _mm512_xor_si512(binary, _mm512_srli_epi32(binary, 4));
+    binary = _mm512_xor_si512(binary, _mm512_srli_epi32(binary, 8));
+    const __m512i stripe = gray ? binary : g;
+    const __m512 ref = _mm512_sub_ps(
+        _mm512_add_ps(offset_px, _mm512_mul_ps(_mm512_add_ps(_mm512_cvtepi32_ps(stripe), half), w)), half);
+    _mm512_storeu_ps(reference + x, ref);
+    const __mmask16 impossible = _mm512_cmpge_epi32_mask(stripe, possible);
     __m512 mx = zero, sux = zero, svx = zero, suux = zero, suvx = zero, svvx = zero, near = _mm512_set1_ps(1e30f);
     __mmask16 before = 0, after = 0;
     const float* __restrict et = edge_t + x - kWindow * line_step;
@@ -179,7 +198,7 @@ int FitMomentsAvx512(const FitRowArgs& a, int x_begin, int x_end) {
                                          _mm512_cmp_ps_mask(alpha_rel, max_coarse, _CMP_LE_OQ) &
                                          _mm512_cmp_ps_mask(alpha_rel, min_coarse, _CMP_GE_OQ));
     const __mmask16 over_three = _mm512_cmp_ps_mask(mx, _mm512_set1_ps(3.0f), _CMP_GT_OQ);
-    __m512i flags = _mm512_loadu_si512(flags_row + x);
+    __m512i flags = _mm512_maskz_mov_epi32(impossible, _mm512_set1_epi32(8));
     flags = _mm512_mask_or_epi32(flags, bracketed, flags, _mm512_set1_epi32(1));
     flags = _mm512_mask_or_epi32(flags, shape_ok, flags, _mm512_set1_epi32(2));
     flags = _mm512_mask_or_epi32(flags, over_three, flags, _mm512_set1_epi32(4));
@@ -949,20 +968,20 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
       // vectorises at the float width (with the 8- and 16-bit words in it the
       // vector factor follows the narrowest type and the moments spill).
       // Every value is computed by the same expression as in one loop.
+      int x_float = x_begin;
+#if defined(__AVX512F__)
+      x_float = FitMomentsAvx512<kWindow>(
+          FitRowArgs{word, gray_mask, offset_px, w, possible, reference, et0, ec0, line_step, row_end_flag,
+                     first_inner, last_inner, sign, max_coarse, fit_mean_square, fit_alpha, fit_flags},
+          x_begin, x_end);
+#endif
       #pragma omp simd
-      for (int x = x_begin; x < x_end; ++x) {
+      for (int x = x_float; x < x_end; ++x) {
         const std::uint32_t g = std::uint32_t(word[x]);
         const std::int32_t stripe_x = std::int32_t(g ^ (gray_mask & (GrayToBinary(g) ^ g)));
         reference[x] = offset_px + (float(stripe_x) + 0.5f) * w - 0.5f;
         fit_flags[x] = std::int32_t(stripe_x >= possible) << 3;
       }
-      int x_float = x_begin;
-#if defined(__AVX512F__)
-      x_float = FitMomentsAvx512<kWindow>(
-          FitRowArgs{reference, et0, ec0, line_step, row_end_flag, first_inner, last_inner, sign, max_coarse,
-                     fit_mean_square, fit_alpha, fit_flags},
-          x_begin, x_end);
-#endif
       #pragma omp simd
       for (int x = x_float; x < x_end; ++x) {
         // Every load unconditional (conditional loads stop vectorisation).
