@@ -298,9 +298,8 @@ int FitTestsAvx512(const TestRowArgs& a, int x_begin, int x_end) {
 }
 
 // Pass 1's 8-bit sweep of one pair of bits (see DecodeTileImpl) in AVX-512
-// intrinsics, 64 pixels at a time: the same values as the portable loop,
-// which runs the pixels left over (fewer than 64). Returns the first pixel
-// it left.
+// intrinsics, 64 pixels at a time: the same values as the portable loop.
+// Returns the first pixel it left (tracked: none).
 struct SweepArgs {
   const std::uint8_t *pa, *qa, *pb, *qb;  // the pair's patterns and inverses at the row
   std::size_t next;                       // to the next pixel along the scan line
@@ -329,33 +328,36 @@ int SweepPairAvx512(const SweepArgs& a, int tracked) {
                                      _mm512_maskz_mov_epi8(bit_b, one_b), 0xFE);
   };
   auto magnitude = [](__m512i p, __m512i q) { return _mm512_sub_epi8(_mm512_max_epu8(p, q), _mm512_min_epu8(p, q)); };
-  auto load = [](const std::uint8_t* p) { return _mm512_loadu_si512(p); };
-  int x = 0;
-  for (; x + 64 <= tracked; x += 64) {
+  // The last block under a mask (loads and stores of the lanes beyond
+  // `tracked` suppressed), so no pixel is left to the portable loop.
+  for (int x = 0; x < tracked; x += 64) {
+    const __mmask64 lanes = tracked - x >= 64 ? ~__mmask64(0) : (__mmask64(1) << (tracked - x)) - 1;
+    auto load = [&](const std::uint8_t* p) { return _mm512_maskz_loadu_epi8(lanes, p); };
+    auto store = [&](std::uint8_t* p, __m512i v) { _mm512_mask_storeu_epi8(p, lanes, v); };
     const __m512i va = load(pa + x), wa = load(qa + x), vb = load(pb + x), wb = load(qb + x);
     const __m512i vna = load(pna + x), wna = load(qna + x), vnb = load(pnb + x), wnb = load(qnb + x);
     const __mmask64 ga = _mm512_cmpgt_epu8_mask(va, wa), gb = _mm512_cmpgt_epu8_mask(vb, wb) & use_b;
     const __mmask64 gna = _mm512_cmpgt_epu8_mask(vna, wna), gnb = _mm512_cmpgt_epu8_mask(vnb, wnb) & use_b;
     const __m512i ma = magnitude(va, wa), mb = magnitude(vb, wb);
     const __m512i mna = magnitude(vna, wna), mnb = magnitude(vnb, wnb);
-    _mm512_storeu_si512(code8 + x, merge(load(code8 + x), ga, gb));
+    store(code8 + x, merge(load(code8 + x), ga, gb));
     const __m512i tb = load(trust_bound + x);
-    _mm512_storeu_si512(trust8 + x, merge(load(trust8 + x), _mm512_cmpge_epu8_mask(ma, tb), _mm512_cmpge_epu8_mask(mb, tb)));
-    _mm512_storeu_si512(full8 + x, merge(load(full8 + x), _mm512_cmpge_epu8_mask(ma, load(bound_a + x)),
-                                         _mm512_cmpge_epu8_mask(mb, load(bound_b + x))));
+    store(trust8 + x, merge(load(trust8 + x), _mm512_cmpge_epu8_mask(ma, tb), _mm512_cmpge_epu8_mask(mb, tb)));
+    store(full8 + x, merge(load(full8 + x), _mm512_cmpge_epu8_mask(ma, load(bound_a + x)),
+                           _mm512_cmpge_epu8_mask(mb, load(bound_b + x))));
     const __mmask64 ca = ga ^ gna, cb = gb ^ gnb;
     __m512i changed = _mm512_and_si512(load(change8 + x), keep);
     changed = _mm512_mask_mov_epi8(changed, ca, one_a);
     changed = _mm512_mask_mov_epi8(changed, cb, one_b);
-    _mm512_storeu_si512(change8 + x, changed);
-    if constexpr (kHigh) _mm512_storeu_si512(cleared + x, _mm512_mask_mov_epi8(load(cleared + x), ca | cb, _mm512_setzero_si512()));
+    store(change8 + x, changed);
+    if constexpr (kHigh) store(cleared + x, _mm512_mask_mov_epi8(load(cleared + x), ca | cb, _mm512_setzero_si512()));
     __m512i v0 = _mm512_and_si512(load(m0 + x), keep_edge), v1 = _mm512_and_si512(load(m1 + x), keep_edge);
     v0 = _mm512_mask_mov_epi8(_mm512_mask_mov_epi8(v0, ca, ma), cb, mb);
     v1 = _mm512_mask_mov_epi8(_mm512_mask_mov_epi8(v1, ca, mna), cb, mnb);
-    _mm512_storeu_si512(m0 + x, v0);
-    _mm512_storeu_si512(m1 + x, v1);
+    store(m0 + x, v0);
+    store(m1 + x, v1);
   }
-  return x;
+  return tracked;
 }
 #pragma GCC diagnostic pop
 #endif
