@@ -6,7 +6,8 @@
 // each with its inverse, then white and black: 42 frames of 8 bits), blurred
 // and with noise. OpenCV decodes it pixel by pixel with getProjPixel (what
 // its decode() does inside); polescan decodes the whole stack, plain
-// (whole-stripe) and sub-stripe.
+// (whole-stripe) and sub-stripe, and a crop of it small enough to stay in
+// cache (what the decode costs when memory is no bound).
 #include <algorithm>
 #include <cstring>
 #include <random>
@@ -135,6 +136,38 @@ BENCHMARK(BM_PolescanDecode)
     ->Args({2, 1, 1})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
+
+// The same decoders on the stack's first 256 rows (42 frames of 1280 x 256,
+// 13.8 MB, which stay in this machine's 32 MB L3 cache from run to run):
+// what the decode costs when memory is no bound.
+void BM_PolescanDecodeCached(benchmark::State& state) {
+  constexpr int kRows = 256;
+  static const std::vector<std::uint8_t> crop = [] {
+    const Stack& s = TheStack();
+    const std::size_t frame = std::size_t(kCameraWidth) * kCameraHeight, part = std::size_t(kCameraWidth) * kRows;
+    std::vector<std::uint8_t> c;
+    for (std::size_t f = 0; f * frame < s.frames.size(); ++f) {
+      c.insert(c.end(), s.frames.begin() + std::ptrdiff_t(f * frame), s.frames.begin() + std::ptrdiff_t(f * frame + part));
+    }
+    return c;
+  }();
+  const Stack& s = TheStack();
+  tbb::global_control threads(tbb::global_control::max_allowed_parallelism, std::size_t(state.range(0)));
+  polescan::SpaceCodeOptions options;
+  options.sub_stripe = state.range(1) != 0;
+  const std::vector<polescan::ScanGeometry> scan = {{true, 1, kProjectorWidth}, {false, 1, kProjectorHeight}};
+  polescan::SpaceCodeResult r;
+  for (auto _ : state) {
+    polescan::DecodeSpaceCodeInto(crop.data(), kCameraWidth, kRows, s.sequence, 255.0, scan, options, &r);
+    benchmark::DoNotOptimize(r.mask.data());
+  }
+  state.counters["ms_per_MP"] = benchmark::Counter(1e3 / (double(kCameraWidth) * kRows / 1e6),
+                                                   benchmark::Counter::kIsIterationInvariantRate |
+                                                       benchmark::Counter::kInvert);
+}
+// Arguments: threads, sub-stripe (0 whole-stripe, 1 sub-stripe). One thread
+// only: the crop makes two tiles, too few to share out evenly.
+BENCHMARK(BM_PolescanDecodeCached)->Args({1, 0})->Args({1, 1})->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // Sub-stripe at 2 threads with each instruction-set kernel this CPU runs
 // (the same bytes from each; DecodeSpaceCode picks the first).

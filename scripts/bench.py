@@ -59,7 +59,10 @@ def bench_decode(work):
     report("## polescan-decode")
     report("")
     program = os.path.join(root, "build", "benchmarks", "polescan-decode-bench")
-    out = subprocess.run([program, "--benchmark_repetitions=8", "--benchmark_format=json"],
+    # Repetitions of every row interleaved at random, so that one burst of the
+    # machine's noise cannot spoil all of a row's runs.
+    out = subprocess.run([program, "--benchmark_repetitions=8", "--benchmark_enable_random_interleaving=true",
+                          "--benchmark_format=json"],
                          capture_output=True, text=True, check=True).stdout
     best = {}
     labels = {}
@@ -74,7 +77,8 @@ def bench_decode(work):
     opencv = {n: best[f"BM_OpenCvGetProjPixel/{n}"] for n in (1, 2)}
     memcpy = {n: best[f"BM_MemcpyStack/{n}"] for n in (1, 2)}
     report("Stack: 1280 x 1024 camera, OpenCV GrayCodePattern for a 1024 x 768 projector (10 + 10 bits with inverses,")
-    report("white, black: 42 frames, 55 MB), blurred and noisy. Minimum over 8 repetitions, ms per megapixel.")
+    report("white, black: 42 frames, 55 MB), blurred and noisy. Minimum over 8 repetitions, interleaved at random\n"
+           "across the rows, ms per megapixel.")
     report("Ratios thread for thread: against OpenCV and the memcpy of the stack at the row's thread count.")
     report("")
     report("| decoder | threads | ms / MP | OpenCV / this | this / memory bound |")
@@ -93,6 +97,14 @@ def bench_decode(work):
         name = f"BM_PolescanDecodeInstructionSet/{k}"
         if name in best:
             row(f"polescan sub-stripe, {labels[name]} kernel", 2, best[name])
+    # The stack's first 256 rows, which stay in cache: ms per MP of the crop, against the full stack's bound.
+    for args, label in (("1/0", "polescan whole-stripe, 1280 x 256 crop in cache"),
+                        ("1/1", "polescan sub-stripe, 1280 x 256 crop in cache")):
+        name = f"BM_PolescanDecodeCached/{args}"
+        if name in best:
+            n = int(args[0])
+            t = best[name] * 4  # per 1280 x 1024
+            report(f"| {label} | {n} | {t / megapixels:.1f} | {opencv[n] / t:.1f} | {t / memcpy[n]:.1f} |")
     for n in (1, 2):
         label = "memcpy of the stack (the bandwidth bound)" if n == 1 else "memcpy of the stack, two halves at once"
         report(f"| {label} | {n} | {memcpy[n] / megapixels:.2f} | | 1.0 |")
