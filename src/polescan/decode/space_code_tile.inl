@@ -9,8 +9,9 @@
 // Floating point is evaluated as written (no contraction into fused
 // multiply-adds, no reassociation), so every instruction set gives the same
 // bytes (test decode/space_code, SameBytesWithEveryInstructionSet). The
-// AVX-512 copy runs its hottest loops in intrinsics (FitMomentsAvx512), the
-// same operations on the same values as the portable loops beside them.
+// AVX-512 copy runs its hottest loops in intrinsics (SweepPairAvx512,
+// FitMomentsAvx512, FitTestsAvx512), the same operations on the same values
+// as the portable loops beside them.
 #ifndef POLESCAN_DECODE_ISA
 #error "space_code_tile.inl is included by space_code_tile_<isa>.cc only"
 #endif
