@@ -14,7 +14,10 @@ namespace polescan::space_code_detail {
 
 constexpr int kMaxAxes = 2;
 constexpr int kMaxBits = 16;
-constexpr int kTileRows = 128;  // output rows per tile
+// Output rows per tile. 64 rather than 128: 3% faster on one thread and
+// 5-10% on two (about half the buffers, twice the tiles to share out);
+// 32 is slower again (the halo rows' share). The bytes do not depend on it.
+constexpr int kTileRows = 64;
 constexpr int kBytePlanes = 13;  // row planes of the 8-bit sweep (TileScratch::row_bytes)
 
 // One coded axis, prepared: where its frames are and how its stripes map.
