@@ -15,8 +15,9 @@ namespace polescan::space_code_detail {
 constexpr int kMaxAxes = 2;
 constexpr int kMaxBits = 16;
 // Output rows per tile. 64 rather than 128: 3% faster on one thread and
-// 5-10% on two (about half the buffers, twice the tiles to share out);
-// 32 is slower again (the halo rows' share). The bytes do not depend on it.
+// 5-10% on two (a thread's buffers 4.4 MB instead of 7.6 MB for rows of
+// 1280 pixels and two axes, twice the tiles to share out); 32 is slower
+// again (the halo rows' share). The bytes do not depend on it.
 constexpr int kTileRows = 64;
 constexpr int kBytePlanes = 13;  // row planes of the 8-bit sweep (TileScratch::row_bytes)
 
