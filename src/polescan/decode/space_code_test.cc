@@ -8,6 +8,7 @@
 #include <cstring>
 #include <string>
 #include <utility>
+#include <type_traits>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -244,6 +245,40 @@ TEST(SpaceCode, SameBytesWithEveryInstructionSetAndThreadCount) {
             DecodeSpaceCodeInto(stack8.data(), kWidth, kHeight, c.sequence, 255.0, c.scan, options, &r, set);
             EXPECT_TRUE(SameBytes(r, reference8)) << set << " at " << threads << " threads, 8 bits, reused";
           }
+        }
+      }
+      // A crop of odd size: rows that end in a partial block of every vector
+      // loop (the AVX-512 ones run theirs under a mask), and a partial tile.
+      constexpr int kCropWidth = 157, kCropHeight = 117;
+      auto crop_of = [&](const auto& full) {
+        std::vector<typename std::decay_t<decltype(full)>::value_type> crop(std::size_t(c.sequence.num_frames()) *
+                                                                            kCropWidth * kCropHeight);
+        for (std::size_t f = 0; f < std::size_t(c.sequence.num_frames()); ++f) {
+          for (std::size_t y = 0; y < std::size_t(kCropHeight); ++y) {
+            for (std::size_t x = 0; x < std::size_t(kCropWidth); ++x) {
+              crop[(f * kCropHeight + y) * kCropWidth + x] = full[(f * kHeight + y) * kWidth + x];
+            }
+          }
+        }
+        return crop;
+      };
+      const std::vector<std::uint16_t> crop = crop_of(stack);
+      const std::vector<std::uint8_t> crop8 = crop_of(stack8);
+      SpaceCodeResult crop_reference, crop_reference8;
+      DecodeSpaceCodeInto(crop.data(), kCropWidth, kCropHeight, c.sequence, c.full_scale, c.scan, options,
+                          &crop_reference, "generic");
+      EXPECT_GT(crop_reference.valid_pixels, 0);
+      if (c.full_scale == 255) {
+        DecodeSpaceCodeInto(crop8.data(), kCropWidth, kCropHeight, c.sequence, 255.0, c.scan, options,
+                            &crop_reference8, "generic");
+      }
+      for (const std::string& set : sets) {
+        SpaceCodeResult r;
+        DecodeSpaceCodeInto(crop.data(), kCropWidth, kCropHeight, c.sequence, c.full_scale, c.scan, options, &r, set);
+        EXPECT_TRUE(SameBytes(r, crop_reference)) << set << ", 157 x 117 crop";
+        if (c.full_scale == 255) {
+          DecodeSpaceCodeInto(crop8.data(), kCropWidth, kCropHeight, c.sequence, 255.0, c.scan, options, &r, set);
+          EXPECT_TRUE(SameBytes(r, crop_reference8)) << set << ", 157 x 117 crop, 8 bits";
         }
       }
     }
