@@ -78,9 +78,10 @@ const Stack& TheStack() {
 
 double Megapixels() { return double(kCameraWidth) * kCameraHeight / 1e6; }
 
-void SetCounters(benchmark::State& state) {
-  state.counters["ms_per_MP"] = benchmark::Counter(1e3 / Megapixels(), benchmark::Counter::kIsIterationInvariantRate |
-                                                                           benchmark::Counter::kInvert);
+// ms per megapixel of a decode of `megapixels` (the whole image by default).
+void SetCounters(benchmark::State& state, double megapixels = Megapixels()) {
+  state.counters["ms_per_MP"] = benchmark::Counter(1e3 / megapixels, benchmark::Counter::kIsIterationInvariantRate |
+                                                                         benchmark::Counter::kInvert);
 }
 
 void BM_OpenCvGetProjPixel(benchmark::State& state) {
@@ -161,9 +162,7 @@ void BM_PolescanDecodeCached(benchmark::State& state) {
     polescan::DecodeSpaceCodeInto(crop.data(), kCameraWidth, kRows, s.sequence, 255.0, scan, options, &r);
     benchmark::DoNotOptimize(r.mask.data());
   }
-  state.counters["ms_per_MP"] = benchmark::Counter(1e3 / (double(kCameraWidth) * kRows / 1e6),
-                                                   benchmark::Counter::kIsIterationInvariantRate |
-                                                       benchmark::Counter::kInvert);
+  SetCounters(state, double(kCameraWidth) * kRows / 1e6);
 }
 // Arguments: threads, sub-stripe (0 whole-stripe, 1 sub-stripe). One thread
 // only: the crop makes two tiles, too few to share out evenly.

@@ -102,9 +102,7 @@ def bench_decode(work):
                         ("1/1", "polescan sub-stripe, 1280 x 256 crop in cache")):
         name = f"BM_PolescanDecodeCached/{args}"
         if name in best:
-            n = int(args[0])
-            t = best[name] * 4  # per 1280 x 1024
-            report(f"| {label} | {n} | {t / megapixels:.1f} | {opencv[n] / t:.1f} | {t / memcpy[n]:.1f} |")
+            row(label, int(args[0]), best[name] * 4)  # as per 1280 x 1024
     for n in (1, 2):
         label = "memcpy of the stack (the bandwidth bound)" if n == 1 else "memcpy of the stack, two halves at once"
         report(f"| {label} | {n} | {memcpy[n] / megapixels:.2f} | | 1.0 |")

@@ -102,7 +102,7 @@ void FillPadding(V* buffer, int rows, int cols, int pad, V value) {
 // first pixel it left.
 struct FitRowArgs {
   const std::uint16_t* word;  // the row's code words
-  std::uint32_t gray_mask;    // all ones for Gray code, else zero
+  bool gray;                  // Gray code (else binary)
   float offset_px, w;
   std::int32_t possible;
   float* reference;           // out: each pixel's plain decode
@@ -125,7 +125,7 @@ int FitMomentsAvx512(const FitRowArgs& a, int x_begin, int x_end) {
                min_coarse = _mm512_set1_ps(-a.max_coarse);
   const std::uint16_t* __restrict word = a.word;
   float* __restrict reference = a.reference;
-  const bool gray = a.gray_mask != 0;
+  const bool gray = a.gray;
   const __m512 offset_px = _mm512_set1_ps(a.offset_px), w = _mm512_set1_ps(a.w), half = _mm512_set1_ps(0.5f);
   const __m512i possible = _mm512_set1_epi32(a.possible);
   const float* __restrict edge_t = a.edge_t;
@@ -974,7 +974,7 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
       int x_float = x_begin;
 #if defined(__AVX512F__)
       x_float = FitMomentsAvx512<kWindow>(
-          FitRowArgs{word, gray_mask, offset_px, w, possible, reference, et0, ec0, line_step, row_end_flag,
+          FitRowArgs{word, plan.gray, offset_px, w, possible, reference, et0, ec0, line_step, row_end_flag,
                      first_inner, last_inner, sign, max_coarse, fit_mean_square, fit_alpha, fit_flags},
           x_begin, x_end);
 #endif
