@@ -57,10 +57,11 @@ struct SweepArgs {
 
 #if defined(__AVX512F__)
 // FitRowArgs's loops, 16 pixels at a time. Each edge's terms go in by masked
-// adds, in a loop over the window that is not unrolled. GCC's own
-// vectorisation of the portable loop (unrolled, the weights converted from
-// the masks and multiplied in, the sums' registers renamed through copies)
-// makes the whole decode 4-6% slower.
+// adds (the count in integer lanes, exact as the float sum of ones is, off
+// the float adders that bound this loop), the outer intervals in rolled
+// loops. GCC's own vectorisation of the portable loop (unrolled, the
+// weights converted from the masks and multiplied in, the sums' registers
+// renamed through copies) makes the whole decode 4-6% slower.
 template <int kWindow>
 int FitMomentsAvx512(const FitRowArgs& a, int x_begin, int x_end) {
   const __m512 zero = _mm512_setzero_ps(), one = _mm512_set1_ps(1.0f);
@@ -93,33 +94,63 @@ int FitMomentsAvx512(const FitRowArgs& a, int x_begin, int x_end) {
         _mm512_add_ps(offset_px, _mm512_mul_ps(_mm512_add_ps(_mm512_cvtepi32_ps(stripe), half), w)), half);
     _mm512_storeu_ps(reference + x, ref);
     const __mmask16 impossible = _mm512_cmpge_epi32_mask(stripe, possible);
-    __m512 mx = zero, sux = zero, svx = zero, suux = zero, suvx = zero, svvx = zero, near = _mm512_set1_ps(1e30f);
+    __m512i count = _mm512_setzero_si512();
+    __m512 sux = zero, svx = zero, suux = zero, suvx = zero, svvx = zero, near = _mm512_set1_ps(1e30f);
     __mmask16 before = 0, after = 0;
     const float* __restrict et = edge_t + x - kWindow * line_step;
     const float* __restrict ec = edge_c + x - kWindow * line_step;
-    __m512 jf = _mm512_set1_ps(float(-kWindow));
-    // A rolled loop over the window (unrolled, GCC renames the merge-masked
-    // sums' registers through copies). The sides and the nearest edge need
-    // no cases by j here: with f in [0, 1], u <= 0 holds for every j < -1
-    // and for none > 0, u >= 0 the other way round, and |u| <= 1 only for
-    // j = -2..1 (near is read only as near <= 1).
-    _Pragma("GCC unroll 1") for (int j = 0; j < 2 * kWindow; ++j) {
-      const __m512 f = _mm512_loadu_ps(et + j * line_step);
-      const __m512 c = _mm512_loadu_ps(ec + j * line_step);
+    // Each edge's terms; returns whether the interval has one (u: its
+    // position from the pixel).
+    auto add_edge = [&](int j, __m512& u) {
+      const int k = j + kWindow;
+      const __m512 f = _mm512_loadu_ps(et + k * line_step);
+      const __m512 c = _mm512_loadu_ps(ec + k * line_step);
       const __mmask16 has = _mm512_cmp_ps_mask(f, zero, _CMP_GE_OQ);
-      const __m512 u = _mm512_add_ps(jf, f);
+      u = _mm512_add_ps(_mm512_set1_ps(float(j)), f);
       const __m512 v = _mm512_sub_ps(c, ref);
-      mx = _mm512_mask_add_ps(mx, has, mx, one);
+      count = _mm512_mask_add_epi32(count, has, count, _mm512_set1_epi32(1));
       sux = _mm512_mask_add_ps(sux, has, sux, u);
       svx = _mm512_mask_add_ps(svx, has, svx, v);
       suux = _mm512_mask_add_ps(suux, has, suux, _mm512_mul_ps(u, u));
       suvx = _mm512_mask_add_ps(suvx, has, suvx, _mm512_mul_ps(u, v));
       svvx = _mm512_mask_add_ps(svvx, has, svvx, _mm512_mul_ps(v, v));
-      before = __mmask16(before | _mm512_mask_cmp_ps_mask(has, u, zero, _CMP_LE_OQ));
-      after = __mmask16(after | _mm512_mask_cmp_ps_mask(has, u, zero, _CMP_GE_OQ));
+      return has;
+    };
+    auto near_edge = [&](__mmask16 has, __m512 u) {
       near = _mm512_mask_min_ps(near, has, near, _mm512_and_ps(u, abs_mask));
-      jf = _mm512_add_ps(jf, one);
+    };
+    // The intervals in order of j, the outer ones in rolled loops (unrolled,
+    // GCC renames the merge-masked sums' registers through copies). With f
+    // in [0, 1], an edge of j < 0 lies before the pixel (u <= 0), one of
+    // j >= 0 after it, and only j = -1 and 0 can lie on both sides (at
+    // f = 1 and 0); |u| <= 1 only for j = -2..1 (near is read only as
+    // near <= 1).
+    __m512 u;
+    _Pragma("GCC unroll 1") for (int j = -kWindow; j < -2; ++j) before = __mmask16(before | add_edge(j, u));
+    if constexpr (kWindow >= 2) {
+      const __mmask16 has = add_edge(-2, u);
+      before = __mmask16(before | has);
+      near_edge(has, u);
     }
+    {
+      const __mmask16 has = add_edge(-1, u);
+      before = __mmask16(before | has);
+      after = __mmask16(after | _mm512_mask_cmp_ps_mask(has, u, zero, _CMP_GE_OQ));
+      near_edge(has, u);
+    }
+    {
+      const __mmask16 has = add_edge(0, u);
+      after = __mmask16(after | has);
+      before = __mmask16(before | _mm512_mask_cmp_ps_mask(has, u, zero, _CMP_LE_OQ));
+      near_edge(has, u);
+    }
+    if constexpr (kWindow >= 2) {
+      const __mmask16 has = add_edge(1, u);
+      after = __mmask16(after | has);
+      near_edge(has, u);
+    }
+    _Pragma("GCC unroll 1") for (int j = 2; j < kWindow; ++j) after = __mmask16(after | add_edge(j, u));
+    const __m512 mx = _mm512_cvtepi32_ps(count);
     const __m512i index = _mm512_add_epi32(_mm512_set1_epi32(x), lane);
     const __mmask16 line_end = __mmask16(
         (row_end_flag ? 0xffff : 0) | _mm512_cmplt_epi32_mask(index, _mm512_set1_epi32(first_inner)) |
