@@ -22,6 +22,9 @@
 
 #include "polescan/decode/space_code.h"
 #include "polescan/rig/sequence.h"
+#ifdef POLESCAN_BENCH_KERNEL_LOOPS
+#include "decode_kernel_loops.h"
+#endif
 
 namespace {
 
@@ -215,6 +218,69 @@ void BM_MemcpyStack(benchmark::State& state) {
   SetCounters(state);
 }
 BENCHMARK(BM_MemcpyStack)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+#ifdef POLESCAN_BENCH_KERNEL_LOOPS
+// The AVX-512 kernel's two hottest loops on their own (decode_kernel_loops.h),
+// on synthetic data of the stack's width: the fit's moments (an axis scanned
+// along columns, window 3; ns per 16 pixels) and pass 1's sweep of a pair of
+// bits (five pairs per row, the next pixel along the row; ns per 64 pixels).
+// Argument: rows, so where the data lives: 1 row (L1), a tile's 72 rows or a
+// 64-row stack (L2 / L3), 1024 rows (memory).
+bool KernelLoopsRunHere(benchmark::State& state) {
+  if (__builtin_cpu_supports("x86-64-v4")) return true;
+  state.SkipWithError("no AVX-512 here");
+  return false;
+}
+
+// Runs `pass` (which returns the blocks it did) per iteration; the counter
+// ns_per_block is the time per block.
+template <typename Pass>
+void RunLoop(benchmark::State& state, Pass pass, void* output) {
+  long blocks = 0;
+  for (auto _ : state) {
+    blocks += pass();
+    benchmark::DoNotOptimize(output);
+    benchmark::ClobberMemory();
+  }
+  state.counters["ns_per_block"] =
+      benchmark::Counter(double(blocks) / 1e9, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+
+void BM_FitMomentsLoop(benchmark::State& state) {
+  if (!KernelLoopsRunHere(state)) return;
+  const int rows = int(state.range(0)), cols = kCameraWidth, pad = 4, pitch = cols + 2 * pad;
+  const std::size_t size = std::size_t(rows + 2 * pad) * std::size_t(pitch);
+  std::vector<float> edge_t(size), edge_c(size);
+  std::vector<std::uint16_t> words(size);
+  std::mt19937 random(5);
+  std::uniform_real_distribution<float> uniform(0.0f, 1.0f);
+  for (std::size_t i = 0; i < size; ++i) {
+    edge_t[i] = uniform(random) < 0.78f ? uniform(random) : -1.0f;  // an edge in 78% of the intervals
+    edge_c[i] = float(i % 1024);
+    words[i] = std::uint16_t(i % 1024);
+  }
+  const std::size_t row = static_cast<std::size_t>(cols);
+  std::vector<float> reference(row), mean_square(row), alpha(row);
+  std::vector<std::int32_t> flags(row);
+  const polescan::decode_bench::FitLoopData data{edge_t.data(), edge_c.data(),      words.data(), rows,
+                                                 cols,          pitch,              pad,          reference.data(),
+                                                 mean_square.data(), alpha.data(), flags.data()};
+  RunLoop(state, [&] { return polescan::decode_bench::FitMomentsRows(data); }, alpha.data());
+}
+BENCHMARK(BM_FitMomentsLoop)->Arg(1)->Arg(72)->Arg(1024)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_SweepPairLoop(benchmark::State& state) {
+  if (!KernelLoopsRunHere(state)) return;
+  const int rows = int(state.range(0)) + 1, cols = kCameraWidth, frames = 42;
+  std::vector<std::uint8_t> stack(std::size_t(frames) * std::size_t(rows) * std::size_t(cols));
+  std::mt19937 random(6);
+  for (std::uint8_t& v : stack) v = std::uint8_t(random());
+  std::vector<std::uint8_t> planes(13 * static_cast<std::size_t>(cols));
+  const polescan::decode_bench::SweepLoopData data{stack.data(), frames, rows, cols, false, planes.data()};
+  RunLoop(state, [&] { return polescan::decode_bench::SweepPairRows(data); }, planes.data());
+}
+BENCHMARK(BM_SweepPairLoop)->Arg(1)->Arg(64)->Arg(1024)->Unit(benchmark::kMillisecond)->UseRealTime();
+#endif
 
 }  // namespace
 

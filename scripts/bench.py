@@ -66,6 +66,7 @@ def bench_decode(work):
                          capture_output=True, text=True, check=True).stdout
     best = {}
     labels = {}
+    per_block = {}  # the kernel loops on their own: ns per block
     for run in json.loads(out)["benchmarks"]:
         if run.get("run_type") != "iteration" or run.get("error_occurred"):
             continue
@@ -73,6 +74,8 @@ def bench_decode(work):
         assert run["time_unit"] == "ms", run["time_unit"]
         best[name] = min(best.get(name, 1e30), float(run["real_time"]))
         labels[name] = run.get("label", "")
+        if "ns_per_block" in run:
+            per_block[name] = min(per_block.get(name, 1e30), float(run["ns_per_block"]))
     megapixels = 1280 * 1024 / 1e6
     opencv = {n: best[f"BM_OpenCvGetProjPixel/{n}"] for n in (1, 2)}
     memcpy = {n: best[f"BM_MemcpyStack/{n}"] for n in (1, 2)}
@@ -112,6 +115,18 @@ def bench_decode(work):
            f"{opencv[2] / best['BM_PolescanDecode/2/0/0']:.1f}x and {best['BM_PolescanDecode/2/0/0'] / memcpy[2]:.1f}x. "
            f"One thread against OpenCV's one: {opencv[1] / best['BM_PolescanDecode/1/1/0']:.1f}x sub-stripe.")
     report("")
+    if per_block:
+        report("The AVX-512 kernel's two hottest loops on their own, on synthetic data of the stack's width "
+               "(minimum over the repetitions, ns per block; 1 thread):")
+        report("")
+        report("| loop | block | data in L1 | in L2 / L3 | from memory |")
+        report("|---|---|---|---|---|")
+        for benchmark, loop, block, rows in (
+                ("BM_FitMomentsLoop", "fit's moments and line (FitMomentsAvx512, window 3)", "16 pixels", (1, 72, 1024)),
+                ("BM_SweepPairLoop", "pass 1's sweep of a pair of bits (SweepPairAvx512)", "64 pixels", (1, 64, 1024))):
+            figures = [per_block.get(f"{benchmark}/{n}") for n in rows]
+            report(f"| {loop} | {block} | " + " | ".join("" if f is None else f"{f:.1f}" for f in figures) + " |")
+        report("")
     report("Whole captures (read, decode, triangulate, write the range bundle):")
     report("")
     report("| rig | subject | rangefinders | image | decode wall s | peak MB | points | range bundle MB |")

@@ -5,6 +5,10 @@
 # marks them (no OpenMP runtime). -ffp-contract=off keeps a * b + c two
 # roundings on every instruction set, so that all of them give the same bytes.
 set(decode_kernel_options -fno-trapping-math -fno-math-errno -fopenmp-simd -ffp-contract=off)
+# The same options for code that compiles the kernel's loops elsewhere (the
+# benchmark of the loops on their own, bench/).
+add_library(polescan_decode_kernel_options INTERFACE)
+target_compile_options(polescan_decode_kernel_options INTERFACE ${decode_kernel_options})
 add_library(polescan_decode_kernels OBJECT space_code_tile_generic.cc)
 set(decode_x86 OFF)
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")

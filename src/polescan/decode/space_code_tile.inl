@@ -13,7 +13,7 @@
 // (space_code_tile_intrinsics.inl), the same operations on the same values
 // as the portable loops beside them.
 #ifndef POLESCAN_DECODE_ISA
-#error "space_code_tile.inl is included by space_code_tile_<isa>.cc only"
+#error "space_code_tile.inl is included by space_code_tile_<isa>.cc (and bench/decode_kernel_loops_avx512.cc) only"
 #endif
 
 #include <cstdint>
@@ -1046,6 +1046,8 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
 
 }  // namespace
 
+// (The benchmark of the loops on their own needs no tile kernel.)
+#ifndef POLESCAN_DECODE_LOOPS_ONLY
 template <typename T>
 void DecodeTile(const KernelPlan& plan, const SpaceCodeOptions& options, const T* stack, int tile,
                 const TileScratch& scratch, const KernelOutput& out, std::int64_t* counts) {
@@ -1056,5 +1058,6 @@ template void DecodeTile<std::uint8_t>(const KernelPlan&, const SpaceCodeOptions
                                        const TileScratch&, const KernelOutput&, std::int64_t*);
 template void DecodeTile<std::uint16_t>(const KernelPlan&, const SpaceCodeOptions&, const std::uint16_t*, int,
                                         const TileScratch&, const KernelOutput&, std::int64_t*);
+#endif
 
 }  // namespace polescan::space_code_detail::POLESCAN_DECODE_ISA
