@@ -276,7 +276,7 @@ void BM_SweepPairLoop(benchmark::State& state) {
   std::mt19937 random(6);
   for (std::uint8_t& v : stack) v = std::uint8_t(random());
   std::vector<std::uint8_t> planes(13 * static_cast<std::size_t>(cols));
-  const polescan::decode_bench::SweepLoopData data{stack.data(), frames, rows, cols, false, planes.data()};
+  const polescan::decode_bench::SweepLoopData data{stack.data(), frames, rows, cols, planes.data()};
   RunLoop(state, [&] { return polescan::decode_bench::SweepPairRows(data); }, planes.data());
 }
 BENCHMARK(BM_SweepPairLoop)->Arg(1)->Arg(64)->Arg(1024)->Unit(benchmark::kMillisecond)->UseRealTime();

@@ -30,12 +30,11 @@ long FitMomentsRows(const FitLoopData& data);
 struct SweepLoopData {
   const std::uint8_t* stack;
   int frames, rows, cols;
-  bool next_row;  // the scan line runs along columns (the next pixel is a row down)
   std::uint8_t* planes;  // 13 x cols
 };
 
-// Five pairs of bits (one 10-bit axis) swept over every row but the last;
-// returns the 64-pixel pair blocks swept.
+// Five pairs of bits (one 10-bit axis, scanned along rows) swept over every
+// row but the last; returns the 64-pixel pair blocks swept.
 long SweepPairRows(const SweepLoopData& data);
 
 }  // namespace polescan::decode_bench

@@ -26,8 +26,10 @@ long FitMomentsRows(const FitLoopData& d) {
 
 long SweepPairRows(const SweepLoopData& d) {
   const std::size_t plane = std::size_t(d.rows) * std::size_t(d.cols);
-  const std::size_t next = d.next_row ? std::size_t(d.cols) : 1;
-  const int tracked = d.next_row ? d.cols : d.cols - 1;
+  const std::size_t next = 1;  // the next pixel along the row
+  const int tracked = d.cols - 1;
+  // The planes as DecodeTileImpl lays them out: code, trusted and full-swing
+  // bits (low, high), changes (low, high), both magnitudes, the three bounds.
   auto row_plane = [&](int index) { return d.planes + std::size_t(index) * std::size_t(d.cols); };
   long blocks = 0;
   for (int y = 0; y + 1 < d.rows; ++y) {

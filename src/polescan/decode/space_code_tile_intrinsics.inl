@@ -13,24 +13,6 @@
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 
-// The fit's first two loops (pass 3: each pixel's plain decode, then the
-// moments and the line).
-struct FitRowArgs {
-  const std::uint16_t* word;  // the row's code words
-  bool gray;                  // Gray code (else binary)
-  float offset_px, w;
-  std::int32_t possible;
-  float* reference;           // out: each pixel's plain decode
-  const float* edge_t;  // at the row's first pixel
-  const float* edge_c;
-  std::ptrdiff_t line_step;
-  std::int32_t row_end_flag, first_inner, last_inner;
-  float sign, max_coarse;
-  float* mean_square;
-  float* alpha;
-  std::int32_t* flags;
-};
-
 // The fit's tests (pass 3's third loop). wide: the second pass, which
 // writes only the pixels the first left unreliable.
 struct TestRowArgs {
@@ -56,6 +38,24 @@ struct SweepArgs {
 #endif
 
 #if defined(__AVX512F__)
+// The fit's first two loops (pass 3: each pixel's plain decode, then the
+// moments and the line; AVX-512 only).
+struct FitRowArgs {
+  const std::uint16_t* word;  // the row's code words
+  bool gray;                  // Gray code (else binary)
+  float offset_px, w;
+  std::int32_t possible;
+  float* reference;           // out: each pixel's plain decode
+  const float* edge_t;  // at the row's first pixel
+  const float* edge_c;
+  std::ptrdiff_t line_step;
+  std::int32_t row_end_flag, first_inner, last_inner;
+  float sign, max_coarse;
+  float* mean_square;
+  float* alpha;
+  std::int32_t* flags;
+};
+
 // FitRowArgs's loops, 16 pixels at a time. Each edge's terms go in by masked
 // adds (the count in integer lanes, exact as the float sum of ones is, off
 // the float adders that bound this loop), the outer intervals in rolled
