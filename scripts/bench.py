@@ -127,6 +127,25 @@ def bench_decode(work):
             figures = [per_block.get(f"{benchmark}/{n}") for n in rows]
             report(f"| {loop} | {block} | " + " | ".join("" if f is None else f"{f:.1f}" for f in figures) + " |")
         report("")
+        # What 2x the bound leaves for the sub-stripe work: a sub-stripe decode does all that the
+        # whole-stripe one does (read every frame, bits, contrast, masks, code words, output) and
+        # then its edges, fits and tests. The moments loop runs once per pixel and axis: two axes,
+        # 1e6 / 16 blocks per megapixel, shared out over the threads.
+        moments = per_block.get("BM_FitMomentsLoop/72")
+        if moments is not None:
+            report("What 2x the memcpy bound leaves for the sub-stripe work, in this run (ms per MP; the whole-stripe "
+                   "decode is what every decoder of the stack must do at least):")
+            report("")
+            report("| threads | 2 x memcpy - whole-stripe (the room) | sub-stripe - whole-stripe (the work) | "
+                   "work / room | the moments loop alone |")
+            report("|---|---|---|---|---|")
+            for n in (1, 2):
+                whole, sub = best[f"BM_PolescanDecode/{n}/0/0"], best[f"BM_PolescanDecode/{n}/1/0"]
+                room = (2 * memcpy[n] - whole) / megapixels
+                work_ms = (sub - whole) / megapixels
+                ratio = f"{work_ms / room:.1f}" if room > 0 else "no room"
+                report(f"| {n} | {room:.2f} | {work_ms:.2f} | {ratio} | {moments * 2 / 16 / n:.2f} |")
+            report("")
     report("Whole captures (read, decode, triangulate, write the range bundle):")
     report("")
     report("| rig | subject | rangefinders | image | decode wall s | peak MB | points | range bundle MB |")
