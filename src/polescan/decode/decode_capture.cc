@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <future>
 #include <limits>
 
 #include <tbb/blocked_range.h>
@@ -335,12 +336,14 @@ RangeBundle DecodeCapture(const std::string& capture_path, const DecodeOptions& 
   if (!options.Check(&why)) throw InputError("decode options: " + why);
   const auto start = std::chrono::steady_clock::now();
   const CaptureReader capture(capture_path);
+  // The capture's digest on a thread of its own, while the views are read
+  // (HDF5 reads and inflates on one thread): a second pass over the file
+  // that took as long as reading a quarter of the views.
+  std::future<std::string> digest = std::async(std::launch::async, [&capture_path] { return Sha256OfFile(capture_path); });
   Provenance provenance = Provenance::ForTool("polescan-decode");
   provenance.options = options.ToJson();
-  provenance.AddInput("capture", capture_path);
-  const std::string sha256 = provenance.inputs.back().sha256;
-  RangeBundle range =
-      MakeRangeBundleHeader(capture.metadata(), capture_path, sha256, VersionLine("decode"), provenance);
+  provenance.inputs.push_back({"capture", capture_path, ""});
+  RangeBundle range = MakeRangeBundleHeader(capture.metadata(), capture_path, "", VersionLine("decode"), provenance);
   DecodeSummary local;
   SpaceCodeResult decoded;  // reused from view to view (same outputs, no fresh allocation)
   for (int r = 0; r < capture.num_rangefinders(); ++r) {
@@ -384,6 +387,8 @@ RangeBundle DecodeCapture(const std::string& capture_path, const DecodeOptions& 
     image.texture = texture;
     local.rangefinders.push_back(s);
   }
+  range.source_capture_sha256 = digest.get();
+  range.provenance.inputs.back().sha256 = range.source_capture_sha256;
   // Foreign codes need every view decoded; the mask is decided from the
   // unmasked images (each view's test reads the others as decoded).
   const auto foreign_start = std::chrono::steady_clock::now();
