@@ -1,5 +1,6 @@
 #include "polescan/bundle/capture_bundle.h"
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <thread>
@@ -124,6 +125,39 @@ TEST(CaptureBundle, SixteenBitStacks) {
   CaptureWriter writer((dir / "T.h5").string(), m);
   EXPECT_NE(ErrorOf([&] { writer.WriteFrame(0, 0, ImageU16(48, 36, 1, 4096)); }).find("sample above 4095 in a 12-bit stack"),
             std::string::npos);
+}
+
+TEST(CaptureBundle, StacksInflatedInParallelMatchHdf5sOwnFilters) {
+  // ReadStack undoes the stack's filters (Fletcher32, deflate, shuffle) itself
+  // on every core; ReadFrame goes through H5Dread. The same samples, for 8-
+  // and 16-bit stacks, read in their own type and an 8-bit one as 16 bits.
+  const fs::path dir = FreshDir("parallel_inflate");
+  for (const int bits : {8, 12}) {
+    const std::string path = (dir / ("S" + std::to_string(bits) + ".h5")).string();
+    CaptureMetadata m = TinyMetadata();
+    for (RangefinderCapture& rf : m.rangefinders) rf.bit_depth = bits;
+    WriteTestCardBundle(path, m);
+    const CaptureReader reader(path);
+    for (int r = 0; r < reader.num_rangefinders(); ++r) {
+      const RangefinderCapture& rf = reader.rangefinder(r);
+      const std::size_t frame_size = std::size_t(rf.camera.width) * std::size_t(rf.camera.height);
+      const std::vector<std::uint16_t> wide = reader.ReadStack<std::uint16_t>(r);
+      ASSERT_EQ(wide.size(), frame_size * std::size_t(rf.num_frames()));
+      std::vector<std::uint8_t> narrow;
+      if (bits == 8) narrow = reader.ReadStack<std::uint8_t>(r);
+      for (int f = 0; f < rf.num_frames(); ++f) {
+        const ImageU16 frame = reader.ReadFrame<std::uint16_t>(r, f);
+        const auto begin = wide.begin() + std::ptrdiff_t(frame_size * std::size_t(f));
+        EXPECT_TRUE(std::equal(frame.data.begin(), frame.data.end(), begin)) << bits << " bits, frame " << f;
+        if (bits == 8) {
+          const ImageU8 frame8 = reader.ReadFrame<std::uint8_t>(r, f);
+          EXPECT_TRUE(std::equal(frame8.data.begin(), frame8.data.end(),
+                                 narrow.begin() + std::ptrdiff_t(frame_size * std::size_t(f))))
+              << "8 bits read as 8, frame " << f;
+        }
+      }
+    }
+  }
 }
 
 TEST(CaptureBundle, TestCardStripesFollowTheSequence) {
