@@ -148,7 +148,7 @@ def bench_decode(work):
             report("")
     report("Whole captures (read, decode, triangulate, write the range bundle):")
     report("")
-    report("| rig | subject | rangefinders | image | decode wall s | peak MB | points | range bundle MB |")
+    report("| rig | subject | rangefinders | image | decode wall s (min of 3) | peak MB | points | range bundle MB |")
     report("|---|---|---|---|---|---|---|---|")
     for rig, image in (("yamauchi2007", "640 x 480"), ("quad1280", "1280 x 1024")):
         bundle = os.path.join(work, f"decode-{rig}.h5")
@@ -157,7 +157,15 @@ def bench_decode(work):
                         os.path.join(root, "datasets", "rigs", f"{rig}.json"), "--out", bundle, "--truth", truth,
                         "--sample", "0", "--seed", "1"], check=True, capture_output=True)
         range_path = os.path.join(work, f"range-{rig}.h5")
-        wall, peak, text = timed([os.path.join(bin_dir, "polescan-decode"), bundle, "--out", range_path])
+        # The capture just written goes to disk first: its writeback would otherwise run during the decode.
+        # Minimum wall of 3 runs (one run varies by a third here), the largest peak.
+        subprocess.run(["sync"], check=True)
+        runs = []
+        for _ in range(3):
+            if os.path.exists(range_path):
+                os.remove(range_path)
+            runs.append(timed([os.path.join(bin_dir, "polescan-decode"), bundle, "--out", range_path]))
+        wall, peak, text = min(r[0] for r in runs), max(r[1] for r in runs), runs[-1][2]
         points = text.split(" points")[0].split(", ")[-1]
         count = 12 if rig == "yamauchi2007" else 16
         report(f"| {rig} | sampled body | {count} | {image} | {wall:.2f} | {peak:.0f} | {points} | "
