@@ -10,7 +10,6 @@
 #include <vector>
 
 #include <tbb/parallel_for.h>
-#include <zlib.h>
 
 #include "polescan/bundle/capture_bundle.h"
 #include "polescan/bundle/h5.h"
@@ -299,124 +298,21 @@ bool ReadFrameInto(hid_t dataset, int frame, int height, int width, T* out, std:
   return true;
 }
 
-// HDF5's Fletcher32 (its H5_checksum_fletcher32, as the filter stores it):
-// the bytes taken as big-endian 16-bit words (an odd last byte as the high
-// half of one), both sums folded to 16 bits every 360 words and at the end.
-std::uint32_t Fletcher32(const std::uint8_t* data, std::size_t size) {
-  std::uint32_t sum1 = 0, sum2 = 0;
-  std::size_t words = size / 2;
-  while (words > 0) {
-    const std::size_t run = std::min<std::size_t>(words, 360);
-    words -= run;
-    for (std::size_t k = 0; k < run; ++k, data += 2) {
-      sum1 += (std::uint32_t(data[0]) << 8) | std::uint32_t(data[1]);
-      sum2 += sum1;
-    }
-    sum1 = (sum1 & 0xffff) + (sum1 >> 16);
-    sum2 = (sum2 & 0xffff) + (sum2 >> 16);
-  }
-  if (size % 2) {
-    sum1 += std::uint32_t(data[0]) << 8;
-    sum2 += sum1;
-    sum1 = (sum1 & 0xffff) + (sum1 >> 16);
-    sum2 = (sum2 & 0xffff) + (sum2 >> 16);
-  }
-  sum1 = (sum1 & 0xffff) + (sum1 >> 16);
-  sum2 = (sum2 & 0xffff) + (sum2 >> 16);
-  return (sum2 << 16) | sum1;
-}
-
-// A stack stored one frame per chunk in T's own type, through filters of
-// the writer's pipeline only (shuffle, deflate, Fletcher32, each optional,
-// in that order): which of them it has. Anything else is read by H5Dread.
-struct FramePipeline {
-  bool usable = false, shuffle = false, deflate = false, fletcher32 = false;
-};
-
+// A stack stored one frame per chunk in T's own type, through the writer's
+// filters only (layout::ChunkFilters): those filters, else nothing known.
 template <typename T>
-FramePipeline FramePipelineOf(hid_t dataset, int height, int width) {
-  FramePipeline p;
+layout::ChunkFilters FrameFiltersOf(hid_t dataset, int height, int width) {
   h5::Id type(H5Dget_type(dataset));
   const hid_t native = sizeof(T) == 1 ? H5T_NATIVE_UINT8 : H5T_NATIVE_UINT16;
-  if (!type.valid() || H5Tequal(type.get(), native) <= 0) return p;
+  if (!type.valid() || H5Tequal(type.get(), native) <= 0) return {};
   h5::Id dcpl(H5Dget_create_plist(dataset));
-  if (!dcpl.valid() || H5Pget_layout(dcpl.get()) != H5D_CHUNKED) return p;
+  if (!dcpl.valid() || H5Pget_layout(dcpl.get()) != H5D_CHUNKED) return {};
   hsize_t chunk[3] = {0, 0, 0};
   if (H5Pget_chunk(dcpl.get(), 3, chunk) != 3 || chunk[0] != 1 || chunk[1] != hsize_t(height) ||
       chunk[2] != hsize_t(width)) {
-    return p;
+    return {};
   }
-  int stage = 0;  // the next filter allowed: 0 shuffle, 1 deflate, 2 Fletcher32
-  const int filters = H5Pget_nfilters(dcpl.get());
-  if (filters < 0) return p;
-  for (int i = 0; i < filters; ++i) {
-    unsigned flags = 0, config = 0;
-    std::size_t values = 0;
-    const H5Z_filter_t id = H5Pget_filter2(dcpl.get(), unsigned(i), &flags, &values, nullptr, 0, nullptr, &config);
-    if (id == H5Z_FILTER_SHUFFLE && stage <= 0) {
-      p.shuffle = true;
-      stage = 1;
-    } else if (id == H5Z_FILTER_DEFLATE && stage <= 1) {
-      p.deflate = true;
-      stage = 2;
-    } else if (id == H5Z_FILTER_FLETCHER32 && stage <= 2) {
-      p.fletcher32 = true;
-      stage = 3;
-    } else {
-      return p;
-    }
-  }
-  p.usable = true;
-  return p;
-}
-
-// Undoes the filters of one chunk's stored bytes into the frame `out`
-// (`scratch`: room for a frame); false with the reason when they fail.
-template <typename T>
-bool UnfilterFrame(const FramePipeline& p, const std::vector<std::uint8_t>& stored, std::size_t frame_bytes, T* out,
-                   std::vector<std::uint8_t>* scratch, std::string* problem) {
-  std::size_t size = stored.size();
-  const std::uint8_t* bytes = stored.data();
-  if (p.fletcher32) {
-    if (size < 4) {
-      *problem = "a chunk shorter than its Fletcher32 checksum";
-      return false;
-    }
-    size -= 4;
-    const std::uint32_t stored_sum = std::uint32_t(bytes[size]) | (std::uint32_t(bytes[size + 1]) << 8) |
-                                     (std::uint32_t(bytes[size + 2]) << 16) | (std::uint32_t(bytes[size + 3]) << 24);
-    const std::uint32_t sum = Fletcher32(bytes, size);
-    // (HDF5 also takes the checksum's bytes reversed, as files of its
-    // releases before 1.6.3 stored it.)
-    const std::uint32_t reversed = ((sum & 0xff) << 24) | ((sum & 0xff00) << 8) | ((sum >> 8) & 0xff00) | (sum >> 24);
-    if (stored_sum != sum && stored_sum != reversed) {
-      *problem = "Fletcher32 checksum mismatch";
-      return false;
-    }
-  }
-  std::uint8_t* target = p.shuffle && sizeof(T) > 1 ? scratch->data() : reinterpret_cast<std::uint8_t*>(out);
-  if (p.deflate) {
-    uLongf length = uLongf(frame_bytes);
-    if (uncompress(target, &length, bytes, uLong(size)) != Z_OK || length != frame_bytes) {
-      *problem = "the deflate stream is corrupt or of the wrong length";
-      return false;
-    }
-  } else {
-    if (size != frame_bytes) {
-      *problem = "a chunk of the wrong size";
-      return false;
-    }
-    std::memcpy(target, bytes, size);
-  }
-  if (p.shuffle && sizeof(T) > 1) {
-    // Shuffle stores each element's k-th byte in plane k.
-    const std::size_t elements = frame_bytes / sizeof(T);
-    std::uint8_t* destination = reinterpret_cast<std::uint8_t*>(out);
-    for (std::size_t e = 0; e < elements; ++e) {
-      for (std::size_t k = 0; k < sizeof(T); ++k) destination[e * sizeof(T) + k] = target[k * elements + e];
-    }
-  }
-  return true;
+  return layout::ChunkFiltersOf(dcpl.get());
 }
 
 }  // namespace
@@ -519,8 +415,8 @@ std::vector<T> CaptureReader::ReadStack(int rangefinder) const {
   // The stored chunks read by HDF5 on this thread (the library is not
   // thread-safe), their filters undone on every core: reading a stack is
   // mostly inflating it.
-  const FramePipeline pipeline = FramePipelineOf<T>(dataset, rf.camera.height, rf.camera.width);
-  if (pipeline.usable) {
+  const layout::ChunkFilters filters = FrameFiltersOf<T>(dataset, rf.camera.height, rf.camera.width);
+  if (filters.known) {
     const int frames = rf.num_frames();
     std::vector<std::vector<std::uint8_t>> stored(static_cast<std::size_t>(frames));
     bool all_filtered = true;
@@ -543,10 +439,11 @@ std::vector<T> CaptureReader::ReadStack(int rangefinder) const {
       const std::size_t frame_bytes = frame_size * sizeof(T);
       std::vector<std::string> problems(static_cast<std::size_t>(frames));
       tbb::parallel_for(0, frames, [&](int f) {
-        std::vector<std::uint8_t> scratch(pipeline.shuffle && sizeof(T) > 1 ? frame_bytes : 0);
+        std::vector<std::uint8_t> scratch;
         // (On failure the frame's problem is set; the first is thrown below.)
-        UnfilterFrame(pipeline, stored[std::size_t(f)], frame_bytes, stack.data() + frame_size * std::size_t(f),
-                      &scratch, &problems[std::size_t(f)]);
+        layout::UnfilterChunk(stored[std::size_t(f)], filters, sizeof(T),
+                              reinterpret_cast<std::uint8_t*>(stack.data() + frame_size * std::size_t(f)), frame_bytes,
+                              &scratch, &problems[std::size_t(f)]);
         std::vector<std::uint8_t>().swap(stored[std::size_t(f)]);
       });
       for (int f = 0; f < frames; ++f) {

@@ -5,12 +5,14 @@
 #include <cstring>
 #include <filesystem>
 #include <functional>
+#include <random>
 #include <thread>
 
 #include <gtest/gtest.h>
 
 #include "polescan/bundle/h5.h"
 #include "polescan/bundle/range_sample.h"
+#include "polescan/bundle/shared_layout.h"
 #include "polescan/bundle/test_card.h"
 #include "polescan/util/error.h"
 #include "polescan/util/sha256.h"
@@ -364,6 +366,70 @@ TEST_F(BrokenFiles, ValidatorListsEveryViolation) {
   EXPECT_TRUE(paths.count("/")) << violations.size();
   EXPECT_TRUE(paths.count("/rangefinders/A1/texture"));
   EXPECT_TRUE(paths.count("/rangefinders/B1/xyz_mm"));
+}
+
+TEST(RangeBundle, ChunksFilteredOutsideHdf5AreTheBytesHdf5Stores) {
+  // The writer filters chunks on every core (layout::FilterChunk) and hands
+  // HDF5 the stored bytes: they must be the bytes H5Dwrite stores itself,
+  // padded last chunk included, and the reader's UnfilterChunk must undo
+  // them. Float rows with shuffle, bytes without, deflate on and off.
+  const fs::path dir = FreshDir("chunk_filters");
+  const std::string path = (dir / "chunks.h5").string();
+  h5::Id file(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT));
+  ASSERT_TRUE(file.valid());
+  std::mt19937 random(5);
+  struct Case {
+    hid_t file_type, memory_type;
+    std::size_t element;
+    bool shuffle;
+    int level;
+  };
+  const std::vector<Case> cases = {{H5T_IEEE_F32LE, H5T_NATIVE_FLOAT, 4, true, 1},
+                                   {H5T_IEEE_F32LE, H5T_NATIVE_FLOAT, 4, true, 0},
+                                   {H5T_STD_U8LE, H5T_NATIVE_UINT8, 1, false, 1},
+                                   {H5T_STD_U16LE, H5T_NATIVE_UINT16, 2, true, 6}};
+  const std::vector<hsize_t> dims = {70, 33, 3}, chunk = {64, 33, 3};  // a partial last chunk of 6 rows
+  const std::size_t row_bytes = 33 * 3, chunk_values = 64 * row_bytes;
+  for (std::size_t k = 0; k < cases.size(); ++k) {
+    const Case& c = cases[k];
+    // Smooth values with noise, so that deflate has something to find.
+    std::vector<std::uint8_t> data(70 * row_bytes * c.element);
+    for (std::size_t i = 0; i < data.size(); ++i) data[i] = std::uint8_t((i / 7) % 13 + random() % 3);
+    const std::string name = "case" + std::to_string(k);
+    h5::Id by_hdf5 = layout::CreateChunkedDataset(file.get(), name + "_hdf5", c.file_type, dims, chunk, c.shuffle, c.level);
+    ASSERT_GE(H5Dwrite(by_hdf5.get(), c.memory_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data()), 0);
+    h5::Id by_us = layout::CreateChunkedDataset(file.get(), name + "_ours", c.file_type, dims, chunk, c.shuffle, c.level);
+    for (hsize_t first = 0; first < 70; first += 64) {
+      std::vector<std::uint8_t> padded(chunk_values * c.element, 0);
+      const std::size_t rows = std::min<std::size_t>(64, 70 - first);
+      std::memcpy(padded.data(), data.data() + first * row_bytes * c.element, rows * row_bytes * c.element);
+      const std::vector<std::uint8_t> stored = layout::FilterChunk(padded.data(), padded.size(), c.element, c.shuffle, c.level);
+      const hsize_t offset[3] = {first, 0, 0};
+      ASSERT_GE(H5Dwrite_chunk(by_us.get(), H5P_DEFAULT, 0, offset, stored.size(), stored.data()), 0);
+      hsize_t size = 0;
+      ASSERT_GE(H5Dget_chunk_storage_size(by_hdf5.get(), offset, &size), 0);
+      std::vector<std::uint8_t> theirs(size);
+      std::uint32_t skipped = 1;
+      ASSERT_GE(H5Dread_chunk(by_hdf5.get(), H5P_DEFAULT, offset, &skipped, theirs.data()), 0);
+      EXPECT_EQ(skipped, 0u);
+      EXPECT_EQ(stored, theirs) << name << ", chunk at row " << first;
+      // And back.
+      h5::Id dcpl(H5Dget_create_plist(by_hdf5.get()));
+      const layout::ChunkFilters filters = layout::ChunkFiltersOf(dcpl.get());
+      ASSERT_TRUE(filters.known);
+      std::vector<std::uint8_t> back(padded.size()), scratch;
+      std::string problem;
+      ASSERT_TRUE(layout::UnfilterChunk(theirs, filters, c.element, back.data(), back.size(), &scratch, &problem)) << problem;
+      EXPECT_EQ(back, padded) << name;
+      theirs[theirs.size() / 2] ^= 1;  // one flipped bit: the checksum finds it
+      EXPECT_FALSE(layout::UnfilterChunk(theirs, filters, c.element, back.data(), back.size(), &scratch, &problem));
+      EXPECT_EQ(problem, "Fletcher32 checksum mismatch");
+    }
+    // HDF5 reads what we stored as it reads its own.
+    std::vector<std::uint8_t> read(data.size());
+    ASSERT_GE(H5Dread(by_us.get(), c.memory_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, read.data()), 0);
+    EXPECT_EQ(read, data) << name;
+  }
 }
 
 }  // namespace

@@ -4,8 +4,12 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <cstring>
 #include <limits>
 
+#include <zlib.h>
+
+#include "polescan/util/error.h"
 #include "polescan/util/json.h"
 
 namespace polescan::layout {
@@ -22,6 +26,143 @@ std::string DimsText(const std::vector<hsize_t>& dims) {
 
 std::string ChunkReadMessage(const std::string& cause) {
   return "data cannot be read (" + cause + "): the stored bytes fail their Fletcher32 checksum or are corrupt";
+}
+
+namespace {
+
+// HDF5's Fletcher32 (H5_checksum_fletcher32): the bytes taken as big-endian
+// 16-bit words (an odd last byte as the high half of one), both sums folded
+// to 16 bits every 360 words and at the end.
+std::uint32_t Fletcher32(const std::uint8_t* data, std::size_t size) {
+  std::uint32_t sum1 = 0, sum2 = 0;
+  std::size_t words = size / 2;
+  while (words > 0) {
+    const std::size_t run = std::min<std::size_t>(words, 360);
+    words -= run;
+    for (std::size_t k = 0; k < run; ++k, data += 2) {
+      sum1 += (std::uint32_t(data[0]) << 8) | std::uint32_t(data[1]);
+      sum2 += sum1;
+    }
+    sum1 = (sum1 & 0xffff) + (sum1 >> 16);
+    sum2 = (sum2 & 0xffff) + (sum2 >> 16);
+  }
+  if (size % 2) {
+    sum1 += std::uint32_t(data[0]) << 8;
+    sum2 += sum1;
+    sum1 = (sum1 & 0xffff) + (sum1 >> 16);
+    sum2 = (sum2 & 0xffff) + (sum2 >> 16);
+  }
+  sum1 = (sum1 & 0xffff) + (sum1 >> 16);
+  sum2 = (sum2 & 0xffff) + (sum2 >> 16);
+  return (sum2 << 16) | sum1;
+}
+
+}  // namespace
+
+std::vector<std::uint8_t> FilterChunk(const std::uint8_t* data, std::size_t size, std::size_t element_size,
+                                      bool shuffle, int deflate_level) {
+  std::vector<std::uint8_t> shuffled;
+  if (shuffle && element_size > 1) {
+    // Each element's k-th byte into plane k (trailing bytes of a partial
+    // element stay where they are, as in HDF5's shuffle).
+    shuffled.resize(size);
+    const std::size_t elements = size / element_size;
+    for (std::size_t k = 0; k < element_size; ++k) {
+      for (std::size_t e = 0; e < elements; ++e) shuffled[k * elements + e] = data[e * element_size + k];
+    }
+    std::memcpy(shuffled.data() + elements * element_size, data + elements * element_size, size - elements * element_size);
+    data = shuffled.data();
+  }
+  std::vector<std::uint8_t> stored;
+  if (deflate_level > 0) {
+    // HDF5's deflate filter: compress2 into a buffer of 1.001 x the input + 12 bytes.
+    uLongf length = uLongf(double(size) * 1.001) + 12;
+    stored.resize(std::size_t(length) + 4);
+    if (compress2(stored.data(), &length, data, uLong(size), deflate_level) != Z_OK) {
+      throw InternalError("deflate of a chunk failed");
+    }
+    stored.resize(std::size_t(length) + 4);
+  } else {
+    stored.resize(size + 4);
+    std::memcpy(stored.data(), data, size);
+  }
+  const std::size_t payload = stored.size() - 4;
+  const std::uint32_t sum = Fletcher32(stored.data(), payload);
+  for (int b = 0; b < 4; ++b) stored[payload + std::size_t(b)] = std::uint8_t(sum >> (8 * b));  // little-endian
+  return stored;
+}
+
+ChunkFilters ChunkFiltersOf(hid_t dcpl) {
+  ChunkFilters f;
+  int stage = 0;  // the next filter allowed: 0 shuffle, 1 deflate, 2 Fletcher32
+  const int count = H5Pget_nfilters(dcpl);
+  if (count < 0) return f;
+  for (int i = 0; i < count; ++i) {
+    unsigned flags = 0, config = 0;
+    std::size_t values = 0;
+    const H5Z_filter_t id = H5Pget_filter2(dcpl, unsigned(i), &flags, &values, nullptr, 0, nullptr, &config);
+    if (id == H5Z_FILTER_SHUFFLE && stage <= 0) {
+      f.shuffle = true;
+      stage = 1;
+    } else if (id == H5Z_FILTER_DEFLATE && stage <= 1) {
+      f.deflate = true;
+      stage = 2;
+    } else if (id == H5Z_FILTER_FLETCHER32 && stage <= 2) {
+      f.fletcher32 = true;
+      stage = 3;
+    } else {
+      return ChunkFilters{};
+    }
+  }
+  f.known = true;
+  return f;
+}
+
+bool UnfilterChunk(const std::vector<std::uint8_t>& stored, const ChunkFilters& filters, std::size_t element_size,
+                   std::uint8_t* out, std::size_t size, std::vector<std::uint8_t>* scratch, std::string* problem) {
+  std::size_t length = stored.size();
+  const std::uint8_t* bytes = stored.data();
+  if (filters.fletcher32) {
+    if (length < 4) {
+      *problem = "a chunk shorter than its Fletcher32 checksum";
+      return false;
+    }
+    length -= 4;
+    std::uint32_t kept = 0;
+    for (int b = 0; b < 4; ++b) kept |= std::uint32_t(bytes[length + std::size_t(b)]) << (8 * b);
+    const std::uint32_t sum = Fletcher32(bytes, length);
+    // (HDF5 also takes the checksum's bytes reversed, as its releases
+    // before 1.6.3 stored it.)
+    const std::uint32_t reversed = ((sum & 0xff) << 24) | ((sum & 0xff00) << 8) | ((sum >> 8) & 0xff00) | (sum >> 24);
+    if (kept != sum && kept != reversed) {
+      *problem = "Fletcher32 checksum mismatch";
+      return false;
+    }
+  }
+  const bool unshuffle = filters.shuffle && element_size > 1;
+  if (unshuffle) scratch->resize(size);
+  std::uint8_t* target = unshuffle ? scratch->data() : out;
+  if (filters.deflate) {
+    uLongf inflated = uLongf(size);
+    if (uncompress(target, &inflated, bytes, uLong(length)) != Z_OK || inflated != size) {
+      *problem = "the deflate stream is corrupt or of the wrong length";
+      return false;
+    }
+  } else {
+    if (length != size) {
+      *problem = "a chunk of the wrong size";
+      return false;
+    }
+    std::memcpy(target, bytes, size);
+  }
+  if (unshuffle) {
+    const std::size_t elements = size / element_size;
+    for (std::size_t e = 0; e < elements; ++e) {
+      for (std::size_t k = 0; k < element_size; ++k) out[e * element_size + k] = target[k * elements + e];
+    }
+    std::memcpy(out + elements * element_size, target + elements * element_size, size - elements * element_size);
+  }
+  return true;
 }
 
 // ---- writing ---------------------------------------------------------------

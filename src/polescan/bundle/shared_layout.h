@@ -124,4 +124,27 @@ class Parser {
 // The message for a chunk that cannot be read back.
 std::string ChunkReadMessage(const std::string& cause);
 
+// HDF5's own filters on one chunk's bytes, run outside the library so that
+// chunks can be filtered on every core (the library runs them on one
+// thread and is not thread-safe): what H5Dwrite stores for a chunk of
+// `size` bytes through shuffle (of `element_size`-byte elements; none when
+// false or 1), deflate at `deflate_level` (0: none; zlib, as HDF5's deflate
+// filter calls it) and Fletcher32 (always).
+std::vector<std::uint8_t> FilterChunk(const std::uint8_t* data, std::size_t size, std::size_t element_size,
+                                      bool shuffle, int deflate_level);
+
+// The filters of a chunked dataset when they are these and in this order
+// (each optional): shuffle, deflate, Fletcher32.
+struct ChunkFilters {
+  bool known = false;  // only those filters, in that order
+  bool shuffle = false, deflate = false, fletcher32 = false;
+};
+ChunkFilters ChunkFiltersOf(hid_t dcpl);
+
+// The reverse of the filters on one chunk's stored bytes, into `out`
+// (`size` bytes; `scratch`: room for as many, used to unshuffle). False
+// with the reason when the checksum or the deflate stream fails.
+bool UnfilterChunk(const std::vector<std::uint8_t>& stored, const ChunkFilters& filters, std::size_t element_size,
+                   std::uint8_t* out, std::size_t size, std::vector<std::uint8_t>* scratch, std::string* problem);
+
 }  // namespace polescan::layout
