@@ -9,8 +9,6 @@
 #include <string>
 #include <vector>
 
-#include <tbb/parallel_for.h>
-
 #include "polescan/bundle/capture_bundle.h"
 #include "polescan/bundle/h5.h"
 #include "polescan/bundle/metadata_check.h"
@@ -298,23 +296,6 @@ bool ReadFrameInto(hid_t dataset, int frame, int height, int width, T* out, std:
   return true;
 }
 
-// A stack stored one frame per chunk in T's own type, through the writer's
-// filters only (layout::ChunkFilters): those filters, else nothing known.
-template <typename T>
-layout::ChunkFilters FrameFiltersOf(hid_t dataset, int height, int width) {
-  h5::Id type(H5Dget_type(dataset));
-  const hid_t native = sizeof(T) == 1 ? H5T_NATIVE_UINT8 : H5T_NATIVE_UINT16;
-  if (!type.valid() || H5Tequal(type.get(), native) <= 0) return {};
-  h5::Id dcpl(H5Dget_create_plist(dataset));
-  if (!dcpl.valid() || H5Pget_layout(dcpl.get()) != H5D_CHUNKED) return {};
-  hsize_t chunk[3] = {0, 0, 0};
-  if (H5Pget_chunk(dcpl.get(), 3, chunk) != 3 || chunk[0] != 1 || chunk[1] != hsize_t(height) ||
-      chunk[2] != hsize_t(width)) {
-    return {};
-  }
-  return layout::ChunkFiltersOf(dcpl.get());
-}
-
 }  // namespace
 
 std::vector<Violation> ValidateCaptureBundle(const std::string& path, const ValidationOptions& options) {
@@ -412,55 +393,25 @@ std::vector<T> CaptureReader::ReadStack(int rangefinder) const {
   std::vector<T> stack(frame_size * std::size_t(rf.num_frames()));
   const hid_t dataset = impl_->frames[std::size_t(rangefinder)].get();
   const std::string frames_path = RangefinderPath(rf.id) + "/frames";
-  // The stored chunks read by HDF5 on this thread (the library is not
-  // thread-safe), their filters undone on every core: reading a stack is
-  // mostly inflating it.
-  const layout::ChunkFilters filters = FrameFiltersOf<T>(dataset, rf.camera.height, rf.camera.width);
-  if (filters.known) {
-    const int frames = rf.num_frames();
-    std::vector<std::vector<std::uint8_t>> stored(static_cast<std::size_t>(frames));
-    bool all_filtered = true;
-    for (int f = 0; f < frames && all_filtered; ++f) {
-      const hsize_t offset[3] = {hsize_t(f), 0, 0};
-      hsize_t bytes = 0;
-      std::uint32_t skipped = 0;
-      if (H5Dget_chunk_storage_size(dataset, offset, &bytes) < 0 || bytes == 0) {
-        all_filtered = false;  // (an unwritten chunk: H5Dread gives its fill value or the error)
-        break;
-      }
-      stored[std::size_t(f)].resize(std::size_t(bytes));
-      if (H5Dread_chunk(dataset, H5P_DEFAULT, offset, &skipped, stored[std::size_t(f)].data()) < 0) {
-        throw InputError::At(impl_->path, frames_path,
-                             "frame " + std::to_string(f) + ": " + layout::ChunkReadMessage(h5::ErrorStackText()));
-      }
-      all_filtered = skipped == 0;  // (a chunk that skipped a filter: H5Dread knows what to do)
-    }
-    if (all_filtered) {
-      const std::size_t frame_bytes = frame_size * sizeof(T);
-      std::vector<std::string> problems(static_cast<std::size_t>(frames));
-      tbb::parallel_for(0, frames, [&](int f) {
-        std::vector<std::uint8_t> scratch;
-        // (On failure the frame's problem is set; the first is thrown below.)
-        layout::UnfilterChunk(stored[std::size_t(f)], filters, sizeof(T),
-                              reinterpret_cast<std::uint8_t*>(stack.data() + frame_size * std::size_t(f)), frame_bytes,
-                              &scratch, &problems[std::size_t(f)]);
-        std::vector<std::uint8_t>().swap(stored[std::size_t(f)]);
-      });
-      for (int f = 0; f < frames; ++f) {
-        if (!problems[std::size_t(f)].empty()) {
-          throw InputError::At(impl_->path, frames_path,
-                               "frame " + std::to_string(f) + ": " + layout::ChunkReadMessage(problems[std::size_t(f)]));
-        }
-      }
+  // The frames' filters undone on every core (one chunk per frame): reading
+  // a stack is mostly inflating it.
+  hsize_t failed_frame = 0;
+  std::string why;
+  switch (layout::ReadRowChunks(dataset, sizeof(T) == 1 ? H5T_NATIVE_UINT8 : H5T_NATIVE_UINT16, stack.data(),
+                                &failed_frame, &why)) {
+    case layout::RowChunkRead::kDone:
       return stack;
-    }
+    case layout::RowChunkRead::kFailed:
+      throw InputError::At(impl_->path, frames_path,
+                           "frame " + std::to_string(failed_frame) + ": " + layout::ChunkReadMessage(why));
+    case layout::RowChunkRead::kNotMine:
+      break;
   }
   for (int f = 0; f < rf.num_frames(); ++f) {
     std::string problem;
-    if (!ReadFrameInto(impl_->frames[std::size_t(rangefinder)].get(), f, rf.camera.height, rf.camera.width,
-                       stack.data() + frame_size * std::size_t(f), &problem)) {
-      throw InputError::At(impl_->path, RangefinderPath(rf.id) + "/frames",
-                           "frame " + std::to_string(f) + ": " + layout::ChunkReadMessage(problem));
+    if (!ReadFrameInto(dataset, f, rf.camera.height, rf.camera.width, stack.data() + frame_size * std::size_t(f),
+                       &problem)) {
+      throw InputError::At(impl_->path, frames_path, "frame " + std::to_string(f) + ": " + layout::ChunkReadMessage(problem));
     }
   }
   return stack;

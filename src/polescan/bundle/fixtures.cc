@@ -95,6 +95,8 @@ class Editor {
   h5::Id file_;
 };
 
+}  // namespace
+
 void FlipByteInChunk(const std::string& path, const std::string& dataset_path, int chunk_index) {
   haddr_t address = 0;
   hsize_t size = 0;
@@ -116,8 +118,6 @@ void FlipByteInChunk(const std::string& path, const std::string& dataset_path, i
   f.seekp(std::streamoff(address + size / 2));
   f.write(&byte, 1);
 }
-
-}  // namespace
 
 std::vector<FixtureRecord> WriteFormatFixtures(const std::string& rig_path, const std::string& folder) {
   const Rig rig = LoadRig(rig_path);

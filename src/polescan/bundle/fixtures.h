@@ -21,4 +21,8 @@ struct FixtureRecord {
 // the manifest of records) from the tiny rig description at `rig_path`.
 std::vector<FixtureRecord> WriteFormatFixtures(const std::string& rig_path, const std::string& folder);
 
+// Flips one byte in the middle of chunk `chunk_index` (in HDF5's chunk
+// order) of a dataset, on disk: a stored chunk whose checksum fails.
+void FlipByteInChunk(const std::string& path, const std::string& dataset_path, int chunk_index);
+
 }  // namespace polescan

@@ -459,6 +459,19 @@ bool RangeParser::PixelDataset(hid_t g, const std::string& path, const std::stri
   if (chunk.size() == dims.size() && chunk[0] >= 1 && chunk[0] <= dims[0]) expected_chunk[0] = chunk[0];
   CheckStorage(dataset->get(), dataset_path, expected_chunk, "blocks of whole rows");
   if (!out) return true;
+  // The chunks' filters undone on every core, where the storage is the
+  // writer's own.
+  hsize_t failed_row = 0;
+  std::string why;
+  switch (layout::ReadRowChunks(dataset->get(), memory_type, out, &failed_row, &why)) {
+    case layout::RowChunkRead::kDone:
+      return true;
+    case layout::RowChunkRead::kFailed:
+      Fail(dataset_path, "rows from " + std::to_string(failed_row) + ": " + layout::ChunkReadMessage(why));
+      return false;
+    case layout::RowChunkRead::kNotMine:
+      break;
+  }
   if (H5Dread(dataset->get(), memory_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, out) < 0) {
     Fail(dataset_path, layout::ChunkReadMessage(h5::ErrorStackText()));
     return false;

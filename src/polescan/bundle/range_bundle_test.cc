@@ -10,6 +10,7 @@
 
 #include <gtest/gtest.h>
 
+#include "polescan/bundle/fixtures.h"
 #include "polescan/bundle/h5.h"
 #include "polescan/bundle/range_sample.h"
 #include "polescan/bundle/shared_layout.h"
@@ -307,6 +308,14 @@ TEST_F(BrokenFiles, WrongDtype) {
 TEST_F(BrokenFiles, MissingDataset) {
   Editor(path_).Delete("/rangefinders/B1/mask");
   EXPECT_EQ(ReadError(), path_ + ": /rangefinders/B1/mask: required dataset is missing");
+}
+
+TEST_F(BrokenFiles, FlippedByteInAChunk) {
+  // The pixels' filters are undone outside HDF5 (layout::ReadRowChunks): a
+  // stored chunk whose checksum fails is still named, by its rows.
+  FlipByteInChunk(path_, "/rangefinders/A1/xyz_mm", 0);
+  EXPECT_EQ(ReadError().rfind(path_ + ": /rangefinders/A1/xyz_mm: rows from 0: data cannot be read (Fletcher32 checksum "
+                              "mismatch)", 0), 0u) << ReadError();
 }
 
 TEST_F(BrokenFiles, MaskDisagreesWithXyz) {

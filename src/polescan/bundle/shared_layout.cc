@@ -7,6 +7,7 @@
 #include <cstring>
 #include <limits>
 
+#include <tbb/parallel_for.h>
 #include <zlib.h>
 
 #include "polescan/util/error.h"
@@ -163,6 +164,69 @@ bool UnfilterChunk(const std::vector<std::uint8_t>& stored, const ChunkFilters& 
     std::memcpy(out + elements * element_size, target + elements * element_size, size - elements * element_size);
   }
   return true;
+}
+
+RowChunkRead ReadRowChunks(hid_t dataset, hid_t memory_type, void* out, hsize_t* failed_row, std::string* problem) {
+  h5::Id type(H5Dget_type(dataset));
+  if (!type.valid() || H5Tequal(type.get(), memory_type) <= 0) return RowChunkRead::kNotMine;
+  h5::Id dcpl(H5Dget_create_plist(dataset));
+  if (!dcpl.valid() || H5Pget_layout(dcpl.get()) != H5D_CHUNKED) return RowChunkRead::kNotMine;
+  h5::Id space(H5Dget_space(dataset));
+  const int rank = space.valid() ? H5Sget_simple_extent_ndims(space.get()) : -1;
+  if (rank < 1 || rank > 8) return RowChunkRead::kNotMine;
+  std::vector<hsize_t> dims(static_cast<std::size_t>(rank)), chunk(static_cast<std::size_t>(rank));
+  H5Sget_simple_extent_dims(space.get(), dims.data(), nullptr);
+  if (H5Pget_chunk(dcpl.get(), rank, chunk.data()) != rank || chunk[0] < 1) return RowChunkRead::kNotMine;
+  for (int d = 1; d < rank; ++d) {
+    if (chunk[std::size_t(d)] != dims[std::size_t(d)]) return RowChunkRead::kNotMine;
+  }
+  const ChunkFilters filters = ChunkFiltersOf(dcpl.get());
+  if (!filters.known) return RowChunkRead::kNotMine;
+  const std::size_t element = H5Tget_size(type.get());
+  std::size_t row_bytes = element;
+  for (int d = 1; d < rank; ++d) row_bytes *= std::size_t(dims[std::size_t(d)]);
+  const std::size_t rows = std::size_t(dims[0]), rows_per_chunk = std::size_t(chunk[0]);
+  const std::size_t chunks = (rows + rows_per_chunk - 1) / rows_per_chunk;
+  std::vector<std::vector<std::uint8_t>> stored(chunks);
+  std::vector<hsize_t> offset(static_cast<std::size_t>(rank), 0);
+  for (std::size_t c = 0; c < chunks; ++c) {
+    offset[0] = hsize_t(c * rows_per_chunk);
+    hsize_t bytes = 0;
+    std::uint32_t skipped = 0;
+    if (H5Dget_chunk_storage_size(dataset, offset.data(), &bytes) < 0 || bytes == 0) return RowChunkRead::kNotMine;
+    stored[c].resize(std::size_t(bytes));
+    if (H5Dread_chunk(dataset, H5P_DEFAULT, offset.data(), &skipped, stored[c].data()) < 0) {
+      *failed_row = offset[0];
+      *problem = h5::ErrorStackText();
+      return RowChunkRead::kFailed;
+    }
+    if (skipped != 0) return RowChunkRead::kNotMine;
+  }
+  std::vector<std::string> problems(chunks);
+  auto* bytes = static_cast<std::uint8_t*>(out);
+  tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t c) {
+    const std::size_t first = c * rows_per_chunk, count = std::min(rows_per_chunk, rows - first);
+    std::vector<std::uint8_t> scratch, partial;
+    // A partial last chunk is stored whole: undone into a chunk of its own.
+    std::uint8_t* target = bytes + first * row_bytes;
+    if (count < rows_per_chunk) {
+      partial.resize(rows_per_chunk * row_bytes);
+      target = partial.data();
+    }
+    if (UnfilterChunk(stored[c], filters, element, target, rows_per_chunk * row_bytes, &scratch, &problems[c]) &&
+        count < rows_per_chunk) {
+      std::memcpy(bytes + first * row_bytes, partial.data(), count * row_bytes);
+    }
+    std::vector<std::uint8_t>().swap(stored[c]);
+  });
+  for (std::size_t c = 0; c < chunks; ++c) {
+    if (!problems[c].empty()) {
+      *failed_row = hsize_t(c * rows_per_chunk);
+      *problem = problems[c];
+      return RowChunkRead::kFailed;
+    }
+  }
+  return RowChunkRead::kDone;
 }
 
 // ---- writing ---------------------------------------------------------------

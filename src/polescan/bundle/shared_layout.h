@@ -147,4 +147,15 @@ ChunkFilters ChunkFiltersOf(hid_t dcpl);
 bool UnfilterChunk(const std::vector<std::uint8_t>& stored, const ChunkFilters& filters, std::size_t element_size,
                    std::uint8_t* out, std::size_t size, std::vector<std::uint8_t>* scratch, std::string* problem);
 
+// Reads a chunked dataset stored in blocks of whole rows (of its first
+// dimension; every other dimension whole), whose file type is
+// `memory_type` itself and whose filters are ChunkFilters' known ones:
+// HDF5 reads each chunk's stored bytes on this thread (the library is not
+// thread-safe) and the filters are undone on every core. kNotMine for any
+// other dataset (and any chunk HDF5 stored with a filter skipped, or never
+// wrote): read it with H5Dread. kFailed names the first chunk that fails
+// (its first row) and why.
+enum class RowChunkRead { kDone, kNotMine, kFailed };
+RowChunkRead ReadRowChunks(hid_t dataset, hid_t memory_type, void* out, hsize_t* failed_row, std::string* problem);
+
 }  // namespace polescan::layout
