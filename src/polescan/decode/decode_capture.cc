@@ -7,6 +7,7 @@
 #include <limits>
 
 #include <tbb/blocked_range.h>
+#include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
 
 #include "polescan/bundle/capture_bundle.h"
@@ -336,10 +337,12 @@ RangeBundle DecodeCapture(const std::string& capture_path, const DecodeOptions& 
   if (!options.Check(&why)) throw InputError("decode options: " + why);
   const auto start = std::chrono::steady_clock::now();
   const CaptureReader capture(capture_path);
-  // The capture's digest on a thread of its own, while the views are read
-  // (HDF5 reads and inflates on one thread): a second pass over the file
-  // that took as long as reading a quarter of the views.
-  std::future<std::string> digest = std::async(std::launch::async, [&capture_path] { return Sha256OfFile(capture_path); });
+  // The capture's digest on a thread of its own while the views are read: a
+  // second pass over the file that took as long as reading a quarter of the
+  // views. (On one worker thread, as --threads 1 asks, it runs at the end.)
+  const bool spare_thread = tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism) > 1;
+  std::future<std::string> digest = std::async(spare_thread ? std::launch::async : std::launch::deferred,
+                                               [&capture_path] { return Sha256OfFile(capture_path); });
   Provenance provenance = Provenance::ForTool("polescan-decode");
   provenance.options = options.ToJson();
   provenance.inputs.push_back({"capture", capture_path, ""});
