@@ -7,6 +7,7 @@
 #include <functional>
 #include <random>
 #include <thread>
+#include <utility>
 
 #include <gtest/gtest.h>
 
@@ -430,6 +431,13 @@ TEST(RangeBundle, ChunksFilteredOutsideHdf5AreTheBytesHdf5Stores) {
       std::string problem;
       ASSERT_TRUE(layout::UnfilterChunk(theirs, filters, c.element, back.data(), back.size(), &scratch, &problem)) << problem;
       EXPECT_EQ(back, padded) << name;
+      // HDF5 also reads the sum as releases up to 1.6.2 stored it on
+      // little-endian machines, the bytes of each 16-bit half swapped.
+      std::vector<std::uint8_t> legacy = theirs;
+      std::swap(legacy[legacy.size() - 4], legacy[legacy.size() - 3]);
+      std::swap(legacy[legacy.size() - 2], legacy[legacy.size() - 1]);
+      EXPECT_TRUE(layout::UnfilterChunk(legacy, filters, c.element, back.data(), back.size(), &scratch, &problem));
+      EXPECT_EQ(back, padded) << name << ", legacy checksum";
       theirs[theirs.size() / 2] ^= 1;  // one flipped bit: the checksum finds it
       EXPECT_FALSE(layout::UnfilterChunk(theirs, filters, c.element, back.data(), back.size(), &scratch, &problem));
       EXPECT_EQ(problem, "Fletcher32 checksum mismatch");

@@ -132,10 +132,10 @@ bool UnfilterChunk(const std::vector<std::uint8_t>& stored, const ChunkFilters& 
     std::uint32_t kept = 0;
     for (int b = 0; b < 4; ++b) kept |= std::uint32_t(bytes[length + std::size_t(b)]) << (8 * b);
     const std::uint32_t sum = Fletcher32(bytes, length);
-    // (HDF5 also takes the checksum's bytes reversed, as its releases
-    // before 1.6.3 stored it.)
-    const std::uint32_t reversed = ((sum & 0xff) << 24) | ((sum & 0xff00) << 8) | ((sum >> 8) & 0xff00) | (sum >> 24);
-    if (kept != sum && kept != reversed) {
+    // (HDF5 also takes the sum with the bytes of each 16-bit half swapped:
+    // what its releases up to 1.6.2 computed on little-endian machines.)
+    const std::uint32_t legacy = ((sum & 0x00ff00ffu) << 8) | ((sum >> 8) & 0x00ff00ffu);
+    if (kept != sum && kept != legacy) {
       *problem = "Fletcher32 checksum mismatch";
       return false;
     }
