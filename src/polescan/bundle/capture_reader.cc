@@ -1,13 +1,8 @@
 // Reading and validating capture bundles. One parser serves both: the reader
 // stops at the first violation (strict sink), the validator collects them all.
-#include <algorithm>
 #include <cmath>
-#include <cstdint>
-#include <cstring>
 #include <filesystem>
 #include <set>
-#include <string>
-#include <vector>
 
 #include "polescan/bundle/capture_bundle.h"
 #include "polescan/bundle/h5.h"

@@ -7,11 +7,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <cstring>
 #include <limits>
 #include <set>
-
-#include <tbb/parallel_for.h>
 
 #include "polescan/bundle/h5.h"
 #include "polescan/bundle/metadata_check.h"
@@ -344,36 +341,10 @@ void WritePixels(hid_t group, const std::string& name, hid_t file_type, hid_t me
   std::vector<hsize_t> chunk = dims;
   chunk[0] = std::min(chunk_rows, dims[0]);
   h5::Id dataset = layout::CreateChunkedDataset(group, name, file_type, dims, chunk, shuffle, deflate_level);
-  if (H5Tequal(file_type, memory_type) <= 0) {  // (a conversion: HDF5's)
-    h5::Check(H5Dwrite(dataset.get(), memory_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), "write " + name);
-    return;
-  }
-  // The chunks filtered on every core, then handed to HDF5 as stored
-  // bytes in order: the same bytes H5Dwrite stores, its filters run on one
-  // thread. A partial last chunk is padded with zeros, HDF5's fill.
-  const std::size_t element = H5Tget_size(file_type);
-  std::size_t row_bytes = element;
-  for (std::size_t d = 1; d < dims.size(); ++d) row_bytes *= std::size_t(dims[d]);
-  const std::size_t rows = std::size_t(dims[0]), rows_per_chunk = std::size_t(chunk[0]);
-  const std::size_t chunks = (rows + rows_per_chunk - 1) / rows_per_chunk;
-  std::vector<std::vector<std::uint8_t>> stored(chunks);
-  const auto* bytes = static_cast<const std::uint8_t*>(data);
-  tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t c) {
-    const std::size_t first = c * rows_per_chunk, count = std::min(rows_per_chunk, rows - first);
-    if (count == rows_per_chunk) {
-      stored[c] = layout::FilterChunk(bytes + first * row_bytes, count * row_bytes, element, shuffle, deflate_level);
-    } else {
-      std::vector<std::uint8_t> padded(rows_per_chunk * row_bytes, 0);
-      std::memcpy(padded.data(), bytes + first * row_bytes, count * row_bytes);
-      stored[c] = layout::FilterChunk(padded.data(), padded.size(), element, shuffle, deflate_level);
-    }
-  });
-  std::vector<hsize_t> offset(dims.size(), 0);
-  for (std::size_t c = 0; c < chunks; ++c) {
-    offset[0] = hsize_t(c * rows_per_chunk);
-    h5::Check(H5Dwrite_chunk(dataset.get(), H5P_DEFAULT, 0, offset.data(), stored[c].size(), stored[c].data()),
-              "write " + name);
-  }
+  // The chunks filtered on every core (HDF5 runs its filters on one
+  // thread); a conversion of types goes through HDF5.
+  if (layout::WriteRowChunks(dataset.get(), memory_type, data)) return;
+  h5::Check(H5Dwrite(dataset.get(), memory_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), "write " + name);
 }
 
 void WriteRangeImage(hid_t rangefinders, const RangeImage& r, const RangeWriterOptions& options) {

@@ -100,13 +100,15 @@ ChunkFilters ChunkFiltersOf(hid_t dcpl) {
   if (count < 0) return f;
   for (int i = 0; i < count; ++i) {
     unsigned flags = 0, config = 0;
-    std::size_t values = 0;
-    const H5Z_filter_t id = H5Pget_filter2(dcpl, unsigned(i), &flags, &values, nullptr, 0, nullptr, &config);
+    unsigned level = 0;
+    std::size_t values = 1;  // (in: room for one value, the deflate level; out: how many there are)
+    const H5Z_filter_t id = H5Pget_filter2(dcpl, unsigned(i), &flags, &values, &level, 0, nullptr, &config);
     if (id == H5Z_FILTER_SHUFFLE && stage <= 0) {
       f.shuffle = true;
       stage = 1;
     } else if (id == H5Z_FILTER_DEFLATE && stage <= 1) {
       f.deflate = true;
+      f.deflate_level = int(level);
       stage = 2;
     } else if (id == H5Z_FILTER_FLETCHER32 && stage <= 2) {
       f.fletcher32 = true;
@@ -166,31 +168,57 @@ bool UnfilterChunk(const std::vector<std::uint8_t>& stored, const ChunkFilters& 
   return true;
 }
 
-RowChunkRead ReadRowChunks(hid_t dataset, hid_t memory_type, void* out, hsize_t* failed_row, std::string* problem) {
+namespace {
+
+// A dataset stored in blocks of whole rows (ReadRowChunks), as its chunks
+// lie: `known` false for any other.
+struct RowChunks {
+  bool known = false;
+  ChunkFilters filters;
+  int rank = 0;
+  std::size_t element = 0, row_bytes = 0, rows = 0, rows_per_chunk = 0, chunks = 0;
+  std::size_t chunk_bytes() const { return rows_per_chunk * row_bytes; }
+  // Rows of chunk c within the dataset (the last chunk may hold fewer).
+  std::size_t rows_in(std::size_t c) const { return std::min(rows_per_chunk, rows - c * rows_per_chunk); }
+};
+
+RowChunks RowChunksOf(hid_t dataset, hid_t memory_type) {
+  RowChunks r;
   h5::Id type(H5Dget_type(dataset));
-  if (!type.valid() || H5Tequal(type.get(), memory_type) <= 0) return RowChunkRead::kNotMine;
+  if (!type.valid() || H5Tequal(type.get(), memory_type) <= 0) return r;
   h5::Id dcpl(H5Dget_create_plist(dataset));
-  if (!dcpl.valid() || H5Pget_layout(dcpl.get()) != H5D_CHUNKED) return RowChunkRead::kNotMine;
+  if (!dcpl.valid() || H5Pget_layout(dcpl.get()) != H5D_CHUNKED) return r;
   h5::Id space(H5Dget_space(dataset));
   const int rank = space.valid() ? H5Sget_simple_extent_ndims(space.get()) : -1;
-  if (rank < 1 || rank > 8) return RowChunkRead::kNotMine;
+  if (rank < 1 || rank > 8) return r;
   std::vector<hsize_t> dims(static_cast<std::size_t>(rank)), chunk(static_cast<std::size_t>(rank));
   H5Sget_simple_extent_dims(space.get(), dims.data(), nullptr);
-  if (H5Pget_chunk(dcpl.get(), rank, chunk.data()) != rank || chunk[0] < 1) return RowChunkRead::kNotMine;
+  if (H5Pget_chunk(dcpl.get(), rank, chunk.data()) != rank || chunk[0] < 1) return r;
   for (int d = 1; d < rank; ++d) {
-    if (chunk[std::size_t(d)] != dims[std::size_t(d)]) return RowChunkRead::kNotMine;
+    if (chunk[std::size_t(d)] != dims[std::size_t(d)]) return r;
   }
-  const ChunkFilters filters = ChunkFiltersOf(dcpl.get());
-  if (!filters.known) return RowChunkRead::kNotMine;
-  const std::size_t element = H5Tget_size(type.get());
-  std::size_t row_bytes = element;
-  for (int d = 1; d < rank; ++d) row_bytes *= std::size_t(dims[std::size_t(d)]);
-  const std::size_t rows = std::size_t(dims[0]), rows_per_chunk = std::size_t(chunk[0]);
-  const std::size_t chunks = (rows + rows_per_chunk - 1) / rows_per_chunk;
-  std::vector<std::vector<std::uint8_t>> stored(chunks);
-  std::vector<hsize_t> offset(static_cast<std::size_t>(rank), 0);
-  for (std::size_t c = 0; c < chunks; ++c) {
-    offset[0] = hsize_t(c * rows_per_chunk);
+  r.filters = ChunkFiltersOf(dcpl.get());
+  if (!r.filters.known) return r;
+  r.rank = rank;
+  r.element = H5Tget_size(type.get());
+  r.row_bytes = r.element;
+  for (int d = 1; d < rank; ++d) r.row_bytes *= std::size_t(dims[std::size_t(d)]);
+  r.rows = std::size_t(dims[0]);
+  r.rows_per_chunk = std::size_t(chunk[0]);
+  r.chunks = (r.rows + r.rows_per_chunk - 1) / r.rows_per_chunk;
+  r.known = true;
+  return r;
+}
+
+}  // namespace
+
+RowChunkRead ReadRowChunks(hid_t dataset, hid_t memory_type, void* out, hsize_t* failed_row, std::string* problem) {
+  const RowChunks layout = RowChunksOf(dataset, memory_type);
+  if (!layout.known) return RowChunkRead::kNotMine;
+  std::vector<std::vector<std::uint8_t>> stored(layout.chunks);
+  std::vector<hsize_t> offset(static_cast<std::size_t>(layout.rank), 0);
+  for (std::size_t c = 0; c < layout.chunks; ++c) {
+    offset[0] = hsize_t(c * layout.rows_per_chunk);
     hsize_t bytes = 0;
     std::uint32_t skipped = 0;
     if (H5Dget_chunk_storage_size(dataset, offset.data(), &bytes) < 0 || bytes == 0) return RowChunkRead::kNotMine;
@@ -202,31 +230,56 @@ RowChunkRead ReadRowChunks(hid_t dataset, hid_t memory_type, void* out, hsize_t*
     }
     if (skipped != 0) return RowChunkRead::kNotMine;
   }
-  std::vector<std::string> problems(chunks);
+  std::vector<std::string> problems(layout.chunks);
   auto* bytes = static_cast<std::uint8_t*>(out);
-  tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t c) {
-    const std::size_t first = c * rows_per_chunk, count = std::min(rows_per_chunk, rows - first);
+  tbb::parallel_for(std::size_t(0), layout.chunks, [&](std::size_t c) {
+    const std::size_t count = layout.rows_in(c);
+    std::uint8_t* rows = bytes + c * layout.rows_per_chunk * layout.row_bytes;
     std::vector<std::uint8_t> scratch, partial;
     // A partial last chunk is stored whole: undone into a chunk of its own.
-    std::uint8_t* target = bytes + first * row_bytes;
-    if (count < rows_per_chunk) {
-      partial.resize(rows_per_chunk * row_bytes);
-      target = partial.data();
-    }
-    if (UnfilterChunk(stored[c], filters, element, target, rows_per_chunk * row_bytes, &scratch, &problems[c]) &&
-        count < rows_per_chunk) {
-      std::memcpy(bytes + first * row_bytes, partial.data(), count * row_bytes);
+    if (count < layout.rows_per_chunk) partial.resize(layout.chunk_bytes());
+    std::uint8_t* target = partial.empty() ? rows : partial.data();
+    if (UnfilterChunk(stored[c], layout.filters, layout.element, target, layout.chunk_bytes(), &scratch, &problems[c]) &&
+        !partial.empty()) {
+      std::memcpy(rows, partial.data(), count * layout.row_bytes);
     }
     std::vector<std::uint8_t>().swap(stored[c]);
   });
-  for (std::size_t c = 0; c < chunks; ++c) {
+  for (std::size_t c = 0; c < layout.chunks; ++c) {
     if (!problems[c].empty()) {
-      *failed_row = hsize_t(c * rows_per_chunk);
+      *failed_row = hsize_t(c * layout.rows_per_chunk);
       *problem = problems[c];
       return RowChunkRead::kFailed;
     }
   }
   return RowChunkRead::kDone;
+}
+
+bool WriteRowChunks(hid_t dataset, hid_t memory_type, const void* data) {
+  const RowChunks layout = RowChunksOf(dataset, memory_type);
+  if (!layout.known || !layout.filters.fletcher32) return false;
+  const int level = layout.filters.deflate ? layout.filters.deflate_level : 0;
+  std::vector<std::vector<std::uint8_t>> stored(layout.chunks);
+  const auto* bytes = static_cast<const std::uint8_t*>(data);
+  tbb::parallel_for(std::size_t(0), layout.chunks, [&](std::size_t c) {
+    const std::uint8_t* rows = bytes + c * layout.rows_per_chunk * layout.row_bytes;
+    const std::size_t count = layout.rows_in(c);
+    if (count == layout.rows_per_chunk) {
+      stored[c] = FilterChunk(rows, layout.chunk_bytes(), layout.element, layout.filters.shuffle, level);
+    } else {
+      // A partial last chunk is padded with zeros, HDF5's fill.
+      std::vector<std::uint8_t> padded(layout.chunk_bytes(), 0);
+      std::memcpy(padded.data(), rows, count * layout.row_bytes);
+      stored[c] = FilterChunk(padded.data(), padded.size(), layout.element, layout.filters.shuffle, level);
+    }
+  });
+  std::vector<hsize_t> offset(static_cast<std::size_t>(layout.rank), 0);
+  for (std::size_t c = 0; c < layout.chunks; ++c) {
+    offset[0] = hsize_t(c * layout.rows_per_chunk);
+    h5::Check(H5Dwrite_chunk(dataset, H5P_DEFAULT, 0, offset.data(), stored[c].size(), stored[c].data()),
+              "write chunk");
+  }
+  return true;
 }
 
 // ---- writing ---------------------------------------------------------------

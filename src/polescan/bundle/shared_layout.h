@@ -138,6 +138,7 @@ std::vector<std::uint8_t> FilterChunk(const std::uint8_t* data, std::size_t size
 struct ChunkFilters {
   bool known = false;  // only those filters, in that order
   bool shuffle = false, deflate = false, fletcher32 = false;
+  int deflate_level = 0;
 };
 ChunkFilters ChunkFiltersOf(hid_t dcpl);
 
@@ -157,5 +158,12 @@ bool UnfilterChunk(const std::vector<std::uint8_t>& stored, const ChunkFilters& 
 // (its first row) and why.
 enum class RowChunkRead { kDone, kNotMine, kFailed };
 RowChunkRead ReadRowChunks(hid_t dataset, hid_t memory_type, void* out, hsize_t* failed_row, std::string* problem);
+
+// The writer's half: writes all of `data` (of `memory_type`, the file type
+// itself) into such a dataset, each chunk filtered on every core by
+// FilterChunk and handed to HDF5 as stored bytes in chunk order, the bytes
+// H5Dwrite would store. False, writing nothing, for any other dataset
+// (those without Fletcher32 too): write it with H5Dwrite.
+bool WriteRowChunks(hid_t dataset, hid_t memory_type, const void* data);
 
 }  // namespace polescan::layout
