@@ -64,7 +64,7 @@ polescan_add_test(MODULE decode NAME accuracy SOURCES decode_accuracy_test.cc
 # polescan-import on a real capture (kamino410/procam-calibration, outside the project; skipped when absent):
 # the bundle validates and decodes; the shipped calibration's figures are printed, not asserted.
 polescan_add_test(MODULE import NAME kamino410 SOURCES import_kamino410_test.cc
-                  DEPS polescan::import polescan::decode opencv_core opencv_imgproc opencv_calib3d)
+                  DEPS polescan::import polescan::decode polescan::calib opencv_core opencv_imgproc opencv_calib3d)
 
 # polescan-import through its command line: a valid bundle, identical bytes, one-line errors with exit 2.
 add_test(NAME import/import_cli
@@ -85,9 +85,15 @@ add_test(NAME decode/interference
                  $<TARGET_FILE:polescan-decode> $<TARGET_FILE:polescan-acquire> ${PROJECT_SOURCE_DIR}/datasets/rigs)
 set_tests_properties(decode/interference PROPERTIES TIMEOUT 300)
 
-# Sub-stripe decoding of the real kamino410 captures (outside the project; skipped when absent).
+# The simulator's optics against the real kamino410 captures (outside the project; skipped when absent).
+polescan_add_test(MODULE simulate NAME optics SOURCES simulator_optics_test.cc
+                  DEPS polescan::simulate polescan::decode polescan::import polescan::calib opencv_core opencv_calib3d
+                       opencv_imgproc)
+
+# Decoding of the real kamino410 captures (outside the project; skipped when absent): the sub-stripe fits'
+# precision, and the fallbacks covering every pixel the whole-stripe decode gets right, more accurately.
 polescan_add_test(MODULE decode NAME kamino410 SOURCES decode_kamino410_test.cc
-                  DEPS polescan::import polescan::decode opencv_core opencv_calib3d opencv_imgproc)
+                  DEPS polescan::import polescan::decode polescan::calib opencv_core opencv_calib3d opencv_imgproc)
 
 # Procam calibration recomputed from the real kamino410 captures, and the board's flatness (skipped when absent).
 polescan_add_test(MODULE calib NAME kamino410 SOURCES calib_kamino410_test.cc

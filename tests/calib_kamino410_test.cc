@@ -21,22 +21,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// A range image holding only what board calibration reads: decoded projector
-// coordinates and the texture.
-RangeImage BoardImage(const CaptureReader& reader, const SpaceCodeResult& decoded) {
-  const RangefinderCapture& rf = reader.rangefinder(0);
-  RangeImage image;
-  image.id = "pose";
-  image.width = rf.camera.width;
-  image.height = rf.camera.height;
-  image.coded_axes = {rf.sequence.axes[0].axis, rf.sequence.axes[1].axis};
-  image.bit_depth = rf.bit_depth;
-  image.texture_channels = rf.texture_channels;
-  image.projector_px = decoded.coordinate;
-  image.texture = reader.ReadTexture<std::uint16_t>(0);
-  return image;
-}
-
 double PlaneRms(const std::vector<Eigen::Vector3d>& points) {
   Eigen::Vector3d mean = Eigen::Vector3d::Zero();
   for (const Eigen::Vector3d& p : points) mean += p / double(points.size());
@@ -73,7 +57,7 @@ TEST(CalibKamino410, RecomputedProcamCalibrationAndBoardFlatness) {
     whole.sub_stripe = false;
     p.sub = DecodeSpaceCode(stack.data(), rf.camera.width, rf.camera.height, rf.sequence, 255.0, scan, SpaceCodeOptions());
     p.whole = DecodeSpaceCode(stack.data(), rf.camera.width, rf.camera.height, rf.sequence, 255.0, scan, whole);
-    p.view = MeasureBoard(BoardImage(*p.reader, p.sub), board, options);
+    p.view = MeasureBoard(kamino410::BoardImage(*p.reader, p.sub), board, options);
     p.view.id = "pose " + std::to_string(k);
     ASSERT_TRUE(p.view.found) << "pose " << k;
     views.push_back(p.view);
@@ -111,12 +95,16 @@ TEST(CalibKamino410, RecomputedProcamCalibrationAndBoardFlatness) {
     cv::Mat mask;
     std::vector<cv::Point2f> cv_corners;
     ASSERT_TRUE(kamino410::FindBoard(p.reader->ReadTexture<std::uint8_t>(0), &cv_corners, &mask));
-    auto flatness = [&](const SpaceCodeResult& r, double* depth) {
+    auto flatness = [&](const SpaceCodeResult& r, bool fits_only, double* depth) {
       std::vector<Eigen::Vector3d> points;
       for (int y = 0; y < r.height; ++y) {
         for (int x = 0; x < r.width; ++x) {
           const std::size_t i = std::size_t(y) * std::size_t(r.width) + std::size_t(x);
-          if (!mask.at<std::uint8_t>(y, x) || r.mask[i] != kDecodeValid) continue;
+          // Sub-stripe points only: the codes a pixel falls back to carry a stripe's error.
+          if (!mask.at<std::uint8_t>(y, x) || r.mask[i] != kRangeValid ||
+              (fits_only && r.estimate[i] > std::uint8_t(RangeEstimate::kNoiseFit))) {
+            continue;
+          }
           if (auto q = TriangulateRays(c.camera.PixelToRay(Eigen::Vector2d(x, y)), c.projector, c.camera_from_projector,
                                        Eigen::Vector2d(r.coordinate[0][i], r.coordinate[1][i]))) {
             points.push_back(*q);
@@ -129,8 +117,8 @@ TEST(CalibKamino410, RecomputedProcamCalibrationAndBoardFlatness) {
       return PlaneRms(points);
     };
     double depth = 0;
-    const double whole_rms = flatness(p.whole, &depth);
-    const double sub_rms = flatness(p.sub, &depth);
+    const double whole_rms = flatness(p.whole, false, &depth);
+    const double sub_rms = flatness(p.sub, true, &depth);
     double mean = 0;
     for (double s : pose_spacing) mean += s / double(pose_spacing.size());
     std::printf("pose %d at %.0f mm: %d of 63 corners in the projector, adjacent corners %.2f mm apart on average; "

@@ -110,6 +110,9 @@ with tempfile.TemporaryDirectory() as work:
             g["mask"][...] = 2
             g["xyz_mm"][...] = np.nan
             g["projector_px"][...] = np.nan
+            if "estimate" in g:  # format 1.1: no estimate, reason low contrast (1)
+                g["estimate"][...] = 0
+                g["reason"][...] = 1
             for name in ("valid_pixels", "impossible_code_pixels", "inconsistent_pixels", "interfered_pixels",
                          "saturated_pixels", "unreliable_bit_pixels"):
                 g.attrs[name] = 0

@@ -92,7 +92,7 @@ TEST(ImportKamino410, Capture0ImportsValidatesAndDecodes) {
       if (!board.at<std::uint8_t>(y, x)) continue;
       ++board_pixels;
       const std::size_t i = std::size_t(y) * w + x;
-      if (decoded.mask[i] != kDecodeValid) continue;
+      if (decoded.mask[i] != kRangeValid) continue;
       ++board_valid;
       samples.push_back({double(x), double(y), double(u[i]), double(v[i])});
     }
@@ -111,7 +111,7 @@ TEST(ImportKamino410, Capture0ImportsValidatesAndDecodes) {
       for (int x = 0; x + 1 < w; ++x) {
         const int x2 = along_rows ? x + 1 : x, y2 = along_rows ? y : y + 1;
         const std::size_t a = std::size_t(y) * w + x, b = std::size_t(y2) * w + x2;
-        if (!board.at<std::uint8_t>(y, x) || !board.at<std::uint8_t>(y2, x2) || decoded.mask[a] != kDecodeValid || decoded.mask[b] != kDecodeValid) continue;
+        if (!board.at<std::uint8_t>(y, x) || !board.at<std::uint8_t>(y2, x2) || decoded.mask[a] != kRangeValid || decoded.mask[b] != kRangeValid) continue;
         up += c[b] > c[a];
         down += c[b] < c[a];
       }
@@ -168,7 +168,7 @@ TEST(ImportKamino410, Capture0ImportsValidatesAndDecodes) {
   auto corner_points = [&](const cv::Point2f& c) -> std::pair<std::optional<Eigen::Vector3d>, std::optional<Eigen::Vector3d>> {
     const int x = int(std::lround(c.x)), y = int(std::lround(c.y));
     const std::size_t i = std::size_t(y) * w + x;
-    if (decoded.mask[i] != kDecodeValid) return {};
+    if (decoded.mask[i] != kRangeValid) return {};
     const Eigen::Vector3d ray = rf.camera.PixelToRay(Eigen::Vector2d(c.x, c.y));
     return {TriangulateRays(ray, projector, rf.camera_from_projector, Eigen::Vector2d(u[i], v[i])),
             IntersectRayPlane(ray, ProjectorLightPlane(projector, rf.camera_from_projector, false, v[i]))};

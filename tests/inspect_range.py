@@ -30,17 +30,30 @@ with h5py.File(sample, "r") as f:
     ids = [x.decode() if isinstance(x, bytes) else str(x) for x in f["rangefinders"].attrs["ids"]]
     valid = {i: int(np.count_nonzero(f["rangefinders"][i]["mask"][()] == 1)) for i in ids}
     low = {i: int(np.count_nonzero(f["rangefinders"][i]["mask"][()] & 2)) for i in ids}
+    # format 1.1: the estimate and reason maps (format/range-bundle.md)
+    block = {i: int(np.count_nonzero(f["rangefinders"][i]["estimate"][()] == 5)) for i in ids}
+    weak = {i: int(np.count_nonzero((f["rangefinders"][i]["reason"][()] == 6) & (f["rangefinders"][i]["mask"][()] != 1)))
+            for i in ids}
 
 summary = run(sample)
-expect(summary.returncode == 0 and "polescan range bundle v1.0.0" in summary.stdout, "summary names the format")
+expect(summary.returncode == 0 and "polescan range bundle v1.1.0" in summary.stdout, "summary names the format")
 for rf_id in ids:
+    # Three tables list the rangefinders: counts per mask bit, per estimate, per reason.
     line = [l for l in summary.stdout.splitlines() if l.strip().startswith(rf_id + " ")]
-    expect(len(line) == 1 and str(valid[rf_id]) in line[0].split(), f"summary line of {rf_id} shows its valid pixels")
+    expect(len(line) == 3 and str(valid[rf_id]) in line[0].split(), f"summary line of {rf_id} shows its valid pixels")
+    expect(len(line) == 3 and line[1].split()[1] == str(valid[rf_id]) and line[1].split()[6] == str(block[rf_id]),
+           f"estimate line of {rf_id} shows its valid pixels and block codes")
+    expect(len(line) == 3 and line[2].split()[6] == str(weak[rf_id]), f"reason line of {rf_id} shows its weak-bit pixels")
+expect("per region of the image" in summary.stdout and "bottom right" in summary.stdout, "summary has the region table")
 
 js = json.loads(run(sample, "--json").stdout)
 expect(js["type"] == "range-bundle" and [r["id"] for r in js["rangefinders"]] == ids, "--json lists the rangefinders")
 expect(all(r["valid_pixels"] == valid[r["id"]] and r["invalid_reasons"]["low_contrast"] == low[r["id"]]
            for r in js["rangefinders"]), "--json counts equal the mask's")
+expect(all(r["estimates_and_reasons"]["valid_by_estimate"]["block_code"] == block[r["id"]] and
+           r["estimates_and_reasons"]["invalid_by_reason"]["weak_bits"] == weak[r["id"]] and
+           sum(g["pixels"] for g in r["estimates_and_reasons"]["regions"]) == r["width"] * r["height"]
+           for r in js["rangefinders"]), "--json estimate, reason and region counts equal the maps'")
 
 ok = run(sample, "--validate")
 expect(ok.returncode == 0 and ok.stdout.strip() == f"{sample}: valid polescan range bundle", "--validate accepts the sample")

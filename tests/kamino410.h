@@ -12,6 +12,8 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "polescan/bundle/capture_bundle.h"
+#include "polescan/calib/board_calibration.h"
 #include "polescan/decode/space_code.h"
 #include "polescan/import/import.h"
 #include "polescan/util/image.h"
@@ -64,6 +66,24 @@ inline bool FindBoard(const ImageU8& white_frame, std::vector<cv::Point2f>* corn
   *board = cv::Mat(white_frame.height, white_frame.width, CV_8UC1, cv::Scalar(0));
   cv::fillConvexPoly(*board, hull, cv::Scalar(1));
   return true;
+}
+
+// A range image holding what board calibration reads: the decoded
+// projector coordinates, the mask and estimates, and the texture.
+inline RangeImage BoardImage(const CaptureReader& reader, const SpaceCodeResult& decoded) {
+  const RangefinderCapture& rf = reader.rangefinder(0);
+  RangeImage image;
+  image.id = "pose";
+  image.width = rf.camera.width;
+  image.height = rf.camera.height;
+  image.coded_axes = {rf.sequence.axes[0].axis, rf.sequence.axes[1].axis};
+  image.bit_depth = rf.bit_depth;
+  image.texture_channels = rf.texture_channels;
+  image.projector_px = decoded.coordinate;
+  image.mask = decoded.mask;
+  image.estimate = decoded.estimate;
+  image.texture = reader.ReadTexture<std::uint16_t>(0);
+  return image;
 }
 
 }  // namespace polescan::kamino410

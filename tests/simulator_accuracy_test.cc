@@ -49,7 +49,7 @@ DepthError WholeStripeErrorAtOneMetre(const std::string& rangefinder_id, bool sk
   for (int v = 0; v < height; ++v) {
     for (int u = 0; u < width; ++u) {
       const std::size_t i = std::size_t(v) * width + u;
-      if (decoded.mask[i] != kDecodeValid || !(view.truth.flags[i] & kTruthLit)) continue;
+      if (decoded.mask[i] != kRangeValid || !(view.truth.flags[i] & kTruthLit)) continue;
       const LightPlane plane = ProjectorLightPlane(rf.projector.lens, rf.camera_from_projector, false,
                                                    decoded.coordinate[0][i]);
       const auto point = IntersectRayPlane(rf.camera.PixelToRay(Eigen::Vector2d(u, v)), plane);

@@ -2,6 +2,10 @@
 add_library(polescan_tool_common STATIC common/cli.cc)
 target_link_libraries(polescan_tool_common PUBLIC polescan::util CLI11::CLI11 TBB::tbb OpenMP::OpenMP_CXX)
 target_include_directories(polescan_tool_common PUBLIC ${PROJECT_SOURCE_DIR})
+# The estimate and reason tables of range images (decode, inspect).
+add_library(polescan_tool_range_tables STATIC common/range_tables.cc)
+target_link_libraries(polescan_tool_range_tables PUBLIC polescan::bundle nlohmann_json::nlohmann_json fmt::fmt)
+target_include_directories(polescan_tool_range_tables PUBLIC ${PROJECT_SOURCE_DIR})
 
 add_subdirectory(inspect)
 add_subdirectory(make-fixtures)

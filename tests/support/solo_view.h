@@ -34,11 +34,11 @@ struct SoloView {
 // Renders rangefinder `id` of datasets/rigs/<rig_name>.json looking at `mesh`
 // (skin-like when `skin`: subsurface scattering on), the subject still, with
 // `options`; `bit_depth` > 0 overrides the camera's.
-inline std::unique_ptr<SoloView> RenderSoloView(const std::string& rig_name, const std::string& id,
-                                                const TriangleMesh& mesh, bool skin, const RenderOptions& options,
-                                                std::uint64_t seed = 11, int bit_depth = 0) {
+inline std::unique_ptr<SoloView> RenderSoloView(const Rig& rig, const std::string& id, const TriangleMesh& mesh,
+                                                bool skin, const RenderOptions& options, std::uint64_t seed = 11,
+                                                int bit_depth = 0) {
   auto v = std::make_unique<SoloView>();
-  v->rig = LoadRig(std::string(POLESCAN_SOURCE_DIR) + "/datasets/rigs/" + rig_name + ".json");
+  v->rig = rig;
   CaptureHeader header;
   header.created_utc = "2026-01-01T00:00:00Z";
   header.writer = "polescan tests";
@@ -55,6 +55,14 @@ inline std::unique_ptr<SoloView> RenderSoloView(const std::string& rig_name, con
   const std::vector<Rigid3d> still(std::size_t(v->rig.sequence.num_frames()));
   v->view = RenderCamera(*v->scene, *v->subject, v->solo.camera, v->solo.lights, still, Rigid3d(), options, seed);
   return v;
+}
+
+// The same for the rig datasets/rigs/<rig_name>.json.
+inline std::unique_ptr<SoloView> RenderSoloView(const std::string& rig_name, const std::string& id,
+                                                const TriangleMesh& mesh, bool skin, const RenderOptions& options,
+                                                std::uint64_t seed = 11, int bit_depth = 0) {
+  return RenderSoloView(LoadRig(std::string(POLESCAN_SOURCE_DIR) + "/datasets/rigs/" + rig_name + ".json"), id, mesh,
+                        skin, options, seed, bit_depth);
 }
 
 }  // namespace polescan::testing

@@ -156,11 +156,21 @@ int main(int argc, char** argv) {
   app.add_flag("--sway-within-slot", a.sway_within_slot, "the subject also moves during each time slot");
   app.add_option("--skin", a.skin, "skin tone: light, medium or dark");
   RenderOptions& render = a.options.render;
-  app.add_option("--projector-blur-px", render.blur.projector_blur_px, "stripe-edge blur sigma at the projector, px");
+  app.add_option("--projector-blur-px", render.blur.projector_blur_px,
+                 "a projector's (DLP, LCD) stripe-edge blur sigma, projector px");
+  app.add_option("--slit-blur-px", render.blur.slit_blur_px,
+                 "a laser slit scanner's stripe-edge blur sigma (the laser line's width), its px");
   app.add_option("--camera-psf-px", render.blur.camera_psf_px, "lens blur sigma, camera px");
   app.add_option("--subsurface-mm", render.blur.subsurface_mm, "skin subsurface-scattering sigma, mm (0: off)");
   app.add_option("--subsurface-fraction", render.blur.subsurface_fraction, "skin: fraction of light scattered under the surface");
+  app.add_option("--glare-fraction", render.blur.glare_fraction,
+                 "fraction of the light the camera's lens spreads as veiling glare (0: off)");
+  app.add_option("--glare-sigma-fraction", render.blur.glare_sigma_fraction,
+                 "veiling glare's Gaussian sigma, fraction of the image width");
+  app.add_option("--aperture-mm", render.blur.aperture_mm, "camera lens aperture diameter for defocus, mm (0: no defocus)");
   app.add_option("--ambient", render.light.ambient_level, "room light, fraction of full scale on albedo 1");
+  app.add_option("--pattern-white-level", render.light.pattern_white_level,
+                 "own projector's white on albedo 1 at the convergence distance, fraction of full scale");
   app.add_option("--full-well", render.sensor.full_well_e, "sensor full well, electrons");
   app.add_option("--read-noise", render.sensor.read_noise_e, "sensor read noise, electrons RMS");
   app.add_option("--deflate", a.options.writer.deflate_level, "deflate level of the stacks, 0..9")->check(CLI::Range(0, 9));
@@ -197,8 +207,11 @@ int main(int argc, char** argv) {
         {"seed", a.seed}, {"subject_id", a.subject_id}, {"session_id", a.session_id}, {"created_utc", a.created_utc},
         {"noise", r.noise}, {"sway_scale", a.sway_scale}, {"sway_within_slot", a.sway_within_slot},
         {"rig_error_scale", a.rig_error_scale}, {"skin", a.skin},
-        {"projector_blur_px", r.blur.projector_blur_px}, {"camera_psf_px", r.blur.camera_psf_px},
+        {"projector_blur_px", r.blur.projector_blur_px}, {"slit_blur_px", r.blur.slit_blur_px},
+        {"camera_psf_px", r.blur.camera_psf_px}, {"aperture_mm", r.blur.aperture_mm},
+        {"pattern_white_level", r.light.pattern_white_level},
         {"subsurface_mm", r.blur.subsurface_mm}, {"subsurface_fraction", r.blur.subsurface_fraction},
+        {"glare_fraction", r.blur.glare_fraction}, {"glare_sigma_fraction", r.blur.glare_sigma_fraction},
         {"ambient", r.light.ambient_level}, {"full_well", r.sensor.full_well_e}, {"read_noise", r.sensor.read_noise_e},
         {"deflate", a.options.writer.deflate_level}};
     const AcquireSummary summary = RunAcquire(rig, physical, *subject, a.options, provenance, a.out, a.truth);

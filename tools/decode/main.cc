@@ -15,6 +15,7 @@
 #include "polescan/decode/truth_check.h"
 #include "polescan/util/error.h"
 #include "tools/common/cli.h"
+#include "tools/common/range_tables.h"
 
 int main(int argc, char** argv) {
   using namespace polescan;
@@ -40,6 +41,27 @@ int main(int argc, char** argv) {
                  "looser bound by which the interference mark spreads to neighbours (0: no spreading)");
   app.add_option("--failed-neighbours", options.space_code.failed_neighbours,
                  "mask a pixel when at least this many of its 8 neighbours failed the fit's tests (0: off)");
+  app.add_option("--interference-noise-sigmas", options.space_code.interference_noise_sigmas,
+                 "a swing falls short of the interference bounds only by more than this many noise sigmas (0: off)");
+  bool no_fallback = false;
+  app.add_flag("--no-fallback", no_fallback,
+               "mask the pixels whose sub-stripe fits fail instead of keeping their noise fit or code");
+  app.add_option("--fallback-window-px", options.space_code.fallback_window_px,
+                 "noise fit: half window along the scan line, pixels (window-px..8)");
+  app.add_option("--weak-edge-sigmas", options.space_code.weak_edge_sigmas,
+                 "noise fit: a sign change is a weak edge when its step is at least this many noise sigmas");
+  app.add_option("--noise-fit-max-chi2", options.space_code.noise_fit_max_chi2,
+                 "noise fit: largest chi^2 per degree of freedom");
+  app.add_option("--noise-fit-max-sigma-stripes", options.space_code.noise_fit_max_sigma_stripes,
+                 "noise fit: largest predicted sigma of the coordinate, stripes");
+  app.add_option("--stripe-average-px", options.space_code.stripe_average_px,
+                 "code fallback: sum each bit along the stripes over this many pixels either side (0: the pixel's own bits)");
+  app.add_option("--certain-bit-sigmas", options.space_code.certain_bit_sigmas,
+                 "code fallback: a bit is certain when its sum is at least this many sigmas of its error");
+  app.add_option("--systematic-fraction", options.space_code.systematic_fraction,
+                 "code fallback: systematic error of a bit's d, fraction of white - black per pixel");
+  app.add_option("--max-block-bits", options.space_code.max_block_bits,
+                 "code fallback: at most this many uncertain finest bits (a block of 2^k stripes)");
   app.add_option("--foreign-code-tolerance-mm", options.foreign_code_tolerance_mm,
                  "experimental: mask points whose code, read as a slot-mate's, lands on its measured surface within this, mm (0: off)");
   app.add_option("--floating-fragment-max-px", options.floating_fragment_max_px,
@@ -50,6 +72,7 @@ int main(int argc, char** argv) {
   app.add_option("--max-depth-mm", options.max_depth_mm, "farthest accepted point along the camera axis, mm");
   return tool.Run(argc, argv, [&] {
     options.space_code.sub_stripe = !whole_stripe;
+    options.space_code.fallback = !no_fallback;
     std::string why;
     if (!options.Check(&why)) throw InputError("options: " + why);
     // Read the truth first: a bad truth folder must not leave a range bundle behind.
@@ -64,13 +87,18 @@ int main(int argc, char** argv) {
                              capture_path, out_path, range.rangefinders.size(), summary.valid_points, summary.total_s,
                              summary.foreign_code_s);
     std::cout << "  rangefinder      valid  low-contrast  saturated  impossible  unreliable  inconsistent  interfered (foreign code)   read s  "
-                 "decode s  triangulate s\n";
+                 "decode s  triangulate s   noise sigma at 0 / full scale\n";
     for (const RangefinderDecodeSummary& s : summary.rangefinders) {
-      std::cout << fmt::format("  {:<10} {:>10} {:>13} {:>10} {:>11} {:>11} {:>13} {:>11} ({:>6}) {:>8.3f} {:>9.3f} {:>14.3f}\n",
+      const double full_scale = range.rangefinders.empty() ? 0 : range.rangefinders.front().full_scale();
+      std::cout << fmt::format("  {:<10} {:>10} {:>13} {:>10} {:>11} {:>11} {:>13} {:>11} ({:>6}) {:>8.3f} {:>9.3f} {:>14.3f}"
+                               "   {:.2f} / {:.2f}\n",
                                s.id, s.counts.valid, s.counts.low_contrast, s.counts.saturated, s.counts.impossible_code,
                                s.counts.unreliable_bit, s.counts.inconsistent, s.counts.interfered, s.foreign_codes,
-                               s.read_s, s.decode_s, s.triangulate_s);
+                               s.read_s, s.decode_s, s.triangulate_s, s.noise.Sigma(0), s.noise.Sigma(full_scale));
     }
+    std::vector<cli::NamedReasonTable> tables;
+    for (const RangefinderDecodeSummary& s : summary.rangefinders) tables.emplace_back(s.id, s.reasons);
+    std::cout << cli::FormatEstimateAndReasonTables(tables) << cli::FormatRegionTable(summary.reasons);
     for (const RangefinderDecodeSummary& s : summary.rangefinders) {
       if (std::find(summary.calibration_mismatch.begin(), summary.calibration_mismatch.end(), s.id) ==
           summary.calibration_mismatch.end()) {
@@ -95,6 +123,23 @@ int main(int argc, char** argv) {
                                  e.id, e.lit, e.valid_lit, e.rms_1m_mm, e.near_1m, e.rms_mm, e.p99_mm, e.max_mm,
                                  e.over_5mm, e.valid_shadowed, e.valid_no_surface, e.valid_interfered,
                                  e.interfered_over_5mm);
+      }
+      // Per estimate, every view together.
+      std::int64_t points[kRangeEstimateCount] = {}, over[kRangeEstimateCount] = {};
+      double sum2[kRangeEstimateCount] = {};
+      for (const ViewError& e : errors) {
+        for (int k = 0; k < kRangeEstimateCount; ++k) {
+          points[k] += e.estimate_points[k];
+          over[k] += e.estimate_over_5mm[k];
+          sum2[k] += e.estimate_rms_mm[k] * e.estimate_rms_mm[k] * double(e.estimate_points[k]);
+        }
+      }
+      std::cout << "error per estimate (every view; valid points on surface lit by the own projector only):\n";
+      std::cout << "  estimate         points      RMS  > 5 mm\n";
+      for (int k = 1; k < kRangeEstimateCount; ++k) {
+        std::cout << fmt::format("  {:<12} {:>10} {:>8} {:>7}\n", NameOf(RangeEstimate(k)), points[k],
+                                 points[k] ? fmt::format("{:.3f}", std::sqrt(sum2[k] / double(points[k]))) : "no points",
+                                 over[k]);
       }
     }
     return 0;

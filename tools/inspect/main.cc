@@ -9,11 +9,13 @@
 
 #include "polescan/bundle/capture_bundle.h"
 #include "polescan/bundle/range_bundle.h"
+#include "polescan/decode/optics.h"
 #include "polescan/rig/rig.h"
 #include "polescan/util/atomic_file.h"
 #include "polescan/util/error.h"
 #include "polescan/util/json.h"
 #include "tools/common/cli.h"
+#include "tools/common/range_tables.h"
 
 namespace polescan {
 namespace {
@@ -115,9 +117,19 @@ int ValidateRange(const std::string& path, bool json) {
   return ReportViolations(path, ValidateRangeBundle(path), "range-bundle", json);
 }
 
-// Header, models and summary counts only: no pixel data is read.
+// Header, models, summary counts and the mask, estimate and reason maps (no
+// points, coordinates or textures).
 int InspectRange(const std::string& path, bool json) {
-  const RangeBundle b = ReadRangeBundle(path, RangeReadOptions{false});
+  RangeReadOptions read;
+  read.pixels = false;
+  read.maps = true;
+  const RangeBundle b = ReadRangeBundle(path, read);
+  RangeReasonTable all;
+  std::vector<cli::NamedReasonTable> tables;
+  for (const RangeImage& r : b.rangefinders) {
+    tables.emplace_back(r.id, RangeReasonTable::Of(r));
+    all.Add(tables.back().second);
+  }
   const std::uint64_t file_bytes = std::filesystem::file_size(path);
   std::int64_t valid = 0, pixels = 0;
   for (const RangeImage& r : b.rangefinders) {
@@ -145,7 +157,10 @@ int InspectRange(const std::string& path, bool json) {
            {"invalid_reasons",
             {{"low_contrast", c.low_contrast}, {"saturated", c.saturated}, {"impossible_code", c.impossible_code},
              {"unreliable_bit", c.unreliable_bit}, {"inconsistent", c.inconsistent}, {"interfered", c.interfered}}}});
+      const RangeReasonTable& t = tables[out["rangefinders"].size() - 1].second;
+      if (t.pixels > 0) out["rangefinders"].back()["estimates_and_reasons"] = cli::ReasonTableJson(t);
     }
+    if (all.pixels > 0) out["estimates_and_reasons"] = cli::ReasonTableJson(all);
     std::cout << out.dump(2) << "\n";
     return 0;
   }
@@ -167,6 +182,7 @@ int InspectRange(const std::string& path, bool json) {
                              r.num_pixels() ? 100.0 * double(c.valid) / double(r.num_pixels()) : 0.0, c.low_contrast,
                              c.saturated, c.impossible_code, c.unreliable_bit, c.inconsistent, c.interfered);
   }
+  std::cout << cli::FormatEstimateAndReasonTables(tables) << cli::FormatRegionTable(all);
   std::cout << fmt::format("  provenance: {} {} ({})\n", b.provenance.tool, b.provenance.version,
                            b.provenance.git_revision);
   for (const InputRecord& input : b.provenance.inputs) {
@@ -232,18 +248,75 @@ int InspectBundle(const std::string& path, bool json) {
 }
 
 }  // namespace
+// --optics: per rangefinder of a capture bundle, the statistics that decide
+// decoding (decode/optics.h), from its default decode.
+int InspectOptics(const std::string& path, bool json) {
+  const CaptureReader reader(path);
+  nlohmann::json out = {{"file", path}, {"type", "optics"}};
+  for (int r = 0; r < reader.num_rangefinders(); ++r) {
+    const RangefinderCapture& rf = reader.rangefinder(r);
+    std::vector<ScanGeometry> scan;
+    for (const AxisCoding& axis : rf.sequence.axes) {
+      scan.push_back(ScanGeometryFor(rf.camera, rf.projector.lens, rf.camera_from_projector, axis.axis));
+    }
+    const double full_scale = double((1 << rf.bit_depth) - 1);
+    OpticsStatistics s;
+    if (rf.pixel_type() == PixelType::kUint8) {
+      const std::vector<std::uint8_t> stack = reader.ReadStack<std::uint8_t>(r);
+      const SpaceCodeResult d = DecodeSpaceCode(stack.data(), rf.camera.width, rf.camera.height, rf.sequence, full_scale, scan);
+      s = MeasureOptics(stack.data(), rf.camera.width, rf.camera.height, rf.sequence, full_scale, scan, d);
+    } else {
+      const std::vector<std::uint16_t> stack = reader.ReadStack<std::uint16_t>(r);
+      const SpaceCodeResult d = DecodeSpaceCode(stack.data(), rf.camera.width, rf.camera.height, rf.sequence, full_scale, scan);
+      s = MeasureOptics(stack.data(), rf.camera.width, rf.camera.height, rf.sequence, full_scale, scan, d);
+    }
+    if (json) {
+      nlohmann::json entry = s.ToJson();
+      entry["id"] = rf.id;
+      out["rangefinders"].push_back(entry);
+      continue;
+    }
+    std::cout << fmt::format("{} {}: {} pixels measured; white - black p5 / p50 / p95 {:.3f} / {:.3f} / {:.3f} of full "
+                             "scale, black {:.3f}; finest stripe {:.2f} camera px (median)\n",
+                             path, rf.id, s.pixels, s.contrast_p5, s.contrast_p50, s.contrast_p95, s.black_p50,
+                             s.stripe_px_p50);
+    std::cout << fmt::format("  noise of a sample: variance {:.3f} + {:.4f} x level (samples^2, from {} second "
+                             "differences): sigma {:.4f} of full scale at 10%, {:.4f} at 50%\n",
+                             s.noise.read_dn2, s.noise.gain_dn, s.noise.samples, s.NoiseAt(0.1), s.NoiseAt(0.5));
+    std::cout << "  swing |pattern - inverse| / (white - black) per bit, by its run length in camera pixels "
+                 "(median, p10 - p90; bright and dark pixels):\n";
+    std::cout << "  run px          bright                        dark\n";
+    for (int b = 0; b < 13; ++b) {
+      const double px = std::ldexp(1.0, b);
+      const SwingBin* bright = FindBin(s.bright, px);
+      const SwingBin* dark = FindBin(s.dark, px);
+      if (!bright && !dark) continue;
+      auto text = [](const SwingBin* bin) {
+        return bin ? fmt::format("{:.3f} ({:.3f} - {:.3f}) n {:<8}", bin->median, bin->p10, bin->p90, bin->samples)
+                   : std::string(29, ' ');
+      };
+      std::cout << fmt::format("  {:>5g}-{:<5g}  {}  {}\n", px, 2 * px, text(bright), text(dark));
+    }
+  }
+  if (json) std::cout << out.dump(2) << "\n";
+  return 0;
+}
+
 }  // namespace polescan
 
 int main(int argc, char** argv) {
   polescan::cli::Tool tool("inspect",
                            "Summarise a capture bundle or range bundle (.h5) or a rig description (.json), or validate it.");
   std::string file;
-  bool validate = false, json = false;
+  bool validate = false, json = false, optics = false;
   tool.app().add_option("FILE", file, "capture bundle, range bundle or rig description")->required();
   tool.app().add_flag("--validate", validate,
                       "Check every rule of the format (reading all pixel data and checksums); list every violation. "
                       "Exit 0 when valid, 2 when not");
   tool.app().add_flag("--json", json, "Machine-readable output on stdout");
+  tool.app().add_flag("--optics", optics,
+                      "Capture bundles: per rangefinder, how far each code bit swings relative to white - black by its "
+                      "run length in camera pixels, the contrast and the noise (from a default decode)");
   return tool.Run(argc, argv, [&] {
     if (!std::filesystem::exists(file)) throw polescan::InputError::At(file, "", "no such file");
     if (polescan::LooksLikeJson(file)) return polescan::InspectRig(file, validate, json);
@@ -251,6 +324,7 @@ int main(int argc, char** argv) {
       return validate ? polescan::ValidateRange(file, json) : polescan::InspectRange(file, json);
     }
     if (validate) return polescan::ValidateBundle(file, json);
+    if (optics) return polescan::InspectOptics(file, json);
     return polescan::InspectBundle(file, json);
   });
 }

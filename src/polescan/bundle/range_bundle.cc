@@ -51,8 +51,62 @@ void RangeImage::AllocatePixels() {
   contrast.assign(n, 0.0f);
   residual_px.assign(n, nan);
   mask.assign(n, 0);
+  estimate.assign(n, 0);
+  reason.assign(n, 0);
   texture = ImageU16(width, height, texture_channels, 0);
   counts = RangeMaskCounts();
+}
+
+void RangeImage::MaskPixel(std::size_t i, RangeReason why) {
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  mask[i] = MaskBitOf(why);
+  if (!estimate.empty()) estimate[i] = std::uint8_t(RangeEstimate::kNone);
+  if (!reason.empty()) reason[i] = std::uint8_t(why);
+  xyz_mm[3 * i] = xyz_mm[3 * i + 1] = xyz_mm[3 * i + 2] = nan;
+  for (std::vector<float>& axis : projector_px) axis[i] = nan;
+  residual_px[i] = nan;
+}
+
+int RangeReasonTable::RegionOf(int x, int y, int width, int height) {
+  return 3 * std::min(2, 3 * y / std::max(1, height)) + std::min(2, 3 * x / std::max(1, width));
+}
+
+RangeReasonTable RangeReasonTable::Of(const RangeImage& image) {
+  RangeReasonTable t;
+  if (image.reason.size() != image.num_pixels() || image.estimate.size() != image.num_pixels()) return t;
+  t.pixels = std::int64_t(image.num_pixels());
+  for (int y = 0; y < image.height; ++y) {
+    for (int x = 0; x < image.width; ++x) {
+      const std::size_t i = std::size_t(y) * std::size_t(image.width) + std::size_t(x);
+      const int region = RegionOf(x, y, image.width, image.height);
+      const int reason = std::min<int>(image.reason[i], kRangeReasonCount - 1);
+      const int estimate = std::min<int>(image.estimate[i], kRangeEstimateCount - 1);
+      ++t.region_pixels[region];
+      ++t.estimate[image.mask[i] == kRangeValid ? estimate : 0];
+      if (image.mask[i] == kRangeValid) {
+        ++t.region_valid[region];
+        ++t.fell_back[reason];
+      } else {
+        ++t.reason[reason];
+        ++t.region_reason[region][reason];
+      }
+    }
+  }
+  return t;
+}
+
+void RangeReasonTable::Add(const RangeReasonTable& o) {
+  pixels += o.pixels;
+  for (int k = 0; k < kRangeReasonCount; ++k) {
+    reason[k] += o.reason[k];
+    fell_back[k] += o.fell_back[k];
+  }
+  for (int k = 0; k < kRangeEstimateCount; ++k) estimate[k] += o.estimate[k];
+  for (int r = 0; r < kRegions; ++r) {
+    region_pixels[r] += o.region_pixels[r];
+    region_valid[r] += o.region_valid[r];
+    for (int k = 0; k < kRangeReasonCount; ++k) region_reason[r][k] += o.region_reason[r][k];
+  }
 }
 
 int RangeImage::AxisIndex(PatternAxis axis) const {
@@ -237,7 +291,7 @@ class PixelRule {
 };
 
 // The pixel arrays: sizes, the mask's rules, and the other arrays against it.
-// `minor` is the file's minor version: bit 128 is reserved only in 1.0.
+// `minor` is the file's minor version: bit 128 is reserved in 1.0 and 1.1.
 void CheckPixels(const RangeImage& r, int minor, ViolationSink& sink) {
   const std::string path = RangefinderPath(r.id);
   if (r.width < 1 || r.height < 1 || r.width > kMaxImageSide || r.height > kMaxImageSide) return;
@@ -257,6 +311,12 @@ void CheckPixels(const RangeImage& r, int minor, ViolationSink& sink) {
   size_rule(r.contrast.size() == n, "contrast", "1 per pixel");
   size_rule(r.residual_px.size() == n, "residual_px", "1 per pixel");
   size_rule(r.mask.size() == n, "mask", "1 per pixel");
+  // estimate and reason: both or neither (a format 1.0 file has neither).
+  const bool maps = !r.estimate.empty() || !r.reason.empty();
+  if (maps) {
+    size_rule(r.estimate.size() == n, "estimate", "1 per pixel");
+    size_rule(r.reason.size() == n, "reason", "1 per pixel");
+  }
   size_rule(r.texture.width == r.width && r.texture.height == r.height && r.texture.channels == r.texture_channels &&
                 r.texture.data.size() == n * std::size_t(r.texture_channels),
             "texture", std::to_string(r.texture_channels) + " per pixel");
@@ -265,7 +325,14 @@ void CheckPixels(const RangeImage& r, int minor, ViolationSink& sink) {
   const std::string mask_path = Join(path, "mask"), xyz_path = Join(path, "xyz_mm");
   PixelRule no_reason(mask_path, "with mask 0 (every pixel is valid or says why not)", r.width);
   PixelRule valid_and_reason(mask_path, "combining bit 1 (valid) with another bit", r.width);
-  PixelRule reserved(mask_path, "with bit 128 set, reserved in format 1.0", r.width);
+  PixelRule reserved(mask_path, "with bit 128 set, reserved in format 1.x", r.width);
+  const std::string estimate_path = Join(path, "estimate"), reason_path = Join(path, "reason");
+  PixelRule estimate_unknown(estimate_path, "with a value above 5 (unknown estimate)", r.width);
+  PixelRule estimate_valid(estimate_path, "0 on a valid pixel or not 0 on an invalid one", r.width);
+  PixelRule reason_unknown(reason_path, "with a value above 12 (unknown reason)", r.width);
+  PixelRule reason_invalid(reason_path, "0 on an invalid pixel, or a reason whose mask bit the pixel lacks", r.width);
+  PixelRule reason_valid(reason_path, "on a valid pixel, not one a fallback follows (few_edges, fit_inconsistent, "
+                                      "failed_neighbours) nor 0", r.width);
   PixelRule xyz_finite_invalid(xyz_path, "not NaN where the mask says invalid (bit 1 clear)", r.width);
   PixelRule xyz_not_finite_valid(xyz_path, "not finite where the mask says valid (bit 1 set)", r.width);
   PixelRule xyz_behind(xyz_path, "valid with z <= 0 (behind the camera)", r.width);
@@ -283,7 +350,23 @@ void CheckPixels(const RangeImage& r, int minor, ViolationSink& sink) {
     const bool valid = (m & kRangeValid) != 0;
     if (m == 0) no_reason.Add(i);
     if (valid && m != kRangeValid) valid_and_reason.Add(i);
-    if ((m & kRangeReserved) && minor == 0) reserved.Add(i);
+    if ((m & kRangeReserved) && minor <= 1) reserved.Add(i);
+    if (maps) {
+      const std::uint8_t e = r.estimate[i], why = r.reason[i];
+      if (e >= kRangeEstimateCount) estimate_unknown.Add(i);
+      if ((e == 0) == valid) estimate_valid.Add(i);
+      if (why >= kRangeReasonCount) {
+        reason_unknown.Add(i);
+      } else if (valid) {
+        const RangeReason reason = RangeReason(why);
+        if (reason != RangeReason::kNone && reason != RangeReason::kFewEdges &&
+            reason != RangeReason::kFitInconsistent && reason != RangeReason::kFailedNeighbours) {
+          reason_valid.Add(i);
+        }
+      } else if (why == 0 || !(m & MaskBitOf(RangeReason(why)))) {
+        reason_invalid.Add(i);
+      }
+    }
     const float* p = &r.xyz_mm[3 * i];
     const bool finite = std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]);
     const bool all_nan = std::isnan(p[0]) && std::isnan(p[1]) && std::isnan(p[2]);
@@ -330,6 +413,10 @@ void CheckPixels(const RangeImage& r, int minor, ViolationSink& sink) {
       sink.Fail(path, std::string(bit.attribute) + " " + std::to_string(r.counts.*bit.count) + " but the mask has " +
                           std::to_string(actual.*bit.count) + " pixels with bit " + std::to_string(int(bit.bit)));
     }
+  }
+  // The estimate and reason maps last: they follow the mask.
+  for (const PixelRule* rule : {&estimate_unknown, &estimate_valid, &reason_unknown, &reason_invalid, &reason_valid}) {
+    rule->Report(sink);
   }
 }
 
@@ -379,6 +466,10 @@ void WriteRangeImage(hid_t rangefinders, const RangeImage& r, const RangeWriterO
   WritePixels(g, "contrast", H5T_IEEE_F32LE, H5T_NATIVE_FLOAT, {h, w}, rows, true, level, r.contrast.data());
   WritePixels(g, "residual_px", H5T_IEEE_F32LE, H5T_NATIVE_FLOAT, {h, w}, rows, true, level, r.residual_px.data());
   WritePixels(g, "mask", H5T_STD_U8LE, H5T_NATIVE_UINT8, {h, w}, rows, false, level, r.mask.data());
+  if (!r.estimate.empty()) {
+    WritePixels(g, "estimate", H5T_STD_U8LE, H5T_NATIVE_UINT8, {h, w}, rows, false, level, r.estimate.data());
+    WritePixels(g, "reason", H5T_STD_U8LE, H5T_NATIVE_UINT8, {h, w}, rows, false, level, r.reason.data());
+  }
   // uint8 on disk for bit depths up to 8 (samples were checked to fit).
   const bool wide = r.bit_depth > 8;
   WritePixels(g, "texture", wide ? H5T_STD_U16LE : H5T_STD_U8LE, H5T_NATIVE_UINT16,
@@ -392,11 +483,11 @@ class RangeParser : public layout::Parser {
   using layout::Parser::Parser;
 
   // Returns false when the file is too broken to go on (another format or major version).
-  bool Parse(RangeBundle* b, bool pixels, int* minor);
+  bool Parse(RangeBundle* b, bool pixels, int* minor, bool maps = false);
 
  private:
   // Returns true when every pixel dataset was read (or, without pixels, found fit to be).
-  bool Rangefinder(hid_t g, const std::string& path, bool pixels, RangeImage* r);
+  bool Rangefinder(hid_t g, const std::string& path, bool pixels, bool maps, RangeImage* r);
   // A pixel dataset: dtype (class and size), shape, storage in whole-row
   // chunks. Reads it into `out` (memory_type) when `out` is given.
   bool PixelDataset(hid_t g, const std::string& path, const std::string& name, H5T_class_t type_class,
@@ -450,7 +541,7 @@ bool RangeParser::PixelDataset(hid_t g, const std::string& path, const std::stri
   return true;
 }
 
-bool RangeParser::Rangefinder(hid_t g, const std::string& path, bool pixels, RangeImage* r) {
+bool RangeParser::Rangefinder(hid_t g, const std::string& path, bool pixels, bool maps, RangeImage* r) {
   if (auto pole = String(g, path, "pole")) r->pole = *pole;
   if (auto slot = Integer(g, path, "time_slot", 0, 255)) r->time_slot = int(*slot);
   auto width = Integer(g, path, "width", 1, kMaxImageSide);
@@ -499,8 +590,8 @@ bool RangeParser::Rangefinder(hid_t g, const std::string& path, bool pixels, Ran
     r->xyz_mm.resize(3 * n);
     r->contrast.resize(n);
     r->residual_px.resize(n);
-    r->mask.resize(n);
   }
+  if (pixels || maps) r->mask.resize(n);
   bool complete = true;
   complete &= PixelDataset(g, path, "xyz_mm", H5T_FLOAT, 4, {h, w, 3}, H5T_NATIVE_FLOAT,
                            pixels ? r->xyz_mm.data() : nullptr);
@@ -524,7 +615,22 @@ bool RangeParser::Rangefinder(hid_t g, const std::string& path, bool pixels, Ran
   complete &= PixelDataset(g, path, "residual_px", H5T_FLOAT, 4, {h, w}, H5T_NATIVE_FLOAT,
                            pixels ? r->residual_px.data() : nullptr);
   complete &= PixelDataset(g, path, "mask", H5T_INTEGER, 1, {h, w}, H5T_NATIVE_UINT8,
-                           pixels ? r->mask.data() : nullptr);
+                           pixels || maps ? r->mask.data() : nullptr);
+  // From format 1.1, both or neither (optional).
+  const bool has_estimate = H5Lexists(g, "estimate", H5P_DEFAULT) > 0;
+  const bool has_reason = H5Lexists(g, "reason", H5P_DEFAULT) > 0;
+  if (has_estimate != has_reason) {
+    Fail(path, has_estimate ? "estimate without reason (both or neither)" : "reason without estimate (both or neither)");
+  } else if (has_estimate) {
+    if (pixels || maps) {
+      r->estimate.resize(n);
+      r->reason.resize(n);
+    }
+    complete &= PixelDataset(g, path, "estimate", H5T_INTEGER, 1, {h, w}, H5T_NATIVE_UINT8,
+                             pixels || maps ? r->estimate.data() : nullptr);
+    complete &= PixelDataset(g, path, "reason", H5T_INTEGER, 1, {h, w}, H5T_NATIVE_UINT8,
+                             pixels || maps ? r->reason.data() : nullptr);
+  }
   if (channels && (*channels == 1 || *channels == 3) && bit_depth) {
     if (pixels) r->texture = ImageU16(r->width, r->height, r->texture_channels);
     complete &= PixelDataset(g, path, "texture", H5T_INTEGER, r->bit_depth <= 8 ? 1 : 2,
@@ -536,7 +642,7 @@ bool RangeParser::Rangefinder(hid_t g, const std::string& path, bool pixels, Ran
   return complete;
 }
 
-bool RangeParser::Parse(RangeBundle* b, bool pixels, int* minor) {
+bool RangeParser::Parse(RangeBundle* b, bool pixels, int* minor, bool maps) {
   const hid_t root = file();
   auto version = FormatIdentity(kRangeFormatName, kRangeFormatMajor);
   if (!version) return false;
@@ -569,7 +675,7 @@ bool RangeParser::Parse(RangeBundle* b, bool pixels, int* minor) {
       if (!rf_group) continue;
       RangeImage r;
       r.id = id;
-      complete.push_back(Rangefinder(rf_group->get(), path, pixels, &r));
+      complete.push_back(Rangefinder(rf_group->get(), path, pixels, maps, &r));
       b->rangefinders.push_back(std::move(r));
     }
   }
@@ -596,7 +702,7 @@ void WriteRangeBundle(const std::string& path, const RangeBundle& bundle, const 
     ViolationSink sink(path, /*strict=*/false);
     CheckHeader(bundle, sink);
     if (sink.ok()) {
-      for (const RangeImage& r : bundle.rangefinders) CheckPixels(r, /*minor=*/0, sink);
+      for (const RangeImage& r : bundle.rangefinders) CheckPixels(r, /*minor=*/1, sink);
     }
     if (!sink.ok()) {
       const Violation& first = sink.violations().front();
@@ -639,7 +745,7 @@ RangeBundle ReadRangeBundle(const std::string& path, const RangeReadOptions& opt
   RangeBundle bundle;
   int minor = 0;
   RangeParser parser(file.get(), sink);
-  parser.Parse(&bundle, options.pixels, &minor);
+  parser.Parse(&bundle, options.pixels, &minor, options.maps);
   return bundle;
 }
 

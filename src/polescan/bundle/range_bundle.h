@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "polescan/bundle/capture_bundle.h"
+#include "polescan/bundle/range_mask.h"
 #include "polescan/geometry/camera_model.h"
 #include "polescan/geometry/rigid3.h"
 #include "polescan/rig/sequence.h"
@@ -33,21 +34,8 @@
 namespace polescan {
 
 constexpr const char* kRangeFormatName = "polescan-range";
-constexpr const char* kRangeFormatVersion = "1.0.0";
+constexpr const char* kRangeFormatVersion = "1.1.0";
 constexpr int kRangeFormatMajor = 1;
-
-// Bits of a range image's mask. A pixel is either exactly kRangeValid (it has
-// a point) or a non-empty combination of the reasons it has none.
-enum RangeMask : std::uint8_t {
-  kRangeValid = 1,            // a point: xyz_mm and projector_px finite
-  kRangeLowContrast = 2,      // white - black below the threshold: shadow, background, dark skin
-  kRangeSaturated = 4,        // a sample of the white frame (or a pattern) at full scale
-  kRangeImpossibleCode = 8,   // the decoded code lies outside the projector's coded range
-  kRangeUnreliableBit = 16,   // a code bit too weak to trust (pattern and inverse too close)
-  kRangeInconsistent = 32,    // rejected by the sub-stripe refinement or neighbourhood checks
-  kRangeInterfered = 64,      // pattern and inverse both lit: foreign light (another projector)
-  kRangeReserved = 128,       // reserved: format 1.0 writers never set it
-};
 
 // How many pixels have each mask bit. A pixel may have several reasons, so
 // the reasons may add up to more than the invalid pixels.
@@ -85,6 +73,10 @@ struct RangeImage {
   std::vector<float> contrast;                   // [row][column] (white - black) / full scale, in [-1, 1]
   std::vector<float> residual_px;                // [row][column] sub-stripe fit RMS residual, projector px; NaN: not computed
   std::vector<std::uint8_t> mask;                // [row][column] RangeMask bits
+  // From format 1.1 (empty when a 1.0 file is read): [row][column]
+  // RangeEstimate (kNone unless valid) and RangeReason.
+  std::vector<std::uint8_t> estimate;
+  std::vector<std::uint8_t> reason;
   ImageU16 texture;                              // the capture's texture, uint8 samples widened (bit_depth says which)
   // Pixels per mask bit: filled by the reader; writers call UpdateCounts().
   // WriteRangeBundle refuses counts that disagree with the mask.
@@ -93,13 +85,45 @@ struct RangeImage {
   std::size_t num_pixels() const { return std::size_t(width) * std::size_t(height); }
   // Sizes every pixel array for width x height and coded_axes: xyz_mm,
   // projector_px and residual_px NaN, contrast 0, mask 0 (no pixel decided
-  // yet: the writer refuses a 0), texture 0.
+  // yet: the writer refuses a 0), estimate and reason 0, texture 0.
   void AllocatePixels();
+  // Whether pixel i has a sub-stripe point (a fine, wide or noise fit; any
+  // valid point of a format 1.0 file, which has no estimate map): what
+  // calibration measures with.
+  bool IsSubStripe(std::size_t i) const {
+    if (mask[i] != kRangeValid) return false;
+    if (estimate.empty()) return true;
+    return estimate[i] >= std::uint8_t(RangeEstimate::kFineFit) && estimate[i] <= std::uint8_t(RangeEstimate::kNoiseFit);
+  }
+  // Takes pixel i's point away for `reason`: mask, reason and estimate,
+  // xyz_mm, projector_px and residual_px NaN (counts: UpdateCounts).
+  void MaskPixel(std::size_t i, RangeReason reason);
   void UpdateCounts() { counts = RangeMaskCounts::Of(mask); }
   // Index of an axis in coded_axes (and projector_px), -1 when not coded.
   int AxisIndex(PatternAxis axis) const;
   // The largest sample value, 2^bit_depth - 1: contrast is a fraction of it.
   int full_scale() const { return (1 << bit_depth) - 1; }
+};
+
+// Pixels per reason and per estimate (format 1.1's `reason` and `estimate`),
+// over the whole image and per region of a 3 x 3 grid over it (region r =
+// 3 * row + column of the grid, kRegionNames).
+struct RangeReasonTable {
+  static constexpr int kRegions = 9;
+  static constexpr const char* kRegionNames[kRegions] = {"top left",    "top",    "top right",
+                                                         "left",        "centre", "right",
+                                                         "bottom left", "bottom", "bottom right"};
+  std::int64_t pixels = 0;
+  std::int64_t reason[kRangeReasonCount] = {};      // invalid pixels only: why they have no point
+  std::int64_t fell_back[kRangeReasonCount] = {};   // valid pixels: why their estimate is not the first
+  std::int64_t estimate[kRangeEstimateCount] = {};  // valid pixels per estimate ([0]: invalid pixels)
+  std::int64_t region_pixels[kRegions] = {};
+  std::int64_t region_valid[kRegions] = {};
+  std::int64_t region_reason[kRegions][kRangeReasonCount] = {};  // invalid pixels per region and reason
+  // Empty when the image has no reason map (a format 1.0 file).
+  static RangeReasonTable Of(const RangeImage& image);
+  void Add(const RangeReasonTable& other);
+  static int RegionOf(int x, int y, int width, int height);
 };
 
 struct RangeBundle {
@@ -145,6 +169,9 @@ struct RangeReadOptions {
   // Read the pixel datasets. Off: header, models and counts only (fast; the
   // pixel vectors stay empty and pixel invariants are not checked).
   bool pixels = true;
+  // Without pixels: still read mask, estimate and reason (what a summary
+  // per reason and region needs).
+  bool maps = false;
 };
 
 // Opens read-only and checks every rule of format 1.x (accepting unknown

@@ -147,7 +147,7 @@ TEST(RangeBundle, RoundTripIsExactNaNsIncluded) {
   EXPECT_TRUE(ValidateRangeBundle(path).empty());
 
   const RangeBundle read = ReadRangeBundle(path);
-  EXPECT_EQ(read.format_version, "1.0.0");
+  EXPECT_EQ(read.format_version, "1.1.0");
   EXPECT_EQ(read.created_utc, written.created_utc);
   EXPECT_EQ(read.writer, written.writer);
   EXPECT_EQ(read.subject_id, written.subject_id);

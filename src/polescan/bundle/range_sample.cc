@@ -39,6 +39,8 @@ void FillSampleRangeImage(RangeImage* image) {
       if (discriminant < 0) {
         // Background: nothing lit; every 7th pixel also has an unreliable bit.
         r.mask[i] = kRangeLowContrast | ((u + 3 * v) % 7 == 0 ? kRangeUnreliableBit : 0);
+        r.estimate[i] = std::uint8_t(RangeEstimate::kNone);
+        r.reason[i] = std::uint8_t(RangeReason::kLowContrast);
         r.contrast[i] = 0.01f + 0.01f * float((u + v) % 3) / 3.0f - ((u * v) % 5 == 0 ? 0.015f : 0.0f);
         continue;
       }
@@ -77,9 +79,28 @@ void FillSampleRangeImage(RangeImage* image) {
       }
       if (reasons) {
         r.mask[i] = reasons;
+        r.estimate[i] = std::uint8_t(RangeEstimate::kNone);
+        // One reason per pixel, in the decoder's precedence; the unreliable
+        // ones alternate between too few edges and weak bits.
+        RangeReason why = (u + v) % 2 == 0 ? RangeReason::kFewEdges : RangeReason::kWeakBits;
+        if (reasons & kRangeInconsistent) why = RangeReason::kFitInconsistent;
+        if (reasons & kRangeInterfered) why = RangeReason::kInterfered;
+        if (reasons & kRangeImpossibleCode) why = RangeReason::kImpossibleCode;
+        if (reasons & kRangeSaturated) why = RangeReason::kSaturated;
+        r.reason[i] = std::uint8_t(why);
         continue;
       }
       r.mask[i] = kRangeValid;
+      // Mostly the fine fit; every few pixels a fallback, and why.
+      const int pick = (3 * u + 5 * v) % 23;
+      RangeEstimate estimate = RangeEstimate::kFineFit;
+      RangeReason why = RangeReason::kNone;
+      if (pick == 1) estimate = RangeEstimate::kWideFit, why = RangeReason::kFewEdges;
+      if (pick == 2) estimate = RangeEstimate::kNoiseFit, why = RangeReason::kFitInconsistent;
+      if (pick == 3) estimate = RangeEstimate::kStripeCode, why = RangeReason::kFewEdges;
+      if (pick == 4) estimate = RangeEstimate::kBlockCode, why = RangeReason::kFailedNeighbours;
+      r.estimate[i] = std::uint8_t(estimate);
+      r.reason[i] = std::uint8_t(why);
       xyz[0] = float(point.x());
       xyz[1] = float(point.y());
       xyz[2] = float(point.z());
@@ -106,7 +127,7 @@ RangeBundle MakeSampleRangeBundle(const CaptureMetadata& capture) {
   provenance.git_revision = "sample";
   provenance.options = {{"scene", "sphere of the view's size at 1000 mm on an unlit background"}};
   RangeBundle bundle = MakeRangeBundleHeader(capture, "sample-capture.h5", Sha256Hex("sample capture"),
-                                             "polescan range sample (format 1.0.0)", provenance);
+                                             "polescan range sample (format 1.1.0)", provenance);
   for (RangeImage& image : bundle.rangefinders) FillSampleRangeImage(&image);
   return bundle;
 }

@@ -110,6 +110,8 @@ bool ProjectorAtCorner(const RangeImage& image, int u_axis, int v_axis, const Ei
       const std::size_t i = std::size_t(y) * std::size_t(image.width) + std::size_t(x);
       const float pu = image.projector_px[std::size_t(u_axis)][i], pv = image.projector_px[std::size_t(v_axis)][i];
       if (!std::isfinite(pu) || !std::isfinite(pv)) continue;
+      // Sub-stripe points only (where the image says which points are).
+      if (!image.estimate.empty() && !image.IsSubStripe(i)) continue;
       // Relative to the corner: better conditioned.
       from.emplace_back(float(x - cx), float(y - cy));
       to.emplace_back(pu, pv);

@@ -180,7 +180,7 @@ RigCalibration CalibrateRig(const RangeBundle& range, const std::string& range_n
     for (int y = o.surface_stride_px / 2; y < image.height; y += o.surface_stride_px) {
       for (int x = o.surface_stride_px / 2; x < image.width; x += o.surface_stride_px) {
         const std::size_t i = std::size_t(y) * std::size_t(image.width) + std::size_t(x);
-        if (image.mask[i] != kRangeValid) continue;
+        if (!image.IsSubStripe(i)) continue;  // the calibration measures with sub-stripe points only
         const Eigen::Vector3d p(image.xyz_mm[3 * i], image.xyz_mm[3 * i + 1], image.xyz_mm[3 * i + 2]);
         const Eigen::Vector3d w = fit.q_from_p * p;
         if (std::abs(RadialError(target, w)) > o.surface_band_mm || w.z() < 0 || w.z() > target.height_mm) continue;

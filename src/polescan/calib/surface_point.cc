@@ -58,7 +58,7 @@ bool SurfacePointAt(const RangeImage& image, const Eigen::Vector2d& pixel, const
       const double du = u - pixel.x(), dv = v - pixel.y();
       if (du * du + dv * dv > double(r * r)) continue;
       const std::size_t i = std::size_t(v) * std::size_t(image.width) + std::size_t(u);
-      if (image.mask[i] != kRangeValid) continue;
+      if (!image.IsSubStripe(i)) continue;  // the calibration measures with sub-stripe points only
       samples.push_back({du, dv, double(image.xyz_mm[3 * i + 2])});
     }
   }

@@ -23,7 +23,7 @@ target_compile_options(polescan_decode_kernels PRIVATE ${POLESCAN_WARNINGS} ${de
 set_target_properties(polescan_decode_kernels PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 polescan_add_module(NAME decode
-  SOURCES space_code.cc decode_capture.cc truth_check.cc $<TARGET_OBJECTS:polescan_decode_kernels>
+  SOURCES space_code.cc decode_capture.cc optics.cc truth_check.cc $<TARGET_OBJECTS:polescan_decode_kernels>
   DEPS polescan::bundle polescan::rig polescan::geometry polescan::util TBB::tbb)
 if(decode_x86)
   target_compile_definitions(polescan_decode PRIVATE POLESCAN_DECODE_X86_KERNELS)

@@ -19,15 +19,6 @@
 
 namespace polescan {
 
-// The decoder's reasons are the range format's mask bits.
-static_assert(int(kDecodeValid) == int(kRangeValid) && int(kDecodeLowContrast) == int(kRangeLowContrast) &&
-                  int(kDecodeSaturated) == int(kRangeSaturated) &&
-                  int(kDecodeImpossibleCode) == int(kRangeImpossibleCode) &&
-                  int(kDecodeUnreliable) == int(kRangeUnreliableBit) &&
-                  int(kDecodeInconsistent) == int(kRangeInconsistent) &&
-                  int(kDecodeInterfered) == int(kRangeInterfered),
-              "decode mask bits must be the range bundle's");
-
 bool DecodeOptions::Check(std::string* why) const {
   if (!space_code.Check(why)) return false;
   auto fail = [&](const char* text) {
@@ -59,6 +50,17 @@ nlohmann::json DecodeOptions::ToJson() const {
           {"interference_coarse_ratio", space_code.interference_coarse_ratio},
           {"interference_grow_ratio", space_code.interference_grow_ratio},
           {"failed_neighbours", space_code.failed_neighbours},
+          {"interference_noise_sigmas", space_code.interference_noise_sigmas},
+          {"fallback", space_code.fallback},
+          {"fallback_window_px", space_code.fallback_window_px},
+          {"weak_edge_sigmas", space_code.weak_edge_sigmas},
+          {"noise_fit_floor_px", space_code.noise_fit_floor_px},
+          {"noise_fit_max_chi2", space_code.noise_fit_max_chi2},
+          {"noise_fit_max_sigma_stripes", space_code.noise_fit_max_sigma_stripes},
+          {"certain_bit_sigmas", space_code.certain_bit_sigmas},
+          {"systematic_fraction", space_code.systematic_fraction},
+          {"max_block_bits", space_code.max_block_bits},
+          {"stripe_average_px", space_code.stripe_average_px},
           {"foreign_projectors", "per view: whether another rangefinder shares its time slot"},
           {"sub_stripe", space_code.sub_stripe},
           {"scan_distance_mm", scan_distance_mm},
@@ -86,8 +88,9 @@ void TriangulateRangeImage(const SpaceCodeResult& decoded, const DecodeOptions& 
       for (int u = 0; u < width; ++u) {
         const std::size_t i = std::size_t(v) * std::size_t(width) + std::size_t(u);
         std::uint8_t mask = decoded.mask[i];
+        std::uint8_t estimate = decoded.estimate[i], reason = decoded.reason[i];
         std::optional<Eigen::Vector3d> point;
-        if (mask == kDecodeValid) {
+        if (mask == kRangeValid) {
           const Eigen::Vector3d ray = image->camera.PixelToRay(Eigen::Vector2d(u, v));
           if (axes == 1) {
             const bool is_u = image->coded_axes[0] == PatternAxis::kU;
@@ -105,6 +108,8 @@ void TriangulateRangeImage(const SpaceCodeResult& decoded, const DecodeOptions& 
           }
           if (!point || !(point->z() >= options.min_depth_mm && point->z() <= options.max_depth_mm)) {
             mask = kRangeInconsistent;
+            estimate = std::uint8_t(RangeEstimate::kNone);
+            reason = std::uint8_t(RangeReason::kTriangulation);
             point.reset();
             ++row_rejected[std::size_t(v)];
           }
@@ -126,6 +131,8 @@ void TriangulateRangeImage(const SpaceCodeResult& decoded, const DecodeOptions& 
         }
         image->residual_px[i] = residual;
         image->mask[i] = mask;
+        image->estimate[i] = estimate;
+        image->reason[i] = reason;
       }
     }
   });
@@ -244,12 +251,8 @@ std::int64_t MaskFloatingFragments(RangeImage* image, int max_px, double jump_mm
     } else if (near_surface - depth < jump_mm) {
       continue;  // an island with no other surface around it, not in front of the view's surface
     }
-    const float nan = std::numeric_limits<float>::quiet_NaN();
     for (std::size_t i : members[id]) {
-      image->mask[i] = kRangeInconsistent;
-      for (int k = 0; k < 3; ++k) image->xyz_mm[3 * i + std::size_t(k)] = nan;
-      for (std::vector<float>& axis : image->projector_px) axis[i] = nan;
-      image->residual_px[i] = nan;
+      image->MaskPixel(i, RangeReason::kFloatingFragment);
       ++masked;
     }
   }
@@ -307,17 +310,11 @@ std::vector<std::int64_t> MaskForeignCodes(RangeBundle* range, double tolerance_
       }
     }
   });
-  const float nan = std::numeric_limits<float>::quiet_NaN();
   for (std::size_t v = 0; v < views; ++v) {
     RangeImage& image = range->rangefinders[v];
     std::sort(foreign[v].begin(), foreign[v].end());
     foreign[v].erase(std::unique(foreign[v].begin(), foreign[v].end()), foreign[v].end());
-    for (std::size_t i : foreign[v]) {
-      image.mask[i] = kRangeInterfered;
-      image.xyz_mm[3 * i] = image.xyz_mm[3 * i + 1] = image.xyz_mm[3 * i + 2] = nan;
-      for (auto& axis : image.projector_px) axis[i] = nan;
-      image.residual_px[i] = nan;
-    }
+    for (std::size_t i : foreign[v]) image.MaskPixel(i, RangeReason::kForeignCode);
     masked[v] = std::int64_t(foreign[v].size());
     image.UpdateCounts();
   }
@@ -382,6 +379,7 @@ RangeBundle DecodeCapture(const std::string& capture_path, const DecodeOptions& 
                           space_code, &decoded);
     }
     s.decode_s = Seconds(t);
+    s.noise = decoded.noise;
     t = std::chrono::steady_clock::now();
     TriangulateRangeImage(decoded, options, &image, &s);
     s.floating = MaskFloatingFragments(&image, options.floating_fragment_max_px, options.floating_jump_mm);
@@ -403,6 +401,8 @@ RangeBundle DecodeCapture(const std::string& capture_path, const DecodeOptions& 
     if (s.decoded > 0 && 2 * s.not_triangulated > s.decoded) local.calibration_mismatch.push_back(s.id);
     local.rangefinders[r].foreign_codes = foreign[r];
     local.rangefinders[r].counts = range.rangefinders[r].counts;
+    local.rangefinders[r].reasons = RangeReasonTable::Of(range.rangefinders[r]);
+    local.reasons.Add(local.rangefinders[r].reasons);
     local.valid_points += range.rangefinders[r].counts.valid;
     if (range.rangefinders[r].counts.valid == 0 && local.rangefinders[r].decoded == 0) {
       local.empty_rangefinders.push_back(range.rangefinders[r].id);

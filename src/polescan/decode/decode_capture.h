@@ -65,6 +65,8 @@ struct RangefinderDecodeSummary {
   std::string id;
   std::int64_t pixels = 0;
   RangeMaskCounts counts;
+  RangeReasonTable reasons;  // per reason, estimate and region of the image
+  NoiseModel noise;          // the stack's noise as the decoder estimated it
   double read_s = 0, decode_s = 0, triangulate_s = 0;
   std::int64_t foreign_codes = 0;  // points masked as a slot-mate's code
   std::int64_t floating = 0;       // points masked as floating fragments
@@ -78,6 +80,7 @@ struct DecodeSummary {
   double total_s = 0;
   double foreign_code_s = 0;
   std::int64_t valid_points = 0;
+  RangeReasonTable reasons;  // every rangefinder's together
   // Rangefinders with no valid pixel at all (an all-dark stack, a lens cap).
   std::vector<std::string> empty_rangefinders;
   // Rangefinders where most decoded pixels do not triangulate: the

@@ -40,7 +40,186 @@ bool SpaceCodeOptions::Check(std::string* why) const {
   if (!(interference_margin_stripes >= 1 && interference_margin_stripes <= 1000)) {
     return fail("interference_margin_stripes must be in [1, 1000]");
   }
+  if (!(interference_noise_sigmas >= 0 && interference_noise_sigmas <= 100)) {
+    return fail("interference_noise_sigmas must be in [0, 100]");
+  }
+  if (fallback_window_px < window_px || fallback_window_px > 8) return fail("fallback_window_px must be in window_px..8");
+  if (!(weak_edge_sigmas >= 0 && weak_edge_sigmas <= 100)) return fail("weak_edge_sigmas must be in [0, 100]");
+  if (!(noise_fit_floor_px > 0 && noise_fit_floor_px <= 10)) return fail("noise_fit_floor_px must be in (0, 10]");
+  if (!(noise_fit_max_chi2 > 0)) return fail("noise_fit_max_chi2 must be > 0");
+  if (!(noise_fit_max_sigma_stripes > 0)) return fail("noise_fit_max_sigma_stripes must be > 0");
+  if (!(certain_bit_sigmas >= 0 && certain_bit_sigmas <= 100)) return fail("certain_bit_sigmas must be in [0, 100]");
+  if (max_block_bits < 0 || max_block_bits > 8) return fail("max_block_bits must be in 0..8");
+  if (!(systematic_fraction >= 0 && systematic_fraction < 1)) return fail("systematic_fraction must be in [0, 1)");
+  if (stripe_average_px < 0 || stripe_average_px > 8) return fail("stripe_average_px must be in 0..8");
   return true;
+}
+
+// How far the coarsest bits (runs over interference_reference_max_run_stripes)
+// swing against white - black under the own projector alone: the median,
+// over pixels where the view's coarsest bit swings at least half of white -
+// black (far from its edge), of the pixel's largest such swing over white -
+// black. Without glare it is about 1; the lens's veiling glare takes a share
+// of every pattern's contrast (on the kamino410 captures 0.93-0.96). 1
+// without white and black frames, or without such bits.
+template <typename T>
+double EstimateCoarseSwing(const T* stack, int width, int height, const PatternSequence& sequence,
+                           const SpaceCodeOptions& options, double full_scale) {
+  const int white = sequence.FindRole(FrameRole::kWhite), black = sequence.FindRole(FrameRole::kBlack);
+  if (white < 0 || black < 0) return 1.0;
+  const std::size_t plane = std::size_t(width) * std::size_t(height);
+  std::vector<float> ratios;
+  for (const AxisCoding& axis : sequence.axes) {
+    std::vector<std::pair<int, int>> bits;  // plain and inverse frame of each coarsest bit
+    for (int bit = 0; bit < axis.code_bits; ++bit) {
+      if (double(2L << bit) > options.interference_reference_max_run_stripes) {
+        bits.push_back({sequence.FindCodeFrame(axis.axis, bit, false), sequence.FindCodeFrame(axis.axis, bit, true)});
+      }
+    }
+    if (bits.empty()) continue;
+    for (int y = 4; y < height; y += 8) {
+      for (int x = 4; x < width; x += 8) {
+        const std::size_t i = std::size_t(y) * std::size_t(width) + std::size_t(x);
+        const double w = double(stack[std::size_t(white) * plane + i]), b = double(stack[std::size_t(black) * plane + i]);
+        const double c = w - b;
+        if (!(c >= std::max(8.0, 4 * options.min_contrast * full_scale))) continue;
+        double largest = 0;
+        for (const auto& [plain, inverse] : bits) {
+          const double p = double(stack[std::size_t(plain) * plane + i]);
+          const double d = inverse >= 0 ? std::abs(p - double(stack[std::size_t(inverse) * plane + i])) : std::abs(2 * p - w - b);
+          largest = std::max(largest, d);
+        }
+        if (largest >= 0.5 * c) ratios.push_back(float(largest / c));
+      }
+    }
+  }
+  if (ratios.size() < 100) return 1.0;
+  std::nth_element(ratios.begin(), ratios.begin() + std::ptrdiff_t(ratios.size() / 2), ratios.end());
+  return std::min(1.0, double(ratios[ratios.size() / 2]));
+}
+
+double NoiseModel::Sigma(double level) const { return std::sqrt(read_dn2 + gain_dn * std::max(0.0, level)); }
+
+template <typename T>
+NoiseModel EstimateNoise(const T* stack, int width, int height, const PatternSequence& sequence,
+                         const std::vector<ScanGeometry>& scan, double full_scale) {
+  // Per sample: the level L and a second difference's square over 6, whose
+  // expectation is the variance 2 a + g L of the difference it was taken of
+  // (pattern - inverse at L = pattern + inverse; pattern - white or pattern
+  // - black at L = their sum).
+  const int white = sequence.FindRole(FrameRole::kWhite), black = sequence.FindRole(FrameRole::kBlack);
+  const std::size_t plane = std::size_t(width) * std::size_t(height);
+  auto frame = [&](int f) { return stack + std::size_t(f) * plane; };
+  struct Sample {
+    float level, square;
+  };
+  // Every 8th row (or column) through the image, in blocks of rows (in parallel, gathered in order).
+  constexpr int kStride = 8;
+  const int blocks = (height + 63) / 64;
+  std::vector<std::vector<Sample>> found(static_cast<std::size_t>(blocks));
+  tbb::parallel_for(0, blocks, [&](int block) {
+    std::vector<Sample>& out = found[std::size_t(block)];
+    for (std::size_t a = 0; a < sequence.axes.size(); ++a) {
+      const AxisCoding& coding = sequence.axes[a];
+      // Along the stripes: across the axis's scan direction.
+      const bool vertical = scan[a].along_rows;
+      const std::ptrdiff_t step = vertical ? std::ptrdiff_t(width) : 1;
+      // The four coarsest bits: the fewest edges.
+      for (int bit = std::max(0, coding.code_bits - 4); bit < coding.code_bits; ++bit) {
+        const int plain = sequence.FindCodeFrame(coding.axis, bit, false);
+        const int inverse = sequence.FindCodeFrame(coding.axis, bit, true);
+        if (inverse < 0 && (white < 0 || black < 0)) continue;
+        const T* p = frame(plain);
+        const T* q = inverse >= 0 ? frame(inverse) : nullptr;
+        const T* wf = white >= 0 ? frame(white) : nullptr;
+        const T* bf = black >= 0 ? frame(black) : nullptr;
+        for (int y = std::max(1, block * 64); y < std::min(height - 1, (block + 1) * 64); ++y) {
+          if (y % kStride != 0) continue;
+          for (int x = 1; x + 1 < width; x += 2) {
+            const std::size_t i = std::size_t(y) * std::size_t(width) + std::size_t(x);
+            float value[3], level = 0;
+            bool ok = true;
+            if (q) {
+              // Pattern - inverse, swinging fully the same way at all three.
+              for (int k = 0; k < 3 && ok; ++k) {
+                const std::size_t j = std::size_t(std::ptrdiff_t(i) + (k - 1) * step);
+                const float pv = float(p[j]), qv = float(q[j]);
+                const float d = pv - qv;
+                const float swing = wf ? float(wf[j]) - float(bf[j]) : pv + qv;
+                ok = swing >= 4.0f && (d >= 0.5f * swing || -d >= 0.5f * swing) && (k == 0 || (d > 0) == (value[0] > 0));
+                value[k] = d;
+                level += pv + qv;
+              }
+            } else {
+              // Pattern - white where all three are lit, pattern - black where all three are dark.
+              int lit = 0, dark = 0;
+              for (int k = 0; k < 3; ++k) {
+                const std::size_t j = std::size_t(std::ptrdiff_t(i) + (k - 1) * step);
+                const float contrast = float(wf[j]) - float(bf[j]), above = float(p[j]) - float(bf[j]);
+                lit += contrast >= 4.0f && above >= 0.8f * contrast;
+                dark += contrast >= 4.0f && above <= 0.2f * contrast;
+              }
+              ok = lit == 3 || dark == 3;
+              for (int k = 0; k < 3 && ok; ++k) {
+                const std::size_t j = std::size_t(std::ptrdiff_t(i) + (k - 1) * step);
+                const float reference = float(lit == 3 ? wf[j] : bf[j]);
+                value[k] = float(p[j]) - reference;
+                level += float(p[j]) + reference;
+              }
+            }
+            if (!ok) continue;
+            const float second = value[0] - 2.0f * value[1] + value[2];
+            out.push_back({level / 3.0f, second * second / 6.0f});
+          }
+        }
+      }
+    }
+  });
+  std::vector<Sample> samples;
+  for (const std::vector<Sample>& f : found) samples.insert(samples.end(), f.begin(), f.end());
+  NoiseModel model;
+  model.read_dn2 = 1.0 / 12.0;
+  model.samples = std::int64_t(samples.size());
+  // The median per level bin (robust to the albedo's edges and the stripes'
+  // tilt), as a variance (the median of a chi^2 of one degree is 0.4549 of
+  // its mean), then var = 2 a + g L through the bins by weighted least squares.
+  constexpr int kBins = 32;
+  std::vector<std::vector<float>> bins(kBins);
+  const double top = 2.0 * full_scale;
+  for (const Sample& sample : samples) {
+    const int bin = std::min(kBins - 1, std::max(0, int(double(sample.level) / top * kBins)));
+    bins[std::size_t(bin)].push_back(sample.square);
+  }
+  double sw = 0, sl = 0, sv = 0, sll = 0, slv = 0;
+  int used = 0;
+  for (int bin = 0; bin < kBins; ++bin) {
+    std::vector<float>& values = bins[std::size_t(bin)];
+    if (values.size() < 50) continue;
+    std::nth_element(values.begin(), values.begin() + std::ptrdiff_t(values.size() / 2), values.end());
+    const double variance = double(values[values.size() / 2]) / 0.4549;
+    const double level = (bin + 0.5) * top / kBins;
+    const double weight = double(values.size()) / std::max(1e-3, variance * variance);
+    sw += weight;
+    sl += weight * level;
+    sv += weight * variance;
+    sll += weight * level * level;
+    slv += weight * level * variance;
+    ++used;
+  }
+  if (used == 0) return model;
+  double g = 0, a2 = sv / sw;
+  const double det = sw * sll - sl * sl;
+  if (used >= 2 && det > 1e-12 * sw * sw) {
+    g = (sw * slv - sl * sv) / det;
+    a2 = (sv - g * sl) / sw;
+    if (g < 0) {
+      g = 0;
+      a2 = sv / sw;
+    }
+  }
+  model.gain_dn = g;
+  model.read_dn2 = std::max(1.0 / 12.0, a2 / 2.0);
+  return model;
 }
 
 ScanGeometry ScanGeometryFor(const CameraModel& camera, const CameraModel& projector,
@@ -108,10 +287,10 @@ const std::vector<InstructionSet>& InstructionSets() {
 // One thread's buffers behind a TileScratch, sized for the largest tile.
 struct ThreadBuffers {
   std::vector<std::uint16_t> code[kMaxAxes], confident[kMaxAxes], strong[kMaxAxes];
-  std::vector<float> edge_t[kMaxAxes], edge_c[kMaxAxes];
+  std::vector<float> edge_t[kMaxAxes], edge_c[kMaxAxes], edge_var[kMaxAxes];
   std::vector<std::uint16_t> edge_bit[kMaxAxes];
-  std::vector<std::uint8_t> axis_mask[kMaxAxes];
-  std::vector<std::int32_t> contrast;
+  std::vector<std::uint8_t> axis_mask[kMaxAxes], axis_estimate[kMaxAxes], axis_reason[kMaxAxes];
+  std::vector<std::int32_t> contrast, level;
   std::vector<std::uint8_t> mask;
   std::vector<std::int32_t> row_threshold, row_strong, row_coarse, row_d0, row_d1;
   std::vector<std::int16_t> row_threshold16, row_strong16, row_coarse16, row_d016, row_d116;
@@ -136,9 +315,13 @@ struct ThreadBuffers {
       scratch.edge_t[a] = grow(edge_t[a], padded);
       scratch.edge_c[a] = grow(edge_c[a], padded);
       scratch.edge_bit[a] = grow(edge_bit[a], padded);
+      scratch.edge_var[a] = grow(edge_var[a], padded);
       scratch.axis_mask[a] = grow(axis_mask[a], out_pixels);
+      scratch.axis_estimate[a] = grow(axis_estimate[a], out_pixels);
+      scratch.axis_reason[a] = grow(axis_reason[a], out_pixels);
     }
     scratch.contrast = grow(contrast, padded);
+    scratch.level = grow(level, padded);
     scratch.mask = grow(mask, padded);
     scratch.row_threshold = grow(row_threshold, row);
     scratch.row_strong = grow(row_strong, row);
@@ -158,14 +341,19 @@ struct ThreadBuffers {
   }
 };
 
+#include "polescan/decode/space_code_pixel.inl"
+
 // Masks valid pixel i for `reason` after the tiles (the result's arrays and counts).
-void MaskAfterTiles(SpaceCodeResult* result, std::size_t i, DecodeMask reason) {
+void MaskAfterTiles(SpaceCodeResult* result, std::size_t i, RangeReason reason) {
   const float nan = std::numeric_limits<float>::quiet_NaN();
-  result->mask[i] = reason;
+  const RangeMask bit = MaskBitOf(reason);
+  result->mask[i] = bit;
+  result->estimate[i] = std::uint8_t(RangeEstimate::kNone);
+  result->reason[i] = std::uint8_t(reason);
   for (std::vector<float>& axis : result->coordinate) axis[i] = nan;
   for (std::vector<float>& axis : result->residual_px) axis[i] = nan;
   --result->reason_count[0];
-  ++result->reason_count[__builtin_ctz(unsigned(reason))];
+  ++result->reason_count[__builtin_ctz(unsigned(bit))];
 }
 
 // Calls f(i) for each pixel i in [begin, end) whose mask has any of `bits`,
@@ -195,6 +383,12 @@ struct PixelSamples {
   std::size_t i;
   std::int32_t operator()(int frame) const {
     return std::int32_t(stack[std::size_t(frame) * std::size_t(plan.width) * std::size_t(plan.height) + i]);
+  }
+  // White + black (or, without them, pattern + inverse of axis 0's bit 0),
+  // the noise model's level, as the kernel's.
+  std::int32_t Level() const {
+    if (plan.has_white_black) return (*this)(plan.white) + (*this)(plan.black);
+    return (*this)(plan.axes[0].plain[0]) + (*this)(plan.axes[0].inverse[0]);
   }
   // Pattern minus inverse, doubled (or 2 pattern - white - black without one).
   std::int32_t Difference2(const KernelAxis& axis, int bit) const {
@@ -237,9 +431,15 @@ bool SwingsShort(const T* stack, const KernelPlan& plan, const SpaceCodeOptions&
       for (int bit = 0; bit < plan.axes[a].coding.code_bits; ++bit) contrast = std::max(contrast, swing2(plan.axes[a], bit) / 2);
     }
   }
-  const std::int32_t coarse_bound = (coarse_256 * contrast + 255) >> 8;
   for (int a = 0; a < plan.num_axes; ++a) {
     const KernelAxis& axis = plan.axes[a];
+    // The kernel's noise margin (SpaceCodeOptions::interference_noise_sigmas), the same float expression.
+    const float variance = axis.noise_c0 + axis.noise_c1 * float(sample.Level());
+    const std::int32_t noise_margin =
+        std::int32_t(plan.interference_sigmas * __builtin_sqrtf(variance > 0.0f ? variance : 0.0f) + 0.5f);
+    const std::int32_t coarse_margin = (axis.all_inverses ? 1 : 2) * noise_margin;
+    const std::int32_t coarse_bound =
+        coarse_256 > 0 ? std::max(0, ((coarse_256 * contrast + 255) >> 8) - coarse_margin) : 0;
     const double shifted = (coordinates[a] + 0.5 - axis.coding.offset_px) / axis.coding.stripe_width_px + 65536.0;
     auto word = [&](double v) {
       const std::int32_t stripe = std::int32_t(v) - 65536;
@@ -258,7 +458,8 @@ bool SwingsShort(const T* stack, const KernelPlan& plan, const SpaceCodeOptions&
       // units, or, for the coarsest bits, a fraction of the contrast, which
       // a full swing without an inverse reaches undoubled.)
       const bool medium = (axis.reference_bits >> bit) & 1;
-      const std::int32_t bound2 = medium                      ? 2 * ((medium_256 * (reference2 / 2) + 255) >> 8)
+      const std::int32_t medium_bound = std::max(0, ((medium_256 * (reference2 / 2) + 255) >> 8) - noise_margin);
+      const std::int32_t bound2 = medium                      ? 2 * medium_bound
                                   : axis.inverse[bit] >= 0 ? 2 * coarse_bound
                                                               : coarse_bound;
       if (swing2(axis, bit) < bound2) return true;
@@ -294,6 +495,7 @@ void GrowInterference(const T* stack, const KernelPlan& plan, const SpaceCodeOpt
                       SpaceCodeResult* result) {
   const int width = result->width, height = result->height;
   const std::int32_t grow_256 = std::int32_t(std::lround(options.interference_grow_ratio * 256));
+  const std::int32_t coarse_grow_256 = std::int32_t(std::lround(options.interference_grow_ratio * plan.coarse_swing * 256));
   // The seeds, found per block of rows in parallel (testing one reads every
   // frame at the pixel), in pixel order.
   constexpr int kBlockRows = 32;
@@ -304,32 +506,43 @@ void GrowInterference(const T* stack, const KernelPlan& plan, const SpaceCodeOpt
     const std::size_t begin = std::size_t(block) * kBlockRows * std::size_t(width);
     const std::size_t end = std::min(result->mask.size(), begin + std::size_t(kBlockRows) * std::size_t(width));
     double coordinates[kMaxAxes];
-    ForEachMasked(mask, begin, end, kDecodeUnreliable | kDecodeInconsistent | kDecodeInterfered, [&](std::size_t i) {
-      if (mask[i] & kDecodeInterfered) {
+    const std::uint8_t* estimate = result->estimate.data();
+    for (std::size_t i = begin; i < end; ++i) {
+      if (mask[i] & kRangeInterfered) {
         seeds[std::size_t(block)].push_back(i);
-        return;
+        continue;
       }
+      const bool fallback_valid = mask[i] == kRangeValid && estimate[i] >= std::uint8_t(RangeEstimate::kNoiseFit);
+      if (!fallback_valid && !(mask[i] & (kRangeUnreliableBit | kRangeInconsistent))) continue;
       // A seed of another reason matters only next to a valid pixel.
       bool next_to_valid = false;
-      ForEachNeighbour(i, width, height, [&](std::size_t j) { next_to_valid |= mask[j] == kDecodeValid; });
-      if (!next_to_valid) return;
-      PlainCoordinates(stack, plan, i, coordinates);
+      ForEachNeighbour(i, width, height, [&](std::size_t j) { next_to_valid |= mask[j] == kRangeValid; });
+      if (!next_to_valid) continue;
+      if (fallback_valid) {
+        for (int a = 0; a < plan.num_axes; ++a) coordinates[a] = result->coordinate[std::size_t(a)][i];
+      } else {
+        PlainCoordinates(stack, plan, i, coordinates);
+      }
       if (SwingsShort(stack, plan, options, i, coordinates, plan.ratio_256, plan.coarse_ratio_256)) {
         seeds[std::size_t(block)].push_back(i);
       }
-    });
+    }
   });
   std::vector<std::size_t> open;
   for (const std::vector<std::size_t>& found : seeds) open.insert(open.end(), found.begin(), found.end());
+  // A fallback's valid pixel found interfered is masked too.
+  for (std::size_t i : open) {
+    if (result->mask[i] == kRangeValid) MaskAfterTiles(result, i, RangeReason::kInterfered);
+  }
   double coordinates[kMaxAxes];
   while (!open.empty()) {
     const std::size_t i = open.back();
     open.pop_back();
     ForEachNeighbour(i, width, height, [&](std::size_t j) {
-      if (result->mask[j] != kDecodeValid) return;
+      if (result->mask[j] != kRangeValid) return;
       for (int a = 0; a < plan.num_axes; ++a) coordinates[a] = result->coordinate[std::size_t(a)][j];
-      if (!SwingsShort(stack, plan, options, j, coordinates, grow_256, grow_256)) return;
-      MaskAfterTiles(result, j, kDecodeInterfered);
+      if (!SwingsShort(stack, plan, options, j, coordinates, grow_256, coarse_grow_256)) return;
+      MaskAfterTiles(result, j, RangeReason::kInterfered);
       open.push_back(j);
     });
   }
@@ -342,7 +555,7 @@ void GrowInterference(const T* stack, const KernelPlan& plan, const SpaceCodeOpt
 void SpreadInterferenceAlongScan(const KernelPlan& plan, int window, SpaceCodeResult* result) {
   const int width = result->width, height = result->height;
   std::vector<std::size_t> interfered;
-  ForEachMasked(result->mask.data(), 0, result->mask.size(), kDecodeInterfered,
+  ForEachMasked(result->mask.data(), 0, result->mask.size(), kRangeInterfered,
                 [&](std::size_t i) { interfered.push_back(i); });
   for (int a = 0; a < plan.num_axes; ++a) {
     const bool along_rows = plan.axes[a].scan.along_rows;
@@ -352,8 +565,8 @@ void SpreadInterferenceAlongScan(const KernelPlan& plan, int window, SpaceCodeRe
         const int ny = along_rows ? y : y + k, nx = along_rows ? x + k : x;
         if (ny < 0 || ny >= height || nx < 0 || nx >= width) continue;
         const std::size_t j = std::size_t(ny) * std::size_t(width) + std::size_t(nx);
-        if (result->mask[j] != kDecodeValid) continue;
-        MaskAfterTiles(result, j, kDecodeInterfered);
+        if (result->mask[j] != kRangeValid) continue;
+        MaskAfterTiles(result, j, RangeReason::kInterfered);
       }
     }
   }
@@ -366,7 +579,7 @@ void SpreadInterferenceAlongScan(const KernelPlan& plan, int window, SpaceCodeRe
 void FlagAmongFailures(const std::uint8_t* __restrict above, const std::uint8_t* __restrict row,
                        const std::uint8_t* __restrict below, int width, std::uint8_t limit,
                        std::uint8_t* __restrict sum, std::uint8_t* __restrict flag) {
-  static_assert((kDecodeUnreliable | kDecodeInconsistent | kDecodeInterfered) == 0x70, "failure bits are 4..6");
+  static_assert((kRangeUnreliableBit | kRangeInconsistent | kRangeInterfered) == 0x70, "failure bits are 4..6");
   auto failed = [](std::uint8_t m) { return std::uint8_t(((m >> 4) | (m >> 5) | (m >> 6)) & 1); };
   // Failed pixels of the three rows per column, then over three columns
   // (the pixel itself, being valid, adds nothing).
@@ -374,16 +587,65 @@ void FlagAmongFailures(const std::uint8_t* __restrict above, const std::uint8_t*
   sum[width + 1] = 0;
   for (int x = 0; x < width; ++x) sum[x + 1] = std::uint8_t(failed(above[x]) + failed(row[x]) + failed(below[x]));
   for (int x = 0; x < width; ++x) {
-    flag[x] = std::uint8_t((row[x] == kDecodeValid) & (std::uint8_t(sum[x] + sum[x + 1] + sum[x + 2]) >= limit));
+    flag[x] = std::uint8_t((row[x] == kRangeValid) & (std::uint8_t(sum[x] + sum[x + 1] + sum[x + 2]) >= limit));
   }
 }
 
-// SpaceCodeOptions::failed_neighbours: finds the pixels from the masks as
-// the tiles left them, then masks them (so no pixel's verdict depends on
-// another's).
-void MaskAmongFailures(int failed_neighbours, SpaceCodeResult* result) {
+// A pixel's code word on one axis (the signs of its bits), as the kernel's.
+template <typename T>
+std::uint32_t PlainWord(const PixelSamples<T>& sample, const KernelAxis& axis) {
+  std::uint32_t word = 0;
+  for (int bit = 0; bit < axis.coding.code_bits; ++bit) word |= std::uint32_t(sample.Difference2(axis, bit) > 0) << bit;
+  return word;
+}
+
+// The bits a pixel decodes with confidence on one axis (|d| at least
+// bit_confidence of the contrast), as the kernel's.
+template <typename T>
+std::uint32_t ConfidentBits(const PixelSamples<T>& sample, const KernelPlan& plan, const KernelAxis& axis) {
+  std::int32_t contrast = 0;
+  if (plan.has_white_black) {
+    contrast = sample(plan.white) - sample(plan.black);
+  } else {
+    for (int a = 0; a < plan.num_axes; ++a) {
+      for (int bit = 0; bit < plan.axes[a].coding.code_bits; ++bit) {
+        const std::int32_t d2 = sample.Difference2(plan.axes[a], bit);
+        contrast = std::max(contrast, (d2 < 0 ? -d2 : d2) / 2);
+      }
+    }
+  }
+  const std::int32_t threshold = (plan.confidence_256 * contrast + 255) >> 8;
+  std::uint32_t trusted = 0;
+  for (int bit = 0; bit < axis.coding.code_bits; ++bit) {
+    const std::int32_t d2 = sample.Difference2(axis, bit);
+    const std::int32_t magnitude2 = d2 < 0 ? -d2 : d2;  // 2 |p - q|, or |2 p - white - black|
+    if (magnitude2 >= 2 * threshold) trusted |= 1u << bit;
+  }
+  return trusted;
+}
+
+// Changes pixel i's mask after the tiles, keeping the result's counts per
+// mask bit.
+void SetMask(SpaceCodeResult* result, std::size_t i, std::uint8_t mask) {
+  for (int bit = 0; bit < 7; ++bit) {
+    result->reason_count[bit] += ((mask >> bit) & 1) - ((result->mask[i] >> bit) & 1);
+  }
+  result->mask[i] = mask;
+}
+
+// SpaceCodeOptions::failed_neighbours: finds the pixels from the masks and
+// estimates as the tiles left them (a pixel with a fallback's estimate
+// counts as failed), then takes their fits away: with fallbacks they are
+// left to the codes (CodeFallback), without they are masked (so no pixel's
+// verdict depends on another's).
+void DemoteAmongFailures(int failed_neighbours, bool fallback, SpaceCodeResult* result) {
   const int width = result->width, height = result->height;
-  const std::uint8_t* mask = result->mask.data();
+  // The sub-stripe verdicts: a valid pixel with a fallback's estimate as unreliable.
+  std::vector<std::uint8_t> fits(result->mask);
+  for (std::size_t i = 0; i < fits.size(); ++i) {
+    if (fits[i] == kRangeValid && result->estimate[i] >= std::uint8_t(RangeEstimate::kNoiseFit)) fits[i] = kRangeUnreliableBit;
+  }
+  const std::uint8_t* mask = fits.data();
   constexpr int kBlockRows = 64;
   const int blocks = (height + kBlockRows - 1) / kBlockRows;
   std::vector<std::vector<std::size_t>> found(static_cast<std::size_t>(blocks));
@@ -401,7 +663,356 @@ void MaskAmongFailures(int failed_neighbours, SpaceCodeResult* result) {
   });
   for (const std::vector<std::size_t>& pixels : found) {
     for (std::size_t i : pixels) {
-      MaskAfterTiles(result, i, kDecodeUnreliable);
+      MaskAfterTiles(result, i, RangeReason::kFailedNeighbours);
+      if (fallback) {
+        for (std::vector<std::uint8_t>& axis : result->axis_estimate) axis[i] = 0;
+      }
+    }
+  }
+}
+
+// What the fits next to a pixel along one axis's scan line predict for its
+// coordinate (CodeFallback): with fits within 8 pixels on both sides, the
+// line through the nearest on either side; on one side only, the line
+// through the nearest two there, with `slack` for the extrapolation. False
+// without such fits, or where they are too far apart in code for one
+// surface (a depth edge between them).
+bool PredictFromFits(const SpaceCodeResult& result, const KernelAxis& axis, int a, int x, int y, double* predicted,
+                     double* slack) {
+  const int width = result.width, height = result.height;
+  constexpr int kReach = 8;
+  constexpr double kMaxStripesPerPixel = 8;
+  const double w = axis.coding.stripe_width_px;
+  const std::vector<float>& c = result.coordinate[std::size_t(a)];
+  int found[2] = {0, 0}, distance[2][2] = {};
+  double coordinate[2][2] = {};
+  for (int side = 0; side < 2; ++side) {
+    const int sign = side == 0 ? -1 : 1;
+    for (int k = 1; k <= kReach && found[side] < 2; ++k) {
+      const int nx = axis.scan.along_rows ? x + sign * k : x, ny = axis.scan.along_rows ? y : y + sign * k;
+      if (nx < 0 || ny < 0 || nx >= width || ny >= height) break;
+      const std::size_t j = std::size_t(ny) * std::size_t(width) + std::size_t(nx);
+      if (result.mask[j] != kRangeValid || result.estimate[j] > std::uint8_t(RangeEstimate::kNoiseFit)) continue;
+      distance[side][found[side]] = k;
+      coordinate[side][found[side]] = c[j];
+      ++found[side];
+    }
+  }
+  if (found[0] > 0 && found[1] > 0) {
+    const double span = double(distance[0][0] + distance[1][0]);
+    if (std::abs(coordinate[1][0] - coordinate[0][0]) > span * kMaxStripesPerPixel * w) return false;
+    *predicted = coordinate[0][0] + (coordinate[1][0] - coordinate[0][0]) * double(distance[0][0]) / span;
+    *slack = 0;
+    return true;
+  }
+  const int side = found[0] > 1 ? 0 : (found[1] > 1 ? 1 : -1);
+  if (side < 0) return false;
+  const double slope = (coordinate[side][0] - coordinate[side][1]) / double(distance[side][1] - distance[side][0]);
+  if (std::abs(slope) > kMaxStripesPerPixel * w) return false;
+  *predicted = coordinate[side][0] + slope * double(distance[side][0]);
+  *slack = 0.5 * std::abs(slope) * double(distance[side][0]);
+  return true;
+}
+
+// SpaceCodeOptions::fallback, step 2, the codes: for each pixel whose fits
+// failed (or were taken away by failed_neighbours), each axis without a fit
+// gets the centre of the block its bits give, read from the pixel alone or
+// summed along the stripes (ReadPixelCode's two readings), with at most
+// max_block_bits uncertain and every confident bit of the pixel's agreeing.
+// Where fits next to it predict the coordinate (PredictFromFits), the
+// reading nearer the prediction, accepted only within its block and a
+// stripe of it: at a grazing rim or a silhouette the footprint mixes codes
+// that the fits inward show to be wrong; elsewhere the reading with fewer
+// uncertain bits. Not at the edge of the lit surface (InsideLitSurface),
+// not where a swing falls short of the interference test's bound (with
+// slot-mates its stricter one), and only with 3 of its 8 neighbours
+// agreeing. Every decision is taken from the fits as they stand, then
+// applied.
+template <typename T>
+void CodeFallback(const T* stack, const KernelPlan& plan, const SpaceCodeOptions& options, SpaceCodeResult* result) {
+  const int width = result->width, height = result->height;
+  const std::int32_t grow_256 = options.foreign_projectors && options.interference_ratio > 0
+                                    ? std::int32_t(std::lround(std::max(options.interference_grow_ratio,
+                                                                        options.interference_ratio) * 256))
+                                    : 0;
+  struct Decision {
+    std::size_t pixel;
+    RangeReason failure;  // kNone: every axis has its coordinate
+    RangeEstimate estimate;
+    double coordinates[kMaxAxes];
+    RangeEstimate axis_estimate[kMaxAxes];
+    // Per code axis, the readings not chosen (the support test below may
+    // take one of them): coordinate and estimate, count.
+    double other[kMaxAxes][3];
+    RangeEstimate other_estimate[kMaxAxes][3];
+    int others[kMaxAxes];
+  };
+  auto eligible = [&](std::size_t i) {
+    const std::uint8_t m = result->mask[i];
+    const RangeReason why = RangeReason(result->reason[i]);
+    // (With two axes, one may be unreliable and the other inconsistent.)
+    return m != 0 && (m & ~(kRangeUnreliableBit | kRangeInconsistent)) == 0 &&
+           (why == RangeReason::kFewEdges || why == RangeReason::kFitInconsistent ||
+            why == RangeReason::kFailedNeighbours);
+  };
+  constexpr int kBlockRows = 32;
+  const int blocks = (height + kBlockRows - 1) / kBlockRows;
+  std::vector<std::vector<Decision>> decided(static_cast<std::size_t>(blocks));
+  tbb::parallel_for(0, blocks, [&](int block) {
+    for (int y = block * kBlockRows; y < std::min(height, (block + 1) * kBlockRows); ++y) {
+      for (int x = 0; x < width; ++x) {
+        const std::size_t i = std::size_t(y) * std::size_t(width) + std::size_t(x);
+        if (!eligible(i)) continue;
+        Decision d{i, RangeReason::kNone, RangeEstimate::kStripeCode, {}, {}, {}, {}, {}};
+        // At the edge of the lit surface a code cannot tell the surfaces apart.
+        std::uint8_t masks[9];
+        std::int32_t contrasts[9];
+        for (int dy = -1; dy <= 1; ++dy) {
+          for (int dx = -1; dx <= 1; ++dx) {
+            const int nx = x + dx, ny = y + dy, k = 3 * (dy + 1) + dx + 1;
+            const bool in = nx >= 0 && ny >= 0 && nx < width && ny < height;
+            const std::size_t j = std::size_t(ny) * std::size_t(width) + std::size_t(nx);
+            masks[k] = in ? std::uint8_t(result->mask[j] & (kRangeLowContrast | kRangeSaturated))
+                          : std::uint8_t(kRangeLowContrast);
+            contrasts[k] = in ? std::int32_t(std::lround(double(result->contrast[j]) * plan.full_scale)) : 0;
+          }
+        }
+        if (!InsideLitSurface(masks + 4, contrasts + 4, 3)) {
+          d.failure = RangeReason::kSurfaceEdge;
+          decided[std::size_t(block)].push_back(d);
+          continue;
+        }
+        // With slot-mates, no code within 2 pixels of foreign light found
+        // (it fades out over some pixels, and codes cannot tell).
+        if (options.foreign_projectors) {
+          bool near_foreign = false;
+          for (int dy = -2; dy <= 2 && !near_foreign; ++dy) {
+            for (int dx = -2; dx <= 2; ++dx) {
+              const int nx = x + dx, ny = y + dy;
+              if (nx < 0 || ny < 0 || nx >= width || ny >= height) continue;
+              near_foreign |= (result->mask[std::size_t(ny) * std::size_t(width) + std::size_t(nx)] & kRangeInterfered) != 0;
+            }
+          }
+          if (near_foreign) {
+            d.failure = RangeReason::kInterfered;
+            decided[std::size_t(block)].push_back(d);
+            continue;
+          }
+        }
+        const PixelSamples<T> sample{stack, plan, i};
+        for (int a = 0; a < plan.num_axes && d.failure == RangeReason::kNone; ++a) {
+          const std::size_t axis_index = std::size_t(a);
+          if (result->axis_estimate[axis_index][i] != 0) {
+            d.coordinates[a] = result->coordinate[axis_index][i];
+            d.estimate = std::max(d.estimate, RangeEstimate(result->axis_estimate[axis_index][i]));
+            continue;
+          }
+          const KernelAxis& axis = plan.axes[a];
+          FallbackAxis f;
+          f.axis = &axis;
+          f.w = float(axis.coding.stripe_width_px);
+          f.offset_px = float(axis.coding.offset_px);
+          f.gray_mask = axis.gray ? -1 : 0;
+          f.noise_a = plan.noise_a;
+          f.noise_g = plan.noise_g;
+          f.certain_k2 = plan.certain_k2;
+          f.systematic_fraction = plan.systematic_fraction;
+          f.max_block_bits = plan.max_block_bits;
+          const std::uint32_t own_word = PlainWord(sample, axis), trusted = ConfidentBits(sample, plan, axis);
+          AveragedCode readings[3];
+          int count = 0;
+          readings[count++] = ReadAveragedCode(f, stack, width, height, x, y, 0, plan.white, plan.black, plan.min_contrast,
+                                               int(plan.full_scale), plan.reject_saturated);
+          if (plan.stripe_average > 0 && readings[0].uncertain > 0) {
+            readings[count++] = ReadAveragedCode(f, stack, width, height, x, y, plan.stripe_average, plan.white,
+                                                 plan.black, plan.min_contrast, int(plan.full_scale),
+                                                 plan.reject_saturated);
+          }
+          double predicted = 0, slack = 0;
+          const bool prediction = PredictFromFits(*result, axis, a, x, y, &predicted, &slack);
+          // With slot-mates, only a code the fits around it vouch for: their
+          // light can hold codes that every other test passes.
+          if (options.foreign_projectors && !prediction) {
+            d.failure = RangeReason::kFitInconsistent;
+            break;
+          }
+          int best = -1;
+          double best_score = 0;
+          bool any_weak_only = true;
+          for (int r = 0; r < count; ++r) {
+            const AveragedCode& reading = readings[r];
+            if (reading.uncertain > plan.max_block_bits) continue;
+            any_weak_only = false;
+            if (!AgreesAboveBlock(reading.word, reading.uncertain, own_word, trusted)) continue;
+            const double centre = BlockCentre(f, reading.word, reading.uncertain);
+            const double score = prediction ? std::abs(centre - predicted) : double(reading.uncertain);
+            if (best < 0 || score < best_score) {
+              best = r;
+              best_score = score;
+            }
+          }
+          // With fits around it, the pixel's plain code (every bit by its
+          // sign, the whole-stripe decode's) is a third reading: the fits
+          // vouch for it where it lies within a stripe of their prediction.
+          if (prediction) {
+            const AveragedCode plain{own_word, 0};
+            const double centre = BlockCentre(f, own_word, 0);
+            if ((best < 0 || std::abs(centre - predicted) < best_score) &&
+                std::abs(centre - predicted) <= 1.5 * axis.coding.stripe_width_px + slack) {
+              readings[count] = plain;
+              best = count++;
+              best_score = std::abs(centre - predicted);
+            }
+          }
+          if (best < 0) {
+            d.failure = any_weak_only ? RangeReason::kWeakBits : RangeReason::kFitInconsistent;
+            break;
+          }
+          const AveragedCode& reading = readings[best];
+          const double centre = BlockCentre(f, reading.word, reading.uncertain);
+          const double half = reading.uncertain == 0 ? 0.5 : double(1u << (reading.uncertain - 1));
+          if (prediction && std::abs(centre - predicted) > (half + 1.5) * axis.coding.stripe_width_px + slack) {
+            d.failure = RangeReason::kFitInconsistent;
+            break;
+          }
+          d.coordinates[a] = centre;
+          d.axis_estimate[a] = reading.uncertain == 0 ? RangeEstimate::kStripeCode : RangeEstimate::kBlockCode;
+          d.estimate = std::max(d.estimate, d.axis_estimate[a]);
+          // The others, and the plain code where it is not among them, for the support test.
+          bool plain_listed = false;
+          for (int r = 0; r < count; ++r) {
+            plain_listed |= readings[r].uncertain == 0 && readings[r].word == own_word;
+            if (r == best || readings[r].uncertain > plan.max_block_bits ||
+                !AgreesAboveBlock(readings[r].word, readings[r].uncertain, own_word, trusted)) {
+              continue;
+            }
+            d.other[a][d.others[a]] = BlockCentre(f, readings[r].word, readings[r].uncertain);
+            d.other_estimate[a][d.others[a]++] =
+                readings[r].uncertain == 0 ? RangeEstimate::kStripeCode : RangeEstimate::kBlockCode;
+          }
+          if (!plain_listed && d.others[a] < 3) {
+            d.other[a][d.others[a]] = BlockCentre(f, own_word, 0);
+            d.other_estimate[a][d.others[a]++] = RangeEstimate::kStripeCode;
+          }
+        }
+        // A code passes the interference test the fits pass; with slot-mates
+        // at the stricter bound the mark spreads by (interference_grow_ratio):
+        // a pixel whose fits failed near foreign light most likely has some.
+        if (d.failure == RangeReason::kNone && options.interference_ratio > 0) {
+          const bool slot_mates = grow_256 > 0;
+          const std::int32_t coarse_grow_256 = std::int32_t(std::lround(double(grow_256) * plan.coarse_swing));
+          if (SwingsShort(stack, plan, options, i, d.coordinates, slot_mates ? grow_256 : plan.ratio_256,
+                          slot_mates ? coarse_grow_256 : plan.coarse_ratio_256)) {
+            d.failure = RangeReason::kInterfered;
+          }
+        }
+        decided[std::size_t(block)].push_back(d);
+      }
+    }
+  });
+  // Support: on each axis a code needs one of the 24 pixels within 2 of it
+  // to hold a point (a fit, or a code decided above) that agrees with it,
+  // within both their blocks and 4 stripes (what the surface's slope moves
+  // a neighbour by); where the reading chosen has none, another of the
+  // pixel's readings that has one (its plain code among them) is taken. On
+  // the lens's glare around a bright subject, where a background without
+  // surface just passes min_contrast, every pixel reads a code of its own
+  // (on the paper's rig looking at a torso-sized ellipsoid in the dark, 123
+  // such points, 19 with this test; on the kamino410 captures it takes
+  // 0.1-0.4% of the pixels the whole-stripe decode gets right, most of them
+  // codes far off).
+  {
+    std::vector<std::uint8_t> code_estimate(result->mask.size(), 0);  // per pixel: the coarser axis's decided code
+    std::vector<std::vector<float>> coordinates(std::size_t(plan.num_axes));
+    for (int a = 0; a < plan.num_axes; ++a) coordinates[std::size_t(a)] = result->coordinate[std::size_t(a)];
+    for (const std::vector<Decision>& list : decided) {
+      for (const Decision& d : list) {
+        if (d.failure != RangeReason::kNone) continue;
+        code_estimate[d.pixel] = std::uint8_t(d.estimate);
+        for (int a = 0; a < plan.num_axes; ++a) coordinates[std::size_t(a)][d.pixel] = float(d.coordinates[a]);
+      }
+    }
+    auto half_of = [&](RangeEstimate e, int a) {
+      const double w = plan.axes[a].coding.stripe_width_px;
+      if (e == RangeEstimate::kStripeCode) return 0.5 * w;
+      if (e == RangeEstimate::kBlockCode) return double(1 << std::max(0, plan.max_block_bits - 1)) * w;
+      return 0.0;  // a fit
+    };
+    tbb::parallel_for(0, blocks, [&](int block) {
+      for (Decision& d : decided[std::size_t(block)]) {
+        if (d.failure != RangeReason::kNone) continue;
+        const std::size_t i = d.pixel;
+        const int x = int(i % std::size_t(width)), y = int(i / std::size_t(width));
+        auto supported = [&](int a, double c, RangeEstimate e) {
+          constexpr int kReach = 2;
+          for (int dy = -kReach; dy <= kReach; ++dy) {
+            for (int dx = -kReach; dx <= kReach; ++dx) {
+              const int nx = x + dx, ny = y + dy;
+              if ((dx == 0 && dy == 0) || nx < 0 || ny < 0 || nx >= width || ny >= height) continue;
+              const std::size_t j = std::size_t(ny) * std::size_t(width) + std::size_t(nx);
+              const bool fit = result->mask[j] == kRangeValid && result->estimate[j] <= std::uint8_t(RangeEstimate::kNoiseFit);
+              if (!fit && code_estimate[j] == 0) continue;
+              const RangeEstimate neighbour = fit ? RangeEstimate::kFineFit : RangeEstimate(code_estimate[j]);
+              const double tolerance = half_of(e, a) + half_of(neighbour, a) + 4 * plan.axes[a].coding.stripe_width_px;
+              if (std::abs(c - double(coordinates[std::size_t(a)][j])) <= tolerance) return true;
+            }
+          }
+          return false;
+        };
+        d.estimate = RangeEstimate::kStripeCode;
+        for (int a = 0; a < plan.num_axes && d.failure == RangeReason::kNone; ++a) {
+          if (result->axis_estimate[std::size_t(a)][i] != 0) {
+            d.estimate = std::max(d.estimate, d.axis_estimate[a] = RangeEstimate(result->axis_estimate[std::size_t(a)][i]));
+            continue;
+          }
+          if (!supported(a, d.coordinates[a], d.axis_estimate[a])) {
+            int found = -1;
+            for (int k = 0; k < d.others[a] && found < 0; ++k) {
+              if (supported(a, d.other[a][k], d.other_estimate[a][k])) found = k;
+            }
+            if (found < 0) {
+              d.failure = RangeReason::kFitInconsistent;
+              break;
+            }
+            d.coordinates[a] = d.other[a][found];
+            d.axis_estimate[a] = d.other_estimate[a][found];
+          }
+          d.estimate = std::max(d.estimate, d.axis_estimate[a]);
+        }
+      }
+    });
+  }
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  for (const std::vector<Decision>& list : decided) {
+    for (const Decision& d : list) {
+      const std::size_t i = d.pixel;
+      if (d.failure != RangeReason::kNone) {
+        SetMask(result, i, MaskBitOf(d.failure));
+        result->reason[i] = std::uint8_t(d.failure);
+        for (std::vector<float>& axis : result->coordinate) axis[i] = nan;
+        for (std::vector<float>& axis : result->residual_px) axis[i] = nan;
+        continue;
+      }
+      SetMask(result, i, kRangeValid);
+      result->estimate[i] = std::uint8_t(d.estimate);
+      for (int a = 0; a < plan.num_axes; ++a) {
+        const std::size_t axis = std::size_t(a);
+        if (result->axis_estimate[axis][i] == 0) {
+          result->coordinate[axis][i] = float(d.coordinates[a]);
+          result->residual_px[axis][i] = nan;
+          result->axis_estimate[axis][i] = std::uint8_t(d.axis_estimate[a]);
+        }
+      }
+    }
+  }
+  // Left to clear: an axis's fit on a pixel whose other axis failed for a
+  // reason no code follows (with one axis there is none).
+  if (plan.num_axes > 1) {
+    for (std::size_t i = 0; i < result->mask.size(); ++i) {
+      if (result->mask[i] == kRangeValid) continue;
+      for (std::vector<float>& axis : result->coordinate) axis[i] = nan;
+      for (std::vector<float>& axis : result->residual_px) axis[i] = nan;
+      for (std::vector<std::uint8_t>& axis : result->axis_estimate) axis[i] = 0;
     }
   }
 }
@@ -452,10 +1063,32 @@ void DecodeSpaceCodeInto(const T* stack, int width, int height, const PatternSeq
   plan.inverse_full_scale = float(1.0 / full_scale);
   plan.confidence_256 = std::int32_t(std::lround(options.bit_confidence * 256));
   plan.ratio_256 = std::int32_t(std::lround(options.interference_ratio * 256));
-  plan.coarse_ratio_256 =
-      options.foreign_projectors ? std::int32_t(std::lround(options.interference_coarse_ratio * 256)) : 0;
+  // (The coarsest bits' bound is white - black scaled by how far they swing
+  // in this view: the optics' glare takes the same share everywhere.)
+  plan.coarse_swing = options.foreign_projectors && options.sub_stripe && options.interference_ratio > 0
+                          ? EstimateCoarseSwing(stack, width, height, sequence, options, full_scale)
+                          : 1.0;
+  plan.coarse_ratio_256 = options.foreign_projectors
+                              ? std::int32_t(std::lround(options.interference_coarse_ratio * plan.coarse_swing * 256))
+                              : 0;
   plan.step_factor = float(options.edge_min_step * 0.5);
-  plan.halo = std::max(options.window_px, options.wide_window_px) + 1;
+  const NoiseModel noise =
+      options.sub_stripe ? EstimateNoise(stack, width, height, sequence, scan, full_scale) : NoiseModel{1.0 / 12.0, 0, 0};
+  plan.noise_a = noise.read_dn2;
+  plan.noise_g = noise.gain_dn;
+  plan.fallback = options.fallback && options.sub_stripe;
+  plan.fallback_window = options.fallback_window_px;
+  plan.weak_k2 = float(options.weak_edge_sigmas * options.weak_edge_sigmas);
+  plan.certain_k2 = float(options.certain_bit_sigmas * options.certain_bit_sigmas);
+  plan.max_block_bits = options.max_block_bits;
+  plan.systematic_fraction = options.systematic_fraction;
+  plan.stripe_average = options.stripe_average_px;
+  plan.reject_saturated = options.reject_saturated;
+  plan.noise_fit_max_chi2 = float(options.noise_fit_max_chi2);
+  plan.noise_fit_floor_var = float(options.noise_fit_floor_px * options.noise_fit_floor_px);
+  plan.noise_fit_max_sigma = float(options.noise_fit_max_sigma_stripes);
+  plan.interference_sigmas = float(options.interference_noise_sigmas);
+  plan.halo = std::max({options.window_px, options.wide_window_px, plan.fallback ? options.fallback_window_px : 0}) + 1;
   plan.pad = plan.halo;
   plan.pitch = width + 2 * plan.pad;
   for (int a = 0; a < plan.num_axes; ++a) {
@@ -468,6 +1101,12 @@ void DecodeSpaceCodeInto(const T* stack, int width, int height, const PatternSeq
       axis.inverse[bit] = sequence.FindCodeFrame(axis.coding.axis, bit, true);
     }
     axis.gray = sequence.frames[std::size_t(axis.plain[0])].role == FrameRole::kGrayCode;
+    axis.all_inverses = true;
+    for (int bit = 0; bit < axis.coding.code_bits; ++bit) axis.all_inverses = axis.all_inverses && axis.inverse[bit] >= 0;
+    // The variance of the axis's d (pattern - inverse: 2 a + g L; pattern
+    // - (white + black) / 2, at a pattern half the time lit: 1.5 a + 0.75 g L).
+    axis.noise_c0 = float(axis.all_inverses ? 2 * noise.read_dn2 : 1.5 * noise.read_dn2);
+    axis.noise_c1 = float(axis.all_inverses ? noise.gain_dn : 0.75 * noise.gain_dn);
     axis.possible_stripes = 1L << axis.coding.code_bits;
     if (axis.scan.projector_size > 0) {
       const double extent = (axis.scan.projector_size - axis.coding.offset_px) / axis.coding.stripe_width_px;
@@ -491,6 +1130,9 @@ void DecodeSpaceCodeInto(const T* stack, int width, int height, const PatternSeq
   result.height = height;
   result.contrast.resize(n);
   result.mask.resize(n);
+  result.estimate.resize(n);
+  result.reason.resize(n);
+  result.noise = noise;
   result.coordinate.resize(std::size_t(plan.num_axes));
   result.residual_px.resize(std::size_t(plan.num_axes));
   KernelOutput out;
@@ -502,6 +1144,13 @@ void DecodeSpaceCodeInto(const T* stack, int width, int height, const PatternSeq
   }
   out.contrast = result.contrast.data();
   out.mask = result.mask.data();
+  out.estimate = result.estimate.data();
+  out.reason = result.reason.data();
+  result.axis_estimate.resize(std::size_t(plan.num_axes));
+  for (int a = 0; a < plan.num_axes; ++a) {
+    result.axis_estimate[std::size_t(a)].resize(n);
+    out.axis_estimate[a] = result.axis_estimate[std::size_t(a)].data();
+  }
 
   const int tiles = (height + kTileRows - 1) / kTileRows;
   const int most_rows = std::min(height, kTileRows + 2 * plan.halo);
@@ -525,7 +1174,10 @@ void DecodeSpaceCodeInto(const T* stack, int width, int height, const PatternSeq
     GrowInterference(stack, plan, options, &result);
     SpreadInterferenceAlongScan(plan, options.window_px, &result);
   }
-  if (options.sub_stripe && options.failed_neighbours > 0) MaskAmongFailures(options.failed_neighbours, &result);
+  if (options.sub_stripe && options.failed_neighbours > 0) {
+    DemoteAmongFailures(options.failed_neighbours, plan.fallback, &result);
+  }
+  if (plan.fallback) CodeFallback(stack, plan, options, &result);
   result.valid_pixels = result.reason_count[0];
 }
 
@@ -539,6 +1191,8 @@ SpaceCodeResult DecodeSpaceCode(const T* stack, int width, int height, const Pat
 }
 
 #define POLESCAN_INSTANTIATE_DECODE(T)                                                                             \
+  template NoiseModel EstimateNoise<T>(const T*, int, int, const PatternSequence&, const std::vector<ScanGeometry>&, \
+                                       double);                                                                     \
   template SpaceCodeResult DecodeSpaceCode<T>(const T*, int, int, const PatternSequence&, double,                 \
                                               const std::vector<ScanGeometry>&, const SpaceCodeOptions&);         \
   template void DecodeSpaceCodeInto<T>(const T*, int, int, const PatternSequence&, double,                        \

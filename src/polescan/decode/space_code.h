@@ -4,8 +4,8 @@
 // 3DUNDERWORLD's decoders work) gives each pixel the centre of its stripe,
 // so its error is the stripe's width; worse, where the finest stripes are
 // narrower than the camera resolves, their bit is blurred into a coin toss.
-// This decoder keeps the plain decode only as a coarse guess and measures the
-// projector coordinate from the edges of the patterns instead:
+// This decoder keeps the plain decode as a coarse guess and a last resort,
+// and measures the projector coordinate from the edges of the patterns:
 //
 //   1. Per pixel and bit: d = pattern - inverse (or pattern - the white/black
 //      midpoint without inverses). Its sign is the bit; |d| against the
@@ -24,8 +24,11 @@
 //      least-squares line; its value at the pixel is the decoded coordinate,
 //      its RMS residual the quality. The result must agree with every bit the
 //      pixel itself decodes with confidence, and run in the direction the
-//      geometry allows (the ordering constraint along epipolar lines);
-//      otherwise the pixel is masked as inconsistent, never guessed.
+//      geometry allows (the ordering constraint along epipolar lines).
+//   4. Where these fits fail, a pixel falls back to the best estimate it has
+//      (SpaceCodeOptions::fallback): a fit of the weak edges too, weighted by
+//      their noise, or the whole-stripe code of the bits whose sign is
+//      certain; the result says which (estimate) and why (reason).
 //
 // Works on any sequence the rig format describes (Gray or binary code, one
 // or two axes, with or without inverses) and on 8- or 16-bit stacks. Pure
@@ -37,29 +40,19 @@
 #include <string>
 #include <vector>
 
+#include "polescan/bundle/range_mask.h"
 #include "polescan/geometry/camera_model.h"
 #include "polescan/geometry/rigid3.h"
 #include "polescan/rig/sequence.h"
 
 namespace polescan {
 
-// Why a pixel has no decoded coordinate (bit values; a valid pixel has only kDecodeValid).
-enum DecodeMask : std::uint8_t {
-  kDecodeValid = 1,
-  kDecodeLowContrast = 2,     // white - black below min_contrast: shadow, background, too dark
-  kDecodeSaturated = 4,       // the white frame clips
-  kDecodeImpossibleCode = 8,  // a code outside the projector's coded range
-  kDecodeUnreliable = 16,     // too few pattern edges around the pixel to measure its coordinate, or most neighbours failed
-  kDecodeInconsistent = 32,   // the edges disagree with each other, the geometry or the pixel's own bits
-  kDecodeInterfered = 64,     // foreign light: coarse bits swing less than the white-black contrast
-};
-
 struct SpaceCodeOptions {
   // Minimum white - black contrast as a fraction of full scale (0.03: 8 DN at
-  // 8 bits). Below it a pixel is kDecodeLowContrast. Without white and black
+  // 8 bits). Below it a pixel is kRangeLowContrast. Without white and black
   // frames the contrast is the largest |pattern - inverse| of the pixel.
   double min_contrast = 0.03;
-  // A pixel whose white sample is at full scale is kDecodeSaturated.
+  // A pixel whose white sample is at full scale is kRangeSaturated.
   bool reject_saturated = true;
   // A bit is trusted on its own when |d| >= bit_confidence x contrast. Used to
   // check the measured coordinate against the pixel's own bits.
@@ -84,7 +77,7 @@ struct SpaceCodeOptions {
   // test looks at the coarse bits (runs above twice
   // interference_margin_stripes), each at least interference_margin_stripes
   // from its own edges; a bit that swings short marks the pixel
-  // kDecodeInterfered. interference_ratio = 0 disables it.
+  // kRangeInterfered. interference_ratio = 0 disables it.
   // - The medium bits (runs at most interference_reference_max_run_stripes)
   //   must swing at least interference_ratio x the largest medium swing of
   //   the pixel. (Their largest swing, not white - black: the white frame
@@ -99,7 +92,7 @@ struct SpaceCodeOptions {
   //   sixth of the own projector's light ((A - B) / (A + B) < 0.7).
   // - Foreign light fades out over some pixels, and where it is weak the
   //   bounds above miss it while it still shifts the pattern edges. So from
-  //   every pixel marked kDecodeInterfered the mark spreads to valid
+  //   every pixel marked kRangeInterfered the mark spreads to valid
   //   8-neighbours, and on from them, whose bits swing short of the same
   //   bounds with interference_grow_ratio in place of both ratios (the
   //   hysteresis of an edge detector). Seeds are also the pixels masked for
@@ -123,10 +116,58 @@ struct SpaceCodeOptions {
   bool foreign_projectors = false;
   // A pixel that passes every test but at least failed_neighbours of whose 8
   // neighbours failed the fit's own tests (unreliable, inconsistent,
-  // interfered) is kDecodeUnreliable too: its edges are those its neighbours
+  // interfered) is kRangeUnreliableBit too: its edges are those its neighbours
   // could not use, as where foreign light fades out or a surface turns away
   // from the projector. 0 disables; 1..8.
   int failed_neighbours = 4;
+  // The noise of every sample is estimated from the stack itself (NoiseModel
+  // below); the tests that follow use it. A swing falls short of an
+  // interference bound (the first ones and the spreading's) only by more
+  // than interference_noise_sigmas of its noise: a dark pixel's swings
+  // scatter by their noise, not by foreign light (on the kamino410 captures
+  // the medium bits' test without this margin masks 3-10% of the board, its
+  // darkest squares; on the paper's rig with a real camera's noise the
+  // spreading without it runs over a quarter of the body). 0: no margin.
+  double interference_noise_sigmas = 3;
+  // Fallbacks: a pixel whose sub-stripe fits fail (too few edges, or their
+  // tests) keeps the best estimate it does have (RangeEstimate), and says
+  // which; only pixels no estimate supports are masked.
+  // 1. The noise fit: the edges within fallback_window_px (window_px..8)
+  //    along the scan line, weak ones too (a sign change whose step is at
+  //    least weak_edge_sigmas noise sigmas but short of edge_min_step), each
+  //    weighted by its position's noise variance plus noise_fit_floor_px^2;
+  //    accepted when edges lie on both sides, the line runs the geometry's
+  //    way, its chi^2 per degree of freedom is at most noise_fit_max_chi2
+  //    (after dropping up to 3 worst edges), its coordinate's predicted
+  //    sigma is at most noise_fit_max_sigma_stripes and it agrees with the
+  //    pixel's certain and confident bits.
+  // 2. The code: each bit's d summed over the pixel and its neighbours
+  //    within stripe_average_px along the stripes (across the scan
+  //    direction, where the code changes least; those with enough contrast
+  //    whose own plain stripe is within 2^(max_block_bits + 2) stripes),
+  //    a bit uncertain when the sum is below certain_bit_sigmas of its
+  //    error: its noise and a systematic part that does not average down
+  //    (systematic_fraction of the contrast per pixel, plus half a sample
+  //    for a threshold halfway between white and black; else a pixel half
+  //    on either side of a binary code's boundary, where several bits flip
+  //    at once, reads a code far from both);
+  //    with the k finest bits uncertain (k <= max_block_bits) the centre of
+  //    the block of 2^k stripes the others give (k = 0: the stripe's
+  //    centre), else the pixel is masked (weak bits). On the kamino410
+  //    captures' dark squares the sum over 11 pixels halves the plain
+  //    code's median error. A pixel demoted by failed_neighbours falls back
+  //    to it too.
+  // fallback = false: such pixels are masked (unreliable, inconsistent).
+  bool fallback = true;
+  int fallback_window_px = 6;
+  double weak_edge_sigmas = 3;
+  double noise_fit_floor_px = 0.1;
+  double noise_fit_max_chi2 = 4;
+  double noise_fit_max_sigma_stripes = 0.5;
+  double certain_bit_sigmas = 1;
+  double systematic_fraction = 0.02;
+  int max_block_bits = 2;
+  int stripe_average_px = 5;
   // false: whole-stripe decode only (stripe centres), for comparison.
   bool sub_stripe = true;
   bool Check(std::string* why) const;
@@ -145,6 +186,22 @@ struct ScanGeometry {
 ScanGeometry ScanGeometryFor(const CameraModel& camera, const CameraModel& projector,
                              const Rigid3d& camera_from_projector, PatternAxis axis, double distance_mm = 1000);
 
+// The noise of one sample at level L (samples): variance read_dn2 + gain_dn L,
+// in samples^2 (read noise and quantisation, and shot noise). Estimated from
+// the stack: the second difference, along the stripes, of each coded bit's
+// pattern - inverse (or pattern - white, pattern - black where the pixel is
+// lit or dark), where three pixels in a row swing fully the same way; the
+// stripes and the surface's albedo cancel, the sensor's noise stays.
+struct NoiseModel {
+  double read_dn2 = 0;   // >= 1/12 (quantisation)
+  double gain_dn = 0;    // >= 0
+  std::int64_t samples = 0;  // second differences it was fitted to (0: the floor alone)
+  double Sigma(double level) const;
+};
+template <typename T>
+NoiseModel EstimateNoise(const T* stack, int width, int height, const PatternSequence& sequence,
+                         const std::vector<ScanGeometry>& scan, double full_scale);
+
 struct SpaceCodeResult {
   int width = 0, height = 0;
   // Per coded axis (the sequence's order), per pixel [row][column]: projector
@@ -153,7 +210,12 @@ struct SpaceCodeResult {
   // Per axis, per pixel: RMS residual of the sub-stripe fit, projector pixels; NaN where none.
   std::vector<std::vector<float>> residual_px;
   std::vector<float> contrast;      // white - black (or the largest |d|), fraction of full scale
-  std::vector<std::uint8_t> mask;   // DecodeMask bits
+  std::vector<std::uint8_t> mask;   // RangeMask bits
+  std::vector<std::uint8_t> estimate;  // RangeEstimate per pixel (kNone where not valid)
+  // Per axis, per pixel: that axis's own estimate (kNone where not valid).
+  std::vector<std::vector<std::uint8_t>> axis_estimate;
+  std::vector<std::uint8_t> reason;    // RangeReason per pixel
+  NoiseModel noise;                 // the stack's, as the tests used it
   std::int64_t valid_pixels = 0;
   // Pixels per mask reason (index = bit position 0..6).
   std::int64_t reason_count[7] = {0, 0, 0, 0, 0, 0, 0};

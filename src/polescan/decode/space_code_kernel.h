@@ -30,6 +30,10 @@ struct KernelAxis {
   long possible_stripes = 0;                 // stripes whose first pixel is inside the projector
   std::int32_t coarse_bits = 0;              // the bits the interference test looks at
   std::int32_t reference_bits = 0;           // the medium ones, whose largest swing is its reference
+  bool all_inverses = false;                 // every bit has an inverse (d = p - q), else d = p - (white + black) / 2
+  // Noise of this axis's d at a pixel of level L (white + black, in
+  // samples): variance noise_c0 + noise_c1 L, samples^2 (space_code.h, NoiseModel).
+  float noise_c0 = 0, noise_c1 = 0;
 };
 
 struct KernelPlan {
@@ -42,8 +46,23 @@ struct KernelPlan {
   float inverse_full_scale = 0;
   std::int32_t confidence_256 = 0;     // bit_confidence x 256
   std::int32_t ratio_256 = 0;          // interference_ratio x 256
-  std::int32_t coarse_ratio_256 = 0;   // interference_coarse_ratio x 256
+  std::int32_t coarse_ratio_256 = 0;   // interference_coarse_ratio x coarse_swing x 256
+  double coarse_swing = 1;             // how far the coarsest bits swing against white - black in this view
   float step_factor = 0;               // edge_min_step / 2
+  // Fallbacks (SpaceCodeOptions::fallback and what follows it).
+  bool fallback = false;
+  int fallback_window = 0;             // fallback_window_px
+  float weak_k2 = 0;                   // weak_edge_sigmas^2
+  float certain_k2 = 0;                // certain_bit_sigmas^2
+  int max_block_bits = 0;
+  double systematic_fraction = 0;
+  int stripe_average = 0;              // stripe_average_px
+  bool reject_saturated = true;
+  float noise_fit_max_chi2 = 0;
+  float noise_fit_floor_var = 0;       // noise_fit_floor_px^2
+  float noise_fit_max_sigma = 0;       // noise_fit_max_sigma_stripes (stripes)
+  float interference_sigmas = 0;       // interference_noise_sigmas
+  double noise_a = 0, noise_g = 0;     // the stack's NoiseModel (read_dn2, gain_dn)
   int halo = 0, pad = 0, pitch = 0;    // tile rows added either side; buffer padding; buffer row pitch
   KernelAxis axes[kMaxAxes];
 };
@@ -55,11 +74,19 @@ struct TileScratch {
   std::uint16_t* code[kMaxAxes] = {};       // code word (at most 16 bits)
   std::uint16_t* confident[kMaxAxes] = {};  // bits trusted on their own
   std::uint16_t* strong[kMaxAxes] = {};     // bits at full swing (interference test)
-  float* edge_t[kMaxAxes] = {};            // edge between a pixel and the next along the scan line, in [0, 1]; < 0: none
+  // The edge between a pixel and the next along the scan line: its position
+  // t in [0, 1] for an edge the fits use; -2 - t (in [-3, -2]) for a weak
+  // edge (a sign change certain from the noise but a step short of
+  // edge_min_step, which only the noise fit uses); -1: none.
+  float* edge_t[kMaxAxes] = {};
   float* edge_c[kMaxAxes] = {};            // its projector coordinate
   std::uint16_t* edge_bit[kMaxAxes] = {};  // the coarsest bit changing towards the next pixel (pass 1 to pass 2)
   std::uint8_t* axis_mask[kMaxAxes] = {};  // per output row of the tile (unpadded)
+  float* edge_var[kMaxAxes] = {};          // the edge position's noise variance, camera px^2 (where an edge)
+  std::uint8_t* axis_estimate[kMaxAxes] = {};  // per output row of the tile: RangeEstimate
+  std::uint8_t* axis_reason[kMaxAxes] = {};    // per output row of the tile: RangeReason
   std::int32_t* contrast = nullptr;        // white - black in samples
+  std::int32_t* level = nullptr;           // white + black in samples (the noise model's level)
   std::uint8_t* mask = nullptr;            // pixel-level reasons
   std::int32_t *row_threshold = nullptr, *row_strong = nullptr, *row_coarse = nullptr, *row_d0 = nullptr,
                *row_d1 = nullptr;
@@ -79,6 +106,9 @@ struct KernelOutput {
   float* residual[kMaxAxes] = {};
   float* contrast = nullptr;
   std::uint8_t* mask = nullptr;
+  std::uint8_t* estimate = nullptr;  // RangeEstimate
+  std::uint8_t* reason = nullptr;    // RangeReason
+  std::uint8_t* axis_estimate[kMaxAxes] = {};  // each axis's own RangeEstimate (kNone where it failed)
 };
 
 // Decodes output rows [tile x kTileRows, +kTileRows) into `out` and adds the

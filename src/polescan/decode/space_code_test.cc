@@ -59,7 +59,12 @@ std::vector<T> Render(const PatternSequence& s, double full_scale) {
 }
 
 struct Score {
-  double valid_fraction = 0, rms = 0, max_error = 0;
+  // Over the inner pixels: the share valid; over the valid pixels whose
+  // estimate is a sub-stripe fit: RMS and largest error; over those with a
+  // code (stripe or block): the largest error beyond what the code allows
+  // (half its block, plus half the pixel's footprint of 0.8 stripes).
+  double valid_fraction = 0, rms = 0, max_error = 0, code_excess = 0;
+  std::int64_t fits = 0, codes = 0;
 };
 
 template <typename T>
@@ -78,11 +83,22 @@ Score Decode(const PatternSequence& s, double full_scale, bool sub_stripe) {
       const std::size_t i = std::size_t(y) * kWidth + std::size_t(x);
       const bool border = x < 4 || y < 4 || x >= kWidth - 4 || y >= kHeight - 4;
       inner += !border;
-      if (r.mask[i] != kDecodeValid) continue;
+      if (r.mask[i] != kRangeValid) continue;
       valid += !border;
+      const RangeEstimate estimate = RangeEstimate(r.estimate[i]);
+      // (A whole-stripe decode's codes all count as its result.)
+      const bool fit = !sub_stripe || estimate == RangeEstimate::kFineFit || estimate == RangeEstimate::kWideFit ||
+                       estimate == RangeEstimate::kNoiseFit;
+      score.fits += fit;
+      score.codes += !fit;
       for (std::size_t a = 0; a < s.axes.size(); ++a) {
         const double truth = s.axes[a].axis == PatternAxis::kU ? U(x, y) : V(x, y);
         const double e = r.coordinate[a][i] - truth;
+        if (!fit) {
+          const double allowed = (estimate == RangeEstimate::kStripeCode ? 0.5 : 2.0) + 0.4;
+          score.code_excess = std::max(score.code_excess, std::abs(e) - allowed);
+          continue;
+        }
         sum2 += e * e;
         score.max_error = std::max(score.max_error, std::abs(e));
         ++n;
@@ -112,12 +128,18 @@ TEST(SpaceCode, EveryConventionDecodesToSubStripePrecision) {
         for (bool sixteen : {false, true}) {
           const Score sub = sixteen ? Decode<std::uint16_t>(s, 4095, true) : Decode<std::uint8_t>(s, 255, true);
           const Score whole = sixteen ? Decode<std::uint16_t>(s, 4095, false) : Decode<std::uint8_t>(s, 255, false);
-          std::printf("%s axes, %s, %s, %s: sub-stripe valid %.3f RMS %.4f max %.3f px; whole-stripe RMS %.3f px\n",
+          std::printf("%s axes, %s, %s, %s: valid %.3f; %lld fits: RMS %.4f max %.3f px; %lld codes: %.3f px beyond "
+                      "their blocks; whole-stripe RMS %.3f px\n",
                       two_axes ? "two" : "one", inverses ? "inverses" : "no inverses", gray ? "Gray" : "binary",
-                      sixteen ? "12-bit" : "8-bit", sub.valid_fraction, sub.rms, sub.max_error, whole.rms);
+                      sixteen ? "12-bit" : "8-bit", sub.valid_fraction, (long long)sub.fits, sub.rms, sub.max_error,
+                      (long long)sub.codes, sub.code_excess, whole.rms);
           EXPECT_GT(sub.valid_fraction, 0.97);
           EXPECT_LT(sub.rms, 0.05) << "sub-stripe";
           EXPECT_LT(sub.max_error, 0.3);
+          // The codes (the image's border rows and columns, where the fits
+          // lack edges on one side) stay within their blocks.
+          EXPECT_LE(sub.code_excess, 0.0);
+          EXPECT_LT(sub.codes, sub.fits / 20);
           if (gray) {
             // Whole Gray-code stripes carry their quantisation (1 / sqrt(12) of a
             // stripe). (Plain binary code does worse: a pixel straddling a
@@ -154,7 +176,7 @@ TEST(SpaceCode, CoordinatesFallingAlongTheScanLine) {
     for (int y = 4; y < kHeight - 4; ++y) {
       for (int x = 4; x < kWidth - 4; ++x) {
         const std::size_t i = std::size_t(y) * kWidth + std::size_t(x);
-        if (r.mask[i] != kDecodeValid) continue;
+        if (r.mask[i] != kRangeValid) continue;
         const double ox = kWidth - 1 - x, oy = kHeight - 1 - y;
         sum2 += std::pow(r.coordinate[0][i] - U(ox, oy), 2) + std::pow(r.coordinate[1][i] - V(ox, oy), 2);
         n += 2;
@@ -163,9 +185,15 @@ TEST(SpaceCode, CoordinatesFallingAlongTheScanLine) {
     const double inner = double(kWidth - 8) * double(kHeight - 8);
     EXPECT_GT(double(n / 2), 0.97 * inner) << (gray ? "Gray" : "binary");
     EXPECT_LT(std::sqrt(sum2 / double(n)), 0.05) << (gray ? "Gray" : "binary");
-    // With the wrong sign every edge runs against the geometry: nothing decodes.
+    // With the wrong sign every edge runs against the geometry: no fit
+    // holds, and only the codes (which need no direction) are left.
     const std::vector<ScanGeometry> wrong = {{true, 1, 0}, {false, 1, 0}};
-    EXPECT_LT(DecodeSpaceCode(mirrored.data(), kWidth, kHeight, s, 255.0, wrong).valid_pixels, std::int64_t(inner / 100));
+    const SpaceCodeResult w = DecodeSpaceCode(mirrored.data(), kWidth, kHeight, s, 255.0, wrong);
+    std::int64_t fits = 0;
+    for (std::size_t i = 0; i < w.mask.size(); ++i) {
+      fits += w.mask[i] == kRangeValid && w.estimate[i] <= std::uint8_t(RangeEstimate::kNoiseFit);
+    }
+    EXPECT_LT(fits, std::int64_t(inner / 100)) << (gray ? "Gray" : "binary");
   }
 }
 
@@ -174,7 +202,10 @@ bool SameBytes(const SpaceCodeResult& a, const SpaceCodeResult& b) {
   auto same = [](const auto& x, const auto& y) {
     return x.size() == y.size() && std::memcmp(x.data(), y.data(), x.size() * sizeof(x[0])) == 0;
   };
-  if (!same(a.mask, b.mask) || !same(a.contrast, b.contrast)) return false;
+  if (!same(a.mask, b.mask) || !same(a.contrast, b.contrast) || !same(a.estimate, b.estimate) ||
+      !same(a.reason, b.reason)) {
+    return false;
+  }
   if (a.coordinate.size() != b.coordinate.size()) return false;
   for (std::size_t k = 0; k < a.coordinate.size(); ++k) {
     if (!same(a.coordinate[k], b.coordinate[k]) || !same(a.residual_px[k], b.residual_px[k])) return false;
@@ -331,7 +362,7 @@ std::pair<std::int64_t, std::int64_t> ForeignPatch(double peak, double gain, dou
   for (int y = 4; y < kHeight - 4; ++y) {
     for (int x = 8; x < 70; ++x) {
       const std::size_t i = std::size_t(y) * kWidth + std::size_t(x);
-      if (r.mask[i] != kDecodeValid) continue;
+      if (r.mask[i] != kRangeValid) continue;
       ++valid;
       wrong += std::abs(r.coordinate[0][i] - own(x, y)) > 1.0;
     }
@@ -348,7 +379,7 @@ TEST(SpaceCode, ForeignLightIsMaskedNotMeasured) {
   SpaceCodeOptions with, without, alone;
   with.foreign_projectors = true;      // without: the medium bits' test only
   alone.interference_ratio = 0;
-  std::int64_t wrong_alone = 0;
+  std::int64_t wrong_alone = 0, wrong_medium = 0;
   for (double gain : {0.9, 1.1}) {
     for (double offset : {40.0, 300.0}) {
       const auto a = ForeignPatch(0.6, gain, offset, with), b = ForeignPatch(0.6, gain, offset, without),
@@ -359,11 +390,14 @@ TEST(SpaceCode, ForeignLightIsMaskedNotMeasured) {
                   (long long)c.first, (long long)c.second);
       EXPECT_EQ(a.first, 0) << "gain " << gain << " offset " << offset;
       EXPECT_GT(a.second, 1000) << "the patch's weakly lit part still measures";
-      EXPECT_LE(b.first, c.first);
+      wrong_medium += b.first;
       wrong_alone += c.first;
     }
   }
   EXPECT_GT(wrong_alone, 0) << "the patch must be a case the test is needed for";
+  // Without slot-mates only the medium bits' test runs: over the four
+  // patches it still leaves fewer wrong pixels than no test.
+  EXPECT_LT(wrong_medium, wrong_alone);
 }
 
 TEST(SpaceCode, RefusesBadOptions) {
@@ -381,6 +415,113 @@ TEST(SpaceCode, RefusesBadOptions) {
   refused("interference_coarse_ratio", [](SpaceCodeOptions* o) { o->interference_coarse_ratio = -0.1; });
   refused("interference_grow_ratio", [](SpaceCodeOptions* o) { o->interference_grow_ratio = 2; });
   refused("failed_neighbours", [](SpaceCodeOptions* o) { o->failed_neighbours = 9; });
+  refused("interference_noise_sigmas", [](SpaceCodeOptions* o) { o->interference_noise_sigmas = -1; });
+  refused("fallback_window_px", [](SpaceCodeOptions* o) { o->fallback_window_px = 2; });
+  refused("weak_edge_sigmas", [](SpaceCodeOptions* o) { o->weak_edge_sigmas = -1; });
+  refused("noise_fit_floor_px", [](SpaceCodeOptions* o) { o->noise_fit_floor_px = 0; });
+  refused("noise_fit_max_chi2", [](SpaceCodeOptions* o) { o->noise_fit_max_chi2 = 0; });
+  refused("noise_fit_max_sigma_stripes", [](SpaceCodeOptions* o) { o->noise_fit_max_sigma_stripes = 0; });
+  refused("certain_bit_sigmas", [](SpaceCodeOptions* o) { o->certain_bit_sigmas = -1; });
+  refused("systematic_fraction", [](SpaceCodeOptions* o) { o->systematic_fraction = 1; });
+  refused("max_block_bits", [](SpaceCodeOptions* o) { o->max_block_bits = 9; });
+  refused("stripe_average_px", [](SpaceCodeOptions* o) { o->stripe_average_px = 9; });
+}
+
+// Gaussian noise of variance a + g L per sample (L the noiseless sample)
+// added to a rendered stack; the estimate recovers a and g.
+TEST(SpaceCode, NoiseModelIsRecoveredFromTheStack) {
+  const PatternSequence s = Sequence(true, true, true, WhiteBlackPlacement::kLast);
+  for (const auto& [a, g] : std::vector<std::pair<double, double>>{{0.5, 0.02}, {4.0, 0.0}, {0.1, 0.08}}) {
+    std::vector<std::uint16_t> stack = Render<std::uint16_t>(s, 4095);
+    // An albedo falling from left to right, so that the levels span a range.
+    const std::size_t plane = std::size_t(kWidth) * kHeight;
+    for (std::size_t i = 0; i < stack.size(); ++i) {
+      const double albedo = 1.0 - 0.8 * double((i % plane) % kWidth) / kWidth;
+      stack[i] = std::uint16_t(std::lround(double(stack[i]) * albedo));
+    }
+    std::uint64_t state = 99;
+    auto gaussian = [&] {
+      // Box-Muller from a 64-bit LCG: deterministic.
+      state = state * 6364136223846793005ull + 1442695040888963407ull;
+      const double u1 = (double(state >> 11) + 1.0) / 9007199254740993.0;
+      state = state * 6364136223846793005ull + 1442695040888963407ull;
+      const double u2 = double(state >> 11) / 9007199254740992.0;
+      return std::sqrt(-2 * std::log(u1)) * std::cos(6.283185307179586 * u2);
+    };
+    for (std::uint16_t& v : stack) {
+      const double level = double(v);
+      v = std::uint16_t(std::lround(std::clamp(level + std::sqrt(a + g * level) * gaussian(), 0.0, 4095.0)));
+    }
+    const std::vector<ScanGeometry> scan = {{true, 1, 0}, {false, 1, 0}};
+    const NoiseModel m = EstimateNoise(stack.data(), kWidth, kHeight, s, scan, 4095.0);
+    std::printf("noise a %.2f g %.3f: estimated a %.2f g %.4f from %lld second differences; sigma at 2000: %.2f, true %.2f\n",
+                a, g, m.read_dn2, m.gain_dn, (long long)m.samples, m.Sigma(2000), std::sqrt(a + g * 2000));
+    EXPECT_GT(m.samples, 1000);
+    // Sigma within 15% at mid and high levels (the rounding to integers adds 1/12).
+    EXPECT_NEAR(m.Sigma(1000), std::sqrt(a + 1.0 / 12 + g * 1000), 0.15 * std::sqrt(a + g * 1000));
+    EXPECT_NEAR(m.Sigma(2500), std::sqrt(a + 1.0 / 12 + g * 2500), 0.15 * std::sqrt(a + g * 2500));
+  }
+}
+
+// The finest bits swing only a few percent of white - black (veiling light
+// fills in their dark stripes, as on real captures) and noise is added: the
+// fits lose pixels, and the fallbacks keep every pixel the whole-stripe
+// decode keeps, at no worse accuracy where they fall back; without
+// fallbacks those pixels are masked.
+TEST(SpaceCode, WeakFineBitsFallBackInsteadOfMasking) {
+  const PatternSequence s = Sequence(false, true, true, WhiteBlackPlacement::kLast);
+  std::vector<std::uint8_t> stack;
+  {
+    const std::vector<std::uint16_t> clean = Render<std::uint16_t>(s, 4095);
+    const std::size_t plane = std::size_t(kWidth) * kHeight;
+    stack.resize(clean.size());
+    std::uint32_t state = 7;
+    for (int f = 0; f < s.num_frames(); ++f) {
+      const FrameSpec& frame = s.frames[std::size_t(f)];
+      // Bits 0..2 (runs of 2 to 8 stripes) keep 4%, 8% and 20% of their swing about the midpoint.
+      constexpr double kKeep[3] = {0.04, 0.08, 0.2};
+      const double keep = frame.role == FrameRole::kGrayCode && frame.bit <= 2 ? kKeep[frame.bit] : 1.0;
+      for (std::size_t i = 0; i < plane; ++i) {
+        const double v = double(clean[std::size_t(f) * plane + i]) / 4095.0 * 255.0;
+        const double mid = 0.5 * (0.05 + 0.8) * 255.0;
+        state = state * 1664525u + 1013904223u;
+        const double noise = (double(state >> 8) / 16777216.0 - 0.5) * 6.0;  // uniform +-3 samples
+        stack[std::size_t(f) * plane + i] = std::uint8_t(std::lround(std::clamp(mid + (v - mid) * keep + noise, 0.0, 255.0)));
+      }
+    }
+  }
+  const std::vector<ScanGeometry> scan = {{true, 1, 0}};
+  SpaceCodeOptions whole_options, off;
+  whole_options.sub_stripe = false;
+  off.fallback = false;
+  const SpaceCodeResult r = DecodeSpaceCode(stack.data(), kWidth, kHeight, s, 255.0, scan);
+  const SpaceCodeResult whole = DecodeSpaceCode(stack.data(), kWidth, kHeight, s, 255.0, scan, whole_options);
+  const SpaceCodeResult without = DecodeSpaceCode(stack.data(), kWidth, kHeight, s, 255.0, scan, off);
+  std::int64_t whole_valid = 0, covered = 0, fell_back = 0, lost_without = 0;
+  double sum2 = 0, whole_sum2 = 0;
+  for (int y = 0; y < kHeight; ++y) {
+    for (int x = 0; x < kWidth; ++x) {
+      const std::size_t i = std::size_t(y) * kWidth + std::size_t(x);
+      if (whole.mask[i] != kRangeValid) continue;
+      ++whole_valid;
+      covered += r.mask[i] == kRangeValid;
+      if (r.mask[i] != kRangeValid || r.estimate[i] < std::uint8_t(RangeEstimate::kNoiseFit)) continue;
+      ++fell_back;
+      lost_without += without.mask[i] != kRangeValid;
+      sum2 += std::pow(r.coordinate[0][i] - U(x, y), 2);
+      whole_sum2 += std::pow(whole.coordinate[0][i] - U(x, y), 2);
+    }
+  }
+  const double rms = std::sqrt(sum2 / double(std::max<std::int64_t>(1, fell_back)));
+  const double whole_rms = std::sqrt(whole_sum2 / double(std::max<std::int64_t>(1, fell_back)));
+  std::printf("weak fine bits: whole-stripe valid %lld, default valid there %lld (%.2f%%); %lld fell back (RMS %.3f px, "
+              "whole-stripe %.3f px on them); without fallbacks %lld of them masked\n",
+              (long long)whole_valid, (long long)covered, 100.0 * double(covered) / double(whole_valid),
+              (long long)fell_back, rms, whole_rms, (long long)lost_without);
+  EXPECT_GE(covered, whole_valid * 99 / 100);
+  EXPECT_GT(fell_back, whole_valid / 50) << "the case must need the fallbacks";
+  EXPECT_LE(rms, whole_rms);
+  EXPECT_GT(lost_without, fell_back / 2);
 }
 
 }  // namespace

@@ -87,6 +87,8 @@ void FillPadding(V* buffer, int rows, int cols, int pad, V value) {
 
 #include "polescan/decode/space_code_tile_intrinsics.inl"
 
+#include "polescan/decode/space_code_pixel.inl"
+
 template <typename T>
 void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const T* stack, int tile,
                     const TileScratch& b, const KernelOutput& out, std::int64_t* counts) {
@@ -110,6 +112,8 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
   const std::size_t l_num_axes = std::size_t(k.num_axes);
   const float l_inverse_full_scale = k.inverse_full_scale;
   const KernelAxis* const axes = k.axes;
+  const bool l_fallback = k.fallback && l_sub_stripe;
+  const float l_interference_sigmas = k.interference_sigmas;
   // The lane type of the per-bit loops: differences of 8-bit samples fit 16
   // bits (twice the lanes per vector), those of 16-bit samples need 32.
   using Lane = std::conditional_t<sizeof(T) == 1, std::int16_t, std::int32_t>;
@@ -127,9 +131,11 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
     FillPadding(b.strong[a], rows, cols, l_pad, std::uint16_t(0));
     FillPadding(b.edge_t[a], rows, cols, l_pad, -1.0f);
     FillPadding(b.edge_c[a], rows, cols, l_pad, 0.0f);
+    FillPadding(b.edge_var[a], rows, cols, l_pad, 0.0f);
   }
   FillPadding(b.contrast, rows, cols, l_pad, 0);
-  FillPadding(b.mask, rows, cols, l_pad, std::uint8_t(kDecodeLowContrast));
+  FillPadding(b.level, rows, cols, l_pad, 0);
+  FillPadding(b.mask, rows, cols, l_pad, std::uint8_t(kRangeLowContrast));
 
   // Which axes run pass 1's sweep in 8-bit lanes (8-bit samples, every bit
   // with an inverse).
@@ -146,6 +152,7 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
     const std::size_t global = std::size_t(row) * std::size_t(cols);
     const std::size_t local = at(row - h0, 0);
     std::int32_t* __restrict contrast = b.contrast + local;
+    std::int32_t* __restrict level = b.level + local;
     Lane* __restrict threshold = LanePointer<Lane>(b.row_threshold, b.row_threshold16);
     std::uint8_t* __restrict mask = b.mask + local;
     if (l_has_white_black) {
@@ -156,8 +163,9 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
       for (int x = 0; x < cols; ++x) {
         const std::int32_t c = std::int32_t(wr[x]) - std::int32_t(br[x]);
         contrast[x] = c;
+        level[x] = std::int32_t(wr[x]) + std::int32_t(br[x]);
         const std::int32_t saturated = std::int32_t(reject_saturated) & std::int32_t(std::int32_t(wr[x]) >= full);
-        mask[x] = std::uint8_t((c < l_min_contrast ? kDecodeLowContrast : 0) | (saturated ? kDecodeSaturated : 0));
+        mask[x] = std::uint8_t((c < l_min_contrast ? kRangeLowContrast : 0) | (saturated ? kRangeSaturated : 0));
       }
     } else {
       for (int x = 0; x < cols; ++x) contrast[x] = 0;
@@ -173,7 +181,13 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
         }
       }
       #pragma omp simd
-      for (int x = 0; x < cols; ++x) mask[x] = contrast[x] < l_min_contrast ? kDecodeLowContrast : 0;
+      for (int x = 0; x < cols; ++x) mask[x] = contrast[x] < l_min_contrast ? kRangeLowContrast : 0;
+      // Without white and black frames every bit has an inverse, and
+      // pattern + inverse is the level white + black would be.
+      const T* __restrict p0 = l_frames + std::size_t(axes[0].plain[0]) * plane + global;
+      const T* __restrict q0 = l_frames + std::size_t(axes[0].inverse[0]) * plane + global;
+      #pragma omp simd
+      for (int x = 0; x < cols; ++x) level[x] = std::int32_t(p0[x]) + std::int32_t(q0[x]);
     }
     // |d| >= threshold: d trusted on its own.
     #pragma omp simd
@@ -212,6 +226,21 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
       // The bits above the reference's (runs beyond
       // interference_reference_max_run_stripes), bound by the contrast.
       const std::int32_t coarsest_bits = plan.coarse_bits & ~plan.reference_bits;
+      // A swing falls short only by more than interference_noise_sigmas of
+      // the noise of its d (SpaceCodeOptions::interference_noise_sigmas):
+      // the bounds are lowered by that margin (in samples; doubled for the
+      // coarsest bits' bound of a sequence without inverses, whose
+      // magnitudes are 2 p - white - black).
+      std::int32_t* __restrict margin = b.row_fit_flags;
+      {
+        const float c0 = plan.noise_c0, c1 = plan.noise_c1, k_sigma = l_interference_sigmas;
+        #pragma omp simd
+        for (int x = 0; x < cols; ++x) {
+          const float variance = c0 + c1 * float(level[x]);
+          margin[x] = std::int32_t(k_sigma * Sqrt(variance > 0.0f ? variance : 0.0f) + 0.5f);
+        }
+      }
+      const std::int32_t coarse_margin_factor = plan.all_inverses ? 1 : 2;
       // Each pixel's next one along the scan line; the last pixel of a scan
       // line (and the tile's last row for a column scan) has none, so the
       // edges' raw material is tracked for pixels [0, tracked).
@@ -244,7 +273,8 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
             const Lane t = threshold[x];
             trust_bound[x] = std::uint8_t(t < 0 ? 0 : t);
             const std::int32_t c = contrast[x] < 0 ? 0 : contrast[x];
-            coarse_bound[x] = std::uint8_t((l_coarse_ratio_256 * c + 255) >> 8);
+            const std::int32_t coarse = l_coarse_ratio_256 > 0 ? ((l_coarse_ratio_256 * c + 255) >> 8) - margin[x] : 0;
+            coarse_bound[x] = std::uint8_t(coarse < 0 ? 0 : coarse);
             medium_bound[x] = 0;
           }
           for (int bit = 0; bit < bits; ++bit) {
@@ -258,7 +288,10 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
             }
           }
           #pragma omp simd
-          for (int x = 0; x < cols; ++x) medium_bound[x] = std::uint8_t((l_ratio_256 * std::int32_t(medium_bound[x]) + 255) >> 8);
+          for (int x = 0; x < cols; ++x) {
+            const std::int32_t medium = ((l_ratio_256 * std::int32_t(medium_bound[x]) + 255) >> 8) - margin[x];
+            medium_bound[x] = std::uint8_t(medium < 0 ? 0 : medium);
+          }
           auto bound8_of = [&](int bit) -> const std::uint8_t* {
             return ((coarsest_bits >> bit) & 1) ? coarse_bound : medium_bound;
           };
@@ -419,11 +452,19 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
         }
       }
       #pragma omp simd
-      for (int x = 0; x < cols; ++x) strong_threshold[x] = Lane((l_ratio_256 * std::int32_t(strong_threshold[x]) + 255) >> 8);
+      for (int x = 0; x < cols; ++x) {
+        const std::int32_t medium = ((l_ratio_256 * std::int32_t(strong_threshold[x]) + 255) >> 8) - margin[x];
+        strong_threshold[x] = Lane(medium < 0 ? 0 : medium);
+      }
       // The coarsest bits' bound: a fraction of the contrast.
       Lane* __restrict coarse_threshold = LanePointer<Lane>(b.row_coarse, b.row_coarse16);
       #pragma omp simd
-      for (int x = 0; x < cols; ++x) coarse_threshold[x] = Lane((l_coarse_ratio_256 * contrast[x] + 255) >> 8);
+      for (int x = 0; x < cols; ++x) {
+        const std::int32_t coarse = l_coarse_ratio_256 > 0
+                                        ? ((l_coarse_ratio_256 * contrast[x] + 255) >> 8) - coarse_margin_factor * margin[x]
+                                        : 0;
+        coarse_threshold[x] = Lane(coarse < 0 ? 0 : coarse);
+      }
       // Each bit's bound (the medium and finer bits: strong_threshold).
       auto bound_of = [&](std::size_t bit) -> const Lane* {
         return ((coarsest_bits >> bit) & 1) ? coarse_threshold : strong_threshold;
@@ -582,6 +623,7 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
     const std::uint16_t* __restrict confident = b.confident[a];
     float* __restrict edge_t = b.edge_t[a];
     float* __restrict edge_c = b.edge_c[a];
+    float* __restrict edge_var = b.edge_var[a];
     // Branch-free Gray-or-binary: all ones for Gray code, else zero.
     const std::uint32_t gray_mask = plan.gray ? 0xffffffffu : 0u;
     const std::int32_t gray_mask_signed = plan.gray ? -1 : 0;
@@ -594,6 +636,8 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
         const std::uint8_t* __restrict pixel_mask = b.mask + base;
         const std::uint16_t* __restrict word = code + base;
         std::uint8_t* __restrict axis_mask = b.axis_mask[a] + out_base;
+        std::uint8_t* __restrict axis_estimate = b.axis_estimate[a] + out_base;
+        std::uint8_t* __restrict axis_reason = b.axis_reason[a] + out_base;
         float* __restrict coordinate = out.coordinate[a] + std::size_t(row) * std::size_t(cols);
         float* __restrict residual = out.residual[a] + std::size_t(row) * std::size_t(cols);
         #pragma omp simd
@@ -602,9 +646,11 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
           const std::int32_t stripe = std::int32_t(g ^ (gray_mask & (GrayToBinary(g) ^ g)));
           const std::int32_t masked = pixel_mask[x] != 0;
           const std::int32_t impossible = stripe >= possible;
-          axis_mask[x] = std::uint8_t(kDecodeImpossibleCode & -(impossible & (masked ^ 1)));
+          axis_mask[x] = std::uint8_t(kRangeImpossibleCode & -(impossible & (masked ^ 1)));
           coordinate[x] = (masked | impossible) ? kNaN : offset_px + (float(stripe) + 0.5f) * w - 0.5f;
           residual[x] = kNaN;
+          axis_estimate[x] = std::uint8_t((masked | impossible) ? 0 : std::uint8_t(RangeEstimate::kStripeCode));
+          axis_reason[x] = std::uint8_t(impossible & (masked ^ 1) ? std::uint8_t(RangeReason::kImpossibleCode) : 0);
         }
       }
       continue;
@@ -624,10 +670,14 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
     // (Along rows, only the tile's own rows: pass 1 skipped the halo's.)
     const int first_edge_row = along_rows ? r0 - h0 : 0;
     const int end_edge_row = along_rows ? r1 - h0 : edge_rows;
+    // The noise of d (SpaceCodeOptions::fallback's weak edges and weights).
+    const float noise_c0 = plan.noise_c0, noise_c1 = plan.noise_c1;
+    const float weak_k2 = l_fallback ? k.weak_k2 : 1e30f;
     for (int r = first_edge_row; r < end_edge_row; ++r) {
       const std::size_t base = at(r, 0);
       const std::uint8_t* __restrict pixel_mask = b.mask;
       const std::int32_t* __restrict contrast = b.contrast;
+      const std::int32_t* __restrict level = b.level;
       #pragma omp simd
       for (int x = 0; x < edge_columns; ++x) {
         const std::size_t i = base + std::size_t(x);
@@ -645,9 +695,22 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
         const std::int32_t lower = std::int32_t((s0 & (2 * h)) != 0) & gray_bit;
         const std::int32_t at_k = (code[i] & h) != 0;
         const std::int32_t rising = at_k == lower;  // the projector coordinate grows along the line
-        const bool edge = (int(h != 0) & int(strong) & int(rising == rising_wanted)) != 0;
-        edge_t[i] = edge ? v0 / difference : -1.0f;
-        edge_c[i] = edge ? offset_px + float(boundary) * w - 0.5f : 0.0f;
+        // A weak edge: a step short of edge_min_step, but certain from the
+        // noise of both pixels' d (the noise fit's only).
+        const float var0 = noise_c0 + noise_c1 * float(level[i]);
+        const float var1 = noise_c0 + noise_c1 * float(level[i + step]);
+        const float var_step = var0 + var1;
+        const bool weak = difference * difference >= weak_k2 * var_step;
+        const bool candidate = (int(h != 0) & int(rising == rising_wanted)) != 0;
+        const bool edge = candidate & strong;
+        const bool weak_edge = candidate & !strong & weak;
+        const float t = v0 / (difference != 0.0f ? difference : 1.0f);
+        // The crossing's variance, t = d0 / (d0 - d1): ((1 - t)^2 var0 + t^2 var1) / (d0 - d1)^2.
+        const float variance = ((1.0f - t) * (1.0f - t) * var0 + t * t * var1) /
+                               (difference != 0.0f ? difference * difference : 1.0f);
+        edge_t[i] = edge ? t : (weak_edge ? -2.0f - t : -1.0f);
+        edge_c[i] = (edge | weak_edge) ? offset_px + float(boundary) * w - 0.5f : 0.0f;
+        edge_var[i] = (edge | weak_edge) ? variance : 0.0f;
       }
     }
 
@@ -665,6 +728,23 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
     // those whose runs (2^(bit+1) stripes) exceed twice the margin.
     const float margin = float(options.interference_margin_stripes);
     const std::int32_t coarse_bits = plan.coarse_bits;
+    // The fallbacks' constants for this axis.
+    FallbackAxis fallback;
+    fallback.axis = &plan;
+    fallback.w = w;
+    fallback.offset_px = offset_px;
+    fallback.sign = sign;
+    fallback.gray_mask = gray_mask_signed;
+    fallback.noise_a = k.noise_a;
+    fallback.noise_g = k.noise_g;
+    fallback.certain_k2 = k.certain_k2;
+    fallback.systematic_fraction = k.systematic_fraction;
+    fallback.max_block_bits = k.max_block_bits;
+    fallback.window = k.fallback_window;
+    fallback.floor_var = double(k.noise_fit_floor_var);
+    fallback.max_chi2 = double(k.noise_fit_max_chi2);
+    fallback.max_sigma_px = double(k.noise_fit_max_sigma) * double(w);
+    const int l_fallback_window = k.fallback_window;
     // The window is a compile-time constant (1..8) so that its loop unrolls
     // and the pixel loop vectorises with the moments in registers.
     // wide: a second pass with a wider window, for the pixels the first
@@ -805,18 +885,18 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
         const std::int32_t refit = (fit_ok ^ 1) & over_three & std::int32_t(!wide);
         // Reason, in order of precedence; 255: the robust refit decides (below).
         // (Written with bit masks, -flag = all ones, which vectorise where selects do not.)
-        std::int32_t reason = kDecodeInconsistent & ~(-consistent);
-        reason = (kDecodeInterfered & -(interfered & consistent)) | (reason & ~(-(interfered & consistent)));
+        std::int32_t reason = kRangeInconsistent & ~(-consistent);
+        reason = (kRangeInterfered & -(interfered & consistent)) | (reason & ~(-(interfered & consistent)));
         reason = (255 & -refit) | (reason & ~(-refit));
-        reason = (kDecodeUnreliable & ~(-bracketed)) | (reason & -bracketed);
-        reason = (kDecodeImpossibleCode & -impossible) | (reason & ~(-impossible));
+        reason = (kRangeUnreliableBit & ~(-bracketed)) | (reason & -bracketed);
+        reason = (kRangeImpossibleCode & -impossible) | (reason & ~(-impossible));
         reason &= ~(-masked);
         const std::int32_t valid = (masked ^ 1) & (impossible ^ 1) & bracketed & consistent & (interfered ^ 1);
         const float root = Sqrt(mean_square);
         // (The second pass keeps what the first decided, with bit masks.)
         const std::int32_t previous_reason = axis_mask[x];
         const float previous_coordinate = coordinate[x], previous_residual = residual[x];
-        const std::int32_t write = std::int32_t(!wide) | std::int32_t(previous_reason == kDecodeUnreliable);
+        const std::int32_t write = std::int32_t(!wide) | std::int32_t(previous_reason == kRangeUnreliableBit);
         axis_mask[x] = std::uint8_t((reason & -write) | (previous_reason & ~(-write)));
         const float new_coordinate = valid ? alpha : kNaN, new_residual = valid ? root : kNaN;
         coordinate[x] = write ? new_coordinate : previous_coordinate;
@@ -840,6 +920,15 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
       const std::size_t base = at(row - h0, 0);
       const std::size_t out_base = std::size_t(row - r0) * std::size_t(cols);
       std::uint8_t* __restrict axis_mask = b.axis_mask[a] + out_base;
+      std::uint8_t* __restrict axis_estimate = b.axis_estimate[a] + out_base;
+      std::uint8_t* __restrict axis_reason = b.axis_reason[a] + out_base;
+      // Which fit a pixel that ends valid has: the wide one where the first
+      // found too few edges.
+      #pragma omp simd
+      for (int x = 0; x < cols; ++x) {
+        axis_estimate[x] = axis_mask[x] == kRangeUnreliableBit ? std::uint8_t(RangeEstimate::kWideFit)
+                                                                : std::uint8_t(RangeEstimate::kFineFit);
+      }
       if (l_wide_window > l_window) {
         // The wider window, over the runs of unreliable pixels only (it
         // writes no other pixel; each pixel's fit is its own, so how the
@@ -849,14 +938,14 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
         for (int block = 0; block < cols; block += kBlock) {
           const int block_end = Min(cols, block + kBlock);
           int any = 0;
-          for (int x = block; x < block_end; ++x) any |= axis_mask[x] == kDecodeUnreliable;
+          for (int x = block; x < block_end; ++x) any |= axis_mask[x] == kRangeUnreliableBit;
           for (int x0 = block; any && x0 < block_end;) {
-            if (axis_mask[x0] != kDecodeUnreliable) {
+            if (axis_mask[x0] != kRangeUnreliableBit) {
               ++x0;
               continue;
             }
             int x1 = x0 + 1;
-            while (x1 < block_end && axis_mask[x1] == kDecodeUnreliable) ++x1;
+            while (x1 < block_end && axis_mask[x1] == kRangeUnreliableBit) ++x1;
             fit_row_with(row, l_wide_window, true, x0, x1);
             x0 = x1;
           }
@@ -951,14 +1040,73 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
           const std::int32_t far_bits =
               ~((gray_of(sh - margin) ^ g_mid) | (gray_of(sh + margin) ^ g_mid)) & coarse_bits;
           if (far_bits & ~b.strong[a][base + std::size_t(x)]) {
-            axis_mask[x] = kDecodeInterfered;
+            axis_mask[x] = kRangeInterfered;
             continue;
           }
         }
-        axis_mask[x] = consistent ? 0 : kDecodeInconsistent;
+        axis_mask[x] = consistent ? 0 : kRangeInconsistent;
         if (consistent) {
           coordinate[x] = float(alpha);
           residual[x] = float(rms);
+        }
+      }
+      // Each pixel's estimate and reason as the fits left them.
+      #pragma omp simd
+      for (int x = 0; x < cols; ++x) {
+        const std::int32_t m = axis_mask[x];
+        const std::int32_t wide_fit = axis_estimate[x] == std::uint8_t(RangeEstimate::kWideFit);
+        std::int32_t reason = m == kRangeImpossibleCode ? std::int32_t(RangeReason::kImpossibleCode) : 0;
+        reason = m == kRangeInterfered ? std::int32_t(RangeReason::kInterfered) : reason;
+        reason = m == kRangeUnreliableBit ? std::int32_t(RangeReason::kFewEdges) : reason;
+        reason = m == kRangeInconsistent ? std::int32_t(RangeReason::kFitInconsistent) : reason;
+        reason = m == 0 && wide_fit ? std::int32_t(RangeReason::kFewEdges) : reason;
+        axis_reason[x] = std::uint8_t(reason);
+        axis_estimate[x] = m == 0 ? axis_estimate[x] : std::uint8_t(0);
+      }
+      if (!l_fallback) continue;
+      // The noise fit (SpaceCodeOptions::fallback, step 1), for the pixels
+      // the fits left unreliable or inconsistent (few: screened 64 at a
+      // time); the codes follow after the tiles.
+      const std::uint8_t* __restrict pixel_mask = b.mask + base;
+      for (int block = 0; block < cols; block += 64) {
+        const int block_end = Min(cols, block + 64);
+        int any = 0;
+        for (int x = block; x < block_end; ++x) {
+          any |= int(axis_mask[x] == kRangeUnreliableBit || axis_mask[x] == kRangeInconsistent) & int(pixel_mask[x] == 0);
+        }
+        if (!any) continue;
+        for (int x = block; x < block_end; ++x) {
+          if (pixel_mask[x] != 0 || !(axis_mask[x] == kRangeUnreliableBit || axis_mask[x] == kRangeInconsistent)) continue;
+          const bool line_end = row_end || (along_rows && (x < l_fallback_window || x >= line_length - l_fallback_window));
+          const std::size_t e = base + std::size_t(x);
+          const NoiseFitResult fit = NoiseFitPixel(fallback, edge_t + e, edge_c + e, edge_var + e, std::ptrdiff_t(step),
+                                                   double(reference[x]), line_end);
+          // Near the plain decode (max_coarse_disagreement_stripes, as the
+          // fine fit), and every confident bit agrees.
+          if (!fit.ok || Abs(fit.coordinate - double(reference[x])) > double(max_coarse) ||
+              !AgreesWithTrusted(fallback, fit.coordinate, std::int32_t(code[e]), std::int32_t(trusted[x]))) {
+            continue;
+          }
+          // The fine fit's interference test, at the noise fit's coordinate.
+          if (coarse_bits) {
+            const double sh = (fit.coordinate + 0.5 - double(offset_px)) * double(inverse_w) + 65536.0;
+            auto gray_of = [&](double v) {
+              const std::int32_t st = std::int32_t(v) - 65536;
+              return st ^ (gray_mask_signed & (st >> 1));
+            };
+            const std::int32_t g_mid = gray_of(sh);
+            const std::int32_t far_bits =
+                ~((gray_of(sh - double(margin)) ^ g_mid) | (gray_of(sh + double(margin)) ^ g_mid)) & coarse_bits;
+            if (far_bits & ~std::int32_t(b.strong[a][e])) {
+              axis_mask[x] = kRangeInterfered;
+              axis_reason[x] = std::uint8_t(RangeReason::kInterfered);
+              continue;
+            }
+          }
+          axis_mask[x] = 0;
+          coordinate[x] = float(fit.coordinate);
+          residual[x] = float(fit.rms_px);
+          axis_estimate[x] = std::uint8_t(RangeEstimate::kNoiseFit);
         }
       }
     }
@@ -972,6 +1120,15 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
   float* __restrict contrast_out = out.contrast + global0;
   const std::uint8_t* __restrict axis_mask0 = b.axis_mask[0];
   const std::uint8_t* __restrict axis_mask1 = l_num_axes > 1 ? b.axis_mask[1] : b.axis_mask[0];
+  const std::uint8_t* __restrict axis_estimate0 = b.axis_estimate[0];
+  const std::uint8_t* __restrict axis_estimate1 = l_num_axes > 1 ? b.axis_estimate[1] : b.axis_estimate[0];
+  const std::uint8_t* __restrict axis_reason0 = b.axis_reason[0];
+  const std::uint8_t* __restrict axis_reason1 = l_num_axes > 1 ? b.axis_reason[1] : b.axis_reason[0];
+  std::uint8_t* __restrict estimate_out = out.estimate + global0;
+  std::uint8_t* __restrict reason_out = out.reason + global0;
+  // (With one axis the second pointer writes the same values again.)
+  std::uint8_t* __restrict axis_estimate_out0 = out.axis_estimate[0] + global0;
+  std::uint8_t* __restrict axis_estimate_out1 = (l_num_axes > 1 ? out.axis_estimate[1] : out.axis_estimate[0]) + global0;
   std::int64_t n0 = 0, n1 = 0, n2 = 0, n3 = 0, n4 = 0, n5 = 0, n6 = 0;
   for (int row = r0; row < r1; ++row) {
     const std::size_t local = at(row - h0, 0);
@@ -981,9 +1138,22 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
     #pragma omp simd
     for (int x = 0; x < cols; ++x) {
       const std::size_t j = out_row + std::size_t(x);
-      const std::uint8_t reasons = std::uint8_t(pixel_mask[x] | axis_mask0[j] | axis_mask1[j]);
-      mask_out[j] = reasons ? reasons : std::uint8_t(kDecodeValid);
+      const std::uint8_t pm = pixel_mask[x], m0 = axis_mask0[j], m1 = axis_mask1[j];
+      const std::uint8_t reasons = std::uint8_t(pm | m0 | m1);
+      mask_out[j] = reasons ? reasons : std::uint8_t(kRangeValid);
       contrast_out[j] = float(contrast[x]) * l_inverse_full_scale;
+      // The coarser axis's estimate; the reason of the pixel, else of the
+      // first axis that failed, else of the axis with the coarser estimate.
+      const std::uint8_t e0 = axis_estimate0[j], e1 = axis_estimate1[j];
+      estimate_out[j] = reasons ? std::uint8_t(0) : (e1 > e0 ? e1 : e0);
+      std::uint8_t reason = e1 > e0 ? axis_reason1[j] : axis_reason0[j];
+      reason = m1 ? axis_reason1[j] : reason;
+      reason = m0 ? axis_reason0[j] : reason;
+      reason = (pm & kRangeSaturated) ? std::uint8_t(RangeReason::kSaturated) : reason;
+      reason = (pm & kRangeLowContrast) ? std::uint8_t(RangeReason::kLowContrast) : reason;
+      reason_out[j] = reason;
+      axis_estimate_out0[j] = m0 | pm ? std::uint8_t(0) : e0;
+      axis_estimate_out1[j] = m1 | pm ? std::uint8_t(0) : e1;
     }
     // The reason counts, in 32-bit lanes within the row (64-bit ones
     // across 64 byte lanes took 56 registers).
@@ -1019,7 +1189,9 @@ void DecodeTileImpl(const KernelPlan& k, const SpaceCodeOptions& options, const 
   // output, NaN wherever the pixel or the axis is masked; left to mask are
   // the pixels an axis decoded while the other did not (few: screened 64 at
   // a time).
-  if (l_num_axes > 1) {
+  // (With fallbacks the codes after the tiles decide those pixels: an axis
+  // that failed may still get a code, and the pixel keeps the other's fit.)
+  if (l_num_axes > 1 && !l_fallback) {
     for (int row = r0; row < r1; ++row) {
       const std::uint8_t* __restrict pixel_mask = b.mask + at(row - h0, 0);
       const std::size_t out_row = std::size_t(row - r0) * std::size_t(cols);

@@ -235,11 +235,11 @@ int FitTestsAvx512(const TestRowArgs& a, int x_begin, int x_end) {
     const __mmask16 fit_ok = _mm512_cmp_ps_mask(mean_square, max_mean_square, _CMP_LE_OQ);
     const __mmask16 consistent = __mmask16(fit_ok & shape_ok & bits_agree);
     const __mmask16 refit = kWide ? __mmask16(0) : __mmask16(~fit_ok & over_three);
-    __m512i reason = _mm512_mask_mov_epi32(_mm512_set1_epi32(kDecodeInconsistent), consistent, _mm512_setzero_si512());
-    reason = _mm512_mask_mov_epi32(reason, __mmask16(interfered & consistent), _mm512_set1_epi32(kDecodeInterfered));
+    __m512i reason = _mm512_mask_mov_epi32(_mm512_set1_epi32(kRangeInconsistent), consistent, _mm512_setzero_si512());
+    reason = _mm512_mask_mov_epi32(reason, __mmask16(interfered & consistent), _mm512_set1_epi32(kRangeInterfered));
     reason = _mm512_mask_mov_epi32(reason, refit, _mm512_set1_epi32(255));
-    reason = _mm512_mask_mov_epi32(reason, __mmask16(~bracketed), _mm512_set1_epi32(kDecodeUnreliable));
-    reason = _mm512_mask_mov_epi32(reason, impossible, _mm512_set1_epi32(kDecodeImpossibleCode));
+    reason = _mm512_mask_mov_epi32(reason, __mmask16(~bracketed), _mm512_set1_epi32(kRangeUnreliableBit));
+    reason = _mm512_mask_mov_epi32(reason, impossible, _mm512_set1_epi32(kRangeImpossibleCode));
     reason = _mm512_mask_mov_epi32(reason, masked, _mm512_setzero_si512());
     const __mmask16 valid = __mmask16(~masked & ~impossible & bracketed & consistent & ~interfered);
     const __m512 new_coordinate = _mm512_mask_mov_ps(nan, valid, alpha);
@@ -247,7 +247,7 @@ int FitTestsAvx512(const TestRowArgs& a, int x_begin, int x_end) {
     if constexpr (kWide) {
       // (The second pass keeps what the first decided.)
       const __m128i previous = _mm_loadu_si128(reinterpret_cast<const __m128i*>(axis_mask + x));
-      const __mmask16 write = _mm_cmpeq_epi8_mask(previous, _mm_set1_epi8(char(kDecodeUnreliable)));
+      const __mmask16 write = _mm_cmpeq_epi8_mask(previous, _mm_set1_epi8(char(kRangeUnreliableBit)));
       _mm_storeu_si128(reinterpret_cast<__m128i*>(axis_mask + x),
                        _mm_mask_mov_epi8(previous, write, _mm512_cvtepi32_epi8(reason)));
       _mm512_mask_storeu_ps(coordinate + x, write, new_coordinate);
@@ -368,11 +368,11 @@ int FitTestsAvx2(const TestRowArgs& a, int x_begin, int x_end) {
     const __m256i calm = none(_mm256_andnot_si256(_mm256_or_si256(changed, strong_x), coarse_bits));
     const __m256i fit_ok = _mm256_castps_si256(_mm256_cmp_ps(mean_square, max_mean_square, _CMP_LE_OQ));
     const __m256i consistent = _mm256_and_si256(fit_ok, _mm256_and_si256(shape_ok, bits_agree));
-    __m256i reason = _mm256_andnot_si256(consistent, lanes(kDecodeInconsistent));
-    reason = _mm256_blendv_epi8(reason, lanes(kDecodeInterfered), _mm256_andnot_si256(calm, consistent));
+    __m256i reason = _mm256_andnot_si256(consistent, lanes(kRangeInconsistent));
+    reason = _mm256_blendv_epi8(reason, lanes(kRangeInterfered), _mm256_andnot_si256(calm, consistent));
     if constexpr (!kWide) reason = _mm256_blendv_epi8(reason, lanes(255), _mm256_andnot_si256(fit_ok, over_three));
-    reason = _mm256_blendv_epi8(lanes(kDecodeUnreliable), reason, bracketed);
-    reason = _mm256_blendv_epi8(reason, lanes(kDecodeImpossibleCode), impossible);
+    reason = _mm256_blendv_epi8(lanes(kRangeUnreliableBit), reason, bracketed);
+    reason = _mm256_blendv_epi8(reason, lanes(kRangeImpossibleCode), impossible);
     reason = _mm256_and_si256(reason, unmasked);
     const __m256 valid = _mm256_castsi256_ps(_mm256_and_si256(
         unmasked, _mm256_andnot_si256(impossible, _mm256_and_si256(bracketed, _mm256_and_si256(consistent, calm)))));
@@ -386,7 +386,7 @@ int FitTestsAvx2(const TestRowArgs& a, int x_begin, int x_end) {
     if constexpr (kWide) {
       // (The second pass keeps what the first decided.)
       const __m128i previous = _mm_loadl_epi64(mask_out);
-      const __m128i write = _mm_cmpeq_epi8(previous, _mm_set1_epi8(char(kDecodeUnreliable)));
+      const __m128i write = _mm_cmpeq_epi8(previous, _mm_set1_epi8(char(kRangeUnreliableBit)));
       _mm_storel_epi64(mask_out, _mm_blendv_epi8(previous, bytes, write));
       const __m256 write32 = _mm256_castsi256_ps(_mm256_cvtepi8_epi32(write));
       _mm256_storeu_ps(coordinate + x, _mm256_blendv_ps(_mm256_loadu_ps(coordinate + x), new_coordinate, write32));

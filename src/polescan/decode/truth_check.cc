@@ -22,6 +22,7 @@ std::vector<ViewError> CompareWithTruth(const RangeBundle& range, const std::vec
     e.id = image.id;
     std::vector<double> errors;
     double sum2 = 0, sum2_1m = 0;
+    double estimate_sum2[kRangeEstimateCount] = {};
     for (int v = 0; v < image.height; ++v) {
       for (int u = 0; u < image.width; ++u) {
         const std::size_t i = std::size_t(v) * std::size_t(image.width) + std::size_t(u);
@@ -50,6 +51,12 @@ std::vector<ViewError> CompareWithTruth(const RangeBundle& range, const std::vec
           continue;
         }
         ++e.valid_lit;
+        if (!image.estimate.empty()) {
+          const int k = std::min<int>(image.estimate[i], kRangeEstimateCount - 1);
+          ++e.estimate_points[k];
+          estimate_sum2[k] += error * error;
+          e.estimate_over_5mm[k] += error > 5;
+        }
         errors.push_back(error);
         sum2 += error * error;
         e.over_5mm += error > 5;
@@ -66,6 +73,9 @@ std::vector<ViewError> CompareWithTruth(const RangeBundle& range, const std::vec
       e.max_mm = errors.back();
     }
     if (e.near_1m > 0) e.rms_1m_mm = std::sqrt(sum2_1m / double(e.near_1m));
+    for (int k = 0; k < kRangeEstimateCount; ++k) {
+      if (e.estimate_points[k] > 0) e.estimate_rms_mm[k] = std::sqrt(estimate_sum2[k] / double(e.estimate_points[k]));
+    }
     out.push_back(e);
   }
   return out;

@@ -30,6 +30,12 @@ struct ViewError {
   std::int64_t valid_interfered = 0;   // lit by a second projector of the slot too
   std::int64_t interfered_pixels = 0;  // lit by the own and a second projector
   std::int64_t interfered_over_5mm = 0;  // valid interfered points off by more than 5 mm
+  // Per estimate (RangeEstimate; format 1.1 bundles), over valid points on
+  // lit, uninterfered surface: how many, their RMS error, how many off by
+  // more than 5 mm.
+  std::int64_t estimate_points[kRangeEstimateCount] = {};
+  double estimate_rms_mm[kRangeEstimateCount] = {};
+  std::int64_t estimate_over_5mm[kRangeEstimateCount] = {};
 };
 
 // Matches rangefinders by id; an id missing from the truth is an InputError.

@@ -42,9 +42,27 @@ struct ViewPoints {
   std::vector<Eigen::Vector3f> positions, normals;  // world frame
   std::vector<std::array<std::uint8_t, 3>> colors;
   std::vector<float> quality;
+  std::vector<bool> sub_stripe;     // per point: a sub-stripe fit (RangeImage::IsSubStripe), not a code
   std::vector<int> fragment;        // per point: its fragment (depth-connected piece of the range image)
   std::vector<int> fragment_size;   // per fragment: pixels
 };
+
+// How much a point's estimate (range bundle 1.1) weighs in its quality:
+// about the inverse variance against a fit's (a fit 0.1-0.3 stripes, a
+// stripe code 0.3 of a stripe and a block of up to 4 stripes 1.2: every
+// other view's fit wins over a code in the overlap merge).
+double EstimateWeight(const RangeImage& image, std::size_t i) {
+  if (image.estimate.empty()) return 1.0;
+  switch (RangeEstimate(image.estimate[i])) {
+    case RangeEstimate::kFineFit:
+    case RangeEstimate::kWideFit: return 1.0;
+    case RangeEstimate::kNoiseFit: return 0.5;
+    case RangeEstimate::kStripeCode: return 0.1;
+    case RangeEstimate::kBlockCode: return 0.03;
+    case RangeEstimate::kNone: break;
+  }
+  return 0.0;
+}
 
 // One rangefinder's points: normals from the range image, quality, colour.
 ViewPoints ViewCloud(const RangeImage& image, const Rigid3d& world_from_camera, const FuseOptions& o,
@@ -99,7 +117,7 @@ ViewPoints ViewCloud(const RangeImage& image, const Rigid3d& world_from_camera, 
       }
       const double distance = p.norm();
       const double quality = cos_incidence * std::min(1.0, double(image.contrast[i]) / o.contrast_full) *
-                             std::min(1.0, std::pow(o.distance_full_mm / distance, 2));
+                             std::min(1.0, std::pow(o.distance_full_mm / distance, 2)) * EstimateWeight(image, i);
       out.positions.push_back((world_from_camera * p).cast<float>());
       out.normals.push_back((world_from_camera.rotation * normal).cast<float>());
       std::array<std::uint8_t, 3> color{0, 0, 0};
@@ -109,6 +127,7 @@ ViewPoints ViewCloud(const RangeImage& image, const Rigid3d& world_from_camera, 
       }
       out.colors.push_back(color);
       out.quality.push_back(float(std::clamp(quality, 0.0, 1.0)));
+      out.sub_stripe.push_back(image.IsSubStripe(i));
       out.fragment.push_back(fragments[i]);
     }
   }
@@ -193,7 +212,18 @@ PointCloud FuseRangeImages(const RangeBundle& range, const std::string& range_na
   report->slot_overlap_rms_mm.assign(std::size_t(num_slots), 0.0);
   if (o.align_slots && num_slots > 1) {
     const auto sway_start = std::chrono::steady_clock::now();
-    const SlotAlignment a = AlignTimeSlots(positions, normals, slot, num_slots, SlotAlignmentOptions{});
+    // Aligned on the sub-stripe points only (codes carry a stripe's error).
+    std::vector<Eigen::Vector3f> fit_positions, fit_normals;
+    std::vector<int> fit_slot;
+    for (std::size_t k = 0, i = 0; k < n; ++k) {
+      for (std::size_t j = 0; j < views[k].positions.size(); ++j, ++i) {
+        if (!views[k].sub_stripe[j]) continue;
+        fit_positions.push_back(positions[i]);
+        fit_normals.push_back(normals[i]);
+        fit_slot.push_back(slot[i]);
+      }
+    }
+    const SlotAlignment a = AlignTimeSlots(fit_positions, fit_normals, fit_slot, num_slots, SlotAlignmentOptions{});
     report->reference_slot = a.reference_slot;
     report->slot_corrections = a.corrected_from_measured;
     report->slot_overlap_rms_mm = a.overlap_rms_mm;

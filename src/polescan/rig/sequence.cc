@@ -199,6 +199,26 @@ PatternSequence MakeOpenCvGrayCodeSequence(int projector_width, int projector_he
 
 namespace {
 
+// An axis whose frames lack its finest bits (0 .. m-1, every coarser one
+// there): the same stripes as a code of code_bits - m bits on stripes 2^m
+// times as wide, exactly, for Gray code (the Gray word of stripe s without
+// its m lowest bits is the Gray word of s >> m) as for binary code. The
+// frames' bits are renumbered.
+void DropMissingFinestBits(PatternSequence* s) {
+  for (AxisCoding& axis : s->axes) {
+    int finest = axis.code_bits;
+    for (const FrameSpec& f : s->frames) {
+      if (IsCode(f.role) && f.axis == axis.axis && f.bit >= 0) finest = std::min(finest, f.bit);
+    }
+    if (finest == 0 || finest >= axis.code_bits) continue;
+    axis.code_bits -= finest;
+    axis.stripe_width_px *= double(1 << finest);
+    for (FrameSpec& f : s->frames) {
+      if (IsCode(f.role) && f.axis == axis.axis) f.bit -= finest;
+    }
+  }
+}
+
 AxisCoding ParseAxisCoding(const JsonField& field) {
   field.RejectUnknownKeys({"axis", "code_bits", "stripe_width_px", "offset_px"});
   AxisCoding a;
@@ -249,6 +269,7 @@ PatternSequence ParsePatternSequence(const JsonField& field) {
       if (auto n = f.Optional("name")) spec.name = n->String();
       s.frames.push_back(spec);
     }
+    DropMissingFinestBits(&s);
   }
   const std::string problem = s.Validate();
   if (!problem.empty()) field.Fail(problem);

@@ -74,5 +74,30 @@ TEST(PatternSequence, JsonRoundTripAndGeneratorForm) {
   }
 }
 
+// Frames of an 11-bit code without its finest bit (as a projector 1920 px
+// wide shows 10 bits of 2-pixel stripes): read as 10 bits of stripes twice
+// as wide, bits renumbered, the same stripes bit for bit.
+TEST(PatternSequence, DroppedFinestBitIsWiderStripes) {
+  std::string frames = R"({"role":"white"},{"role":"black"})";
+  for (int bit = 10; bit >= 1; --bit) frames += R"(,{"role":"gray_code","axis":"u","bit":)" + std::to_string(bit) + "}";
+  const JsonDocument doc =
+      JsonDocument::Parse(R"({"axes":[{"axis":"u","code_bits":11}],"frames":[)" + frames + "]}", "dropped.json");
+  const PatternSequence s = ParsePatternSequence(doc.root());
+  ASSERT_EQ(s.axes.size(), 1u);
+  EXPECT_EQ(s.axes[0].code_bits, 10);
+  EXPECT_EQ(s.axes[0].stripe_width_px, 2.0);
+  EXPECT_EQ(s.frames[2].bit, 9);
+  EXPECT_EQ(s.frames[11].bit, 0);
+  EXPECT_EQ(s.Validate(), "");
+  // Every projector column lights the same frames under both readings.
+  const AxisCoding full{PatternAxis::kU, 11, 1.0, 0.0};
+  for (int column = 0; column < 2048; ++column) {
+    const long fine = StripeOfCoordinate(full, column), coarse = StripeOfCoordinate(s.axes[0], column);
+    for (int bit = 1; bit < 11; ++bit) {
+      EXPECT_EQ(((fine ^ (fine >> 1)) >> bit) & 1, ((coarse ^ (coarse >> 1)) >> (bit - 1)) & 1) << column;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace polescan

@@ -1,6 +1,7 @@
 #include "polescan/simulate/render.h"
 
 #include <algorithm>
+#include <cstdlib>
 #include <array>
 #include <cmath>
 #include <map>
@@ -30,9 +31,13 @@ bool LightOptions::Check(std::string* why) const {
 }
 
 bool BlurOptions::Check(std::string* why) const {
-  if (!(projector_blur_px >= 0 && camera_psf_px >= 0 && aperture_mm >= 0 && subsurface_mm >= 0 &&
+  if (!(projector_blur_px >= 0 && slit_blur_px >= 0 && camera_psf_px >= 0 && aperture_mm >= 0 && subsurface_mm >= 0 &&
         subsurface_fraction >= 0 && subsurface_fraction <= 1)) {
     if (why) *why = "blur: sigmas and aperture must be >= 0, subsurface_fraction in [0, 1]";
+    return false;
+  }
+  if (!(glare_fraction >= 0 && glare_fraction < 1 && glare_sigma_fraction > 0 && glare_sigma_fraction <= 1)) {
+    if (why) *why = "blur: glare_fraction must be in [0, 1) and glare_sigma_fraction in (0, 1]";
     return false;
   }
   return true;
@@ -270,7 +275,9 @@ PixelShading Shade(const Context& c, int u, int v, const EpochFrames& frames) {
     const Eigen::Vector2d g2 = light.model.lens.Project(projector_from_subject * (p + t2)) - pixel;
     for (int axis = 0; axis < 2; ++axis) {
       const double jacobian2 = du[axis] * du[axis] + dv[axis] * dv[axis];
-      by.sigma[axis] = std::sqrt(blur.projector_blur_px * blur.projector_blur_px + camera_sigma2 * jacobian2);
+      const double source_blur =
+          light.model.kind == ProjectorKind::kLaserSlitScanner ? blur.slit_blur_px : blur.projector_blur_px;
+      by.sigma[axis] = std::sqrt(source_blur * source_blur + camera_sigma2 * jacobian2);
       by.subsurface[axis] = s.skin ? blur.subsurface_mm * std::sqrt(g1[axis] * g1[axis] + g2[axis] * g2[axis]) : 0.0;
     }
     if (light.model.kind == ProjectorKind::kLaserSlitScanner) {
@@ -297,6 +304,33 @@ double PatternValue(const Context& c, const LitBy& by, int frame, bool skin) {
   const double scattered = BlurredPattern(spec, *light.sequence, light.model, by.coordinate[axis], spread);
   const double g = c.options->blur.subsurface_fraction;
   return (1 - g) * direct + g * scattered;
+}
+
+// The veiling glare (BlurOptions::glare_fraction): image <- (1 - f) image +
+// f (Gaussian of sigma_px * image), the Gaussian as three box filters along
+// rows and then columns (light beyond the image is lost, none comes in).
+// Sums in a fixed order: the same values on any machine.
+void ApplyGlare(std::vector<double>* image, int width, int height, double fraction, double sigma_px) {
+  if (fraction <= 0) return;
+  // Three boxes of width 2 r + 1 have a variance of 3 ((2 r + 1)^2 - 1) / 12.
+  const int r = std::max(1, int(std::lround((std::sqrt(4.0 * sigma_px * sigma_px + 1.0) - 1.0) / 2.0)));
+  std::vector<double> wide(*image), line, sums;
+  auto box = [&](double* data, int count, std::ptrdiff_t stride) {
+    line.resize(std::size_t(count));
+    sums.resize(std::size_t(count) + 1);
+    for (int pass = 0; pass < 3; ++pass) {
+      sums[0] = 0;
+      for (int k = 0; k < count; ++k) sums[std::size_t(k) + 1] = sums[std::size_t(k)] + data[std::ptrdiff_t(k) * stride];
+      for (int k = 0; k < count; ++k) {
+        const int lo = std::max(0, k - r), hi = std::min(count, k + r + 1);
+        line[std::size_t(k)] = (sums[std::size_t(hi)] - sums[std::size_t(lo)]) / double(2 * r + 1);
+      }
+      for (int k = 0; k < count; ++k) data[std::ptrdiff_t(k) * stride] = line[std::size_t(k)];
+    }
+  };
+  for (int v = 0; v < height; ++v) box(wide.data() + std::size_t(v) * std::size_t(width), width, 1);
+  for (int u = 0; u < width; ++u) box(wide.data() + u, height, std::ptrdiff_t(width));
+  for (std::size_t i = 0; i < image->size(); ++i) (*image)[i] = (1 - fraction) * (*image)[i] + fraction * wide[i];
 }
 
 // Electrons -> digital number with shot and read noise.
@@ -364,18 +398,22 @@ RenderedView RenderCamera(const RayScene& scene, const Subject& subject, const C
   const double black = sensor.black_level_fraction * full_scale;
   const LightOptions& light_options = options.light;
 
+  // The expected electrons of every frame and texture channel first (the
+  // glare needs whole images), then the sensor's noise and quantisation.
+  const int channels = rf.texture_channels;
+  std::vector<std::vector<double>> frame_electrons(std::size_t(num_frames), std::vector<double>(n, 0.0));
+  std::vector<std::vector<double>> texture_electrons(std::size_t(channels), std::vector<double>(n, 0.0));
   tbb::parallel_for(tbb::blocked_range<int>(0, height, 2), [&](const tbb::blocked_range<int>& rows) {
     std::vector<PixelShading> shading(static_cast<std::size_t>(width));
     for (int v = rows.begin(); v != rows.end(); ++v) {
-      // One stream per row: the same numbers whatever thread renders it.
-      Random random(SeedFrom("render/" + rf.id, seed * 1000003ULL + std::uint64_t(v)));
+      const std::size_t row0 = std::size_t(v) * std::size_t(width);
       for (int e = 0; e < int(epochs.size()); ++e) {
         const EpochFrames& frames = epoch_frames[std::size_t(e)];
         for (int u = 0; u < width; ++u) shading[std::size_t(u)] = Shade(context, u, v, frames);
         for (int f = 0; f < num_frames; ++f) {
           if (frame_epoch[std::size_t(f)] != e) continue;
           const double exposure = rf.exposure_s[std::size_t(f)] / camera.reference_exposure_s;
-          std::uint16_t* row = view.frames[std::size_t(f)].row_ptr(v);
+          double* row = frame_electrons[std::size_t(f)].data() + row0;
           for (int u = 0; u < width; ++u) {
             const PixelShading& s = shading[std::size_t(u)];
             double signal = 0;
@@ -386,25 +424,53 @@ RenderedView RenderCamera(const RayScene& scene, const Subject& subject, const C
                           PatternValue(context, s.lit[k], f, s.skin);
               }
             }
-            const double electrons = sensor.full_well_e * s.vignetting * exposure * signal;
-            row[u] = Digitise(electrons, sensor, options.noise, gain, black, full_scale, random);
+            row[u] = sensor.full_well_e * s.vignetting * exposure * signal;
           }
         }
         if (e != texture_epoch) continue;
-        const int channels = rf.texture_channels;
-        std::uint16_t* texture_row = view.texture.row_ptr(v);
         for (int u = 0; u < width; ++u) {
           const PixelShading& s = shading[std::size_t(u)];
           for (int ch = 0; ch < channels; ++ch) {
             const double reflectance = !s.hit ? 0.0 : channels == 3 ? s.rgb[ch] : s.ambient_reflectance;
-            const double electrons = sensor.full_well_e * s.vignetting * light_options.texture_level * reflectance;
-            texture_row[u * channels + ch] = Digitise(electrons, sensor, options.noise, gain, black, full_scale, random);
+            texture_electrons[std::size_t(ch)][row0 + std::size_t(u)] =
+                sensor.full_well_e * s.vignetting * light_options.texture_level * reflectance;
           }
-          const std::size_t i = std::size_t(v) * width + u;
+          const std::size_t i = row0 + std::size_t(u);
           truth.depth_mm[i] = s.depth;
           truth.projector_u[i] = s.own_u;
           truth.projector_v[i] = s.own_v;
           truth.flags[i] = s.flags;
+        }
+      }
+    }
+  });
+  const BlurOptions& blur = options.blur;
+  tbb::parallel_for(0, num_frames + channels, [&](int k) {
+    std::vector<double>& image = k < num_frames ? frame_electrons[std::size_t(k)] : texture_electrons[std::size_t(k - num_frames)];
+    ApplyGlare(&image, width, height, blur.glare_fraction, blur.glare_sigma_fraction * double(width));
+  });
+  tbb::parallel_for(tbb::blocked_range<int>(0, height, 2), [&](const tbb::blocked_range<int>& rows) {
+    for (int v = rows.begin(); v != rows.end(); ++v) {
+      // One stream per row, drawn in the order the frames' epochs come and
+      // then the texture: the same numbers whatever thread renders it.
+      Random random(SeedFrom("render/" + rf.id, seed * 1000003ULL + std::uint64_t(v)));
+      const std::size_t row0 = std::size_t(v) * std::size_t(width);
+      for (int e = 0; e < int(epochs.size()); ++e) {
+        for (int f = 0; f < num_frames; ++f) {
+          if (frame_epoch[std::size_t(f)] != e) continue;
+          std::uint16_t* row = view.frames[std::size_t(f)].row_ptr(v);
+          const double* electrons = frame_electrons[std::size_t(f)].data() + row0;
+          for (int u = 0; u < width; ++u) {
+            row[u] = Digitise(electrons[u], sensor, options.noise, gain, black, full_scale, random);
+          }
+        }
+        if (e != texture_epoch) continue;
+        std::uint16_t* texture_row = view.texture.row_ptr(v);
+        for (int u = 0; u < width; ++u) {
+          for (int ch = 0; ch < channels; ++ch) {
+            texture_row[u * channels + ch] = Digitise(texture_electrons[std::size_t(ch)][row0 + std::size_t(u)], sensor,
+                                                      options.noise, gain, black, full_scale, random);
+          }
         }
       }
     }

@@ -8,7 +8,8 @@
 //   sigma^2 = projector_blur^2 + (camera_psf^2 + defocus(z)^2 + 1/12) |dc/dpixel|^2
 // (the last term integrates the pattern over the pixel's footprint), and on
 // skin a fraction of the light re-emerges after subsurface scattering, blurred
-// by subsurface_mm along the surface. Sensor: shot noise (Poisson), read noise,
+// by subsurface_mm along the surface; the lens's veiling glare spreads a
+// fraction of each image widely. Sensor: shot noise (Poisson), read noise,
 // black level, quantisation to the camera's bit depth, saturation.
 #pragma once
 
@@ -24,8 +25,10 @@
 namespace polescan {
 
 struct SensorOptions {
-  double full_well_e = 12000;         // electrons at saturation (a 7.4 um CCD pixel holds about 12-20 ke-)
-  double read_noise_e = 12;           // RMS read noise, electrons
+  // Matched to the kamino410 captures' noise (docs/simulator.md): sigma 0.55%
+  // of full scale at 10% of it and 1.2% at half of it.
+  double full_well_e = 4000;          // electrons at saturation (shot noise)
+  double read_noise_e = 8;            // RMS read noise, electrons
   double black_level_fraction = 0.008;  // offset added before quantisation, fraction of full scale (2 DN at 8 bits)
   bool shot_noise = true;             // photon (Poisson) noise
   bool read_noise = true;
@@ -36,18 +39,29 @@ struct LightOptions {
   // Signal of albedo 1 lit by the rangefinder's own projector at its
   // convergence distance, normal incidence, in a white frame: fraction of full scale.
   double pattern_white_level = 0.70;
-  double ambient_level = 0.02;   // room light on albedo 1 during a pattern frame, fraction of full scale
+  double ambient_level = 0.03;   // room light on albedo 1 during a pattern frame, fraction of full scale
   double texture_level = 0.75;   // texture image: albedo 1 under the white texture light, fraction of full scale
   bool vignetting = true;        // natural cos^4 fall-off towards the image corners
   bool Check(std::string* why) const;
 };
 
 struct BlurOptions {
-  double projector_blur_px = 2.25;  // stripe-edge sigma at the projector, projector pixels: the laser line's width (the paper's scanner: 1.5 mm at 1 m, FWHM 3.5 mm)
-  double camera_psf_px = 0.6;      // lens point-spread sigma at focus, camera pixels
+  double slit_blur_px = 2.25;       // a laser slit scanner's stripe-edge sigma, its pixels: the laser line's width (the paper's scanner: 1.5 mm at 1 m, FWHM 3.5 mm)
+  double projector_blur_px = 0.6;   // a projector's (DLP, LCD) stripe-edge sigma, projector pixels: its defocus and optics
+  double camera_psf_px = 0.8;      // lens point-spread sigma at focus, camera pixels
   double aperture_mm = 2.1;         // lens aperture diameter for defocus (a 6 mm lens at f/2.8); focus at the convergence distance
   double subsurface_mm = 1.0;       // skin: sigma of the subsurface spread along the surface, mm (0 = off)
   double subsurface_fraction = 0.3; // skin: fraction of the reflected light that emerges after subsurface scattering
+  // Projector blur, camera blur and glare are matched to the kamino410
+  // captures (docs/simulator.md, ctest -R simulate/optics).
+  // Veiling glare of the camera's lens: this fraction of the light reaching
+  // the sensor is spread by a wide Gaussian whose sigma is
+  // glare_sigma_fraction of the image's width (scatter in the lens and the
+  // camera body, an angle, hence a share of the field) instead of the
+  // point-spread core. It fills in the dark stripes of patterns finer than
+  // its width and the dark patches next to bright ones. 0: off.
+  double glare_fraction = 0.22;
+  double glare_sigma_fraction = 0.195;
   bool Check(std::string* why) const;
 };
 

@@ -77,6 +77,7 @@ DecodeCount NoiseFreeDecode(int bit_depth, bool optical_blur) {
   options.noise = false;
   if (!optical_blur) {
     options.blur.projector_blur_px = 0;
+    options.blur.slit_blur_px = 0;
     options.blur.camera_psf_px = 0;
     options.blur.aperture_mm = 0;
   }
