@@ -125,7 +125,7 @@ def read_bundle(path):
             valid = (mask & 1) != 0
             check(np.all(mask[valid] == 1), "a valid pixel has no other bit")
             check(np.all((mask[~valid] & REASONS) != 0), "an invalid pixel gives a reason")
-            check(np.all((mask & 128) == 0), "reserved bit clear in 1.0")
+            check(np.all((mask & 128) == 0), "reserved bit clear in 1.x")
             check(np.all(np.isfinite(xyz[valid])) and np.all(np.isnan(xyz[~valid])), "xyz finite iff valid")
             check(np.all(xyz[valid][:, 2] > 0), "points in front of the camera")
             check(np.all(np.isfinite(coords[valid])) and np.all(np.isnan(coords[~valid])), "projector_px finite iff valid")
@@ -134,6 +134,20 @@ def read_bundle(path):
             check(int(texture.max()) <= 2 ** bit_depth - 1, "texture within bit depth")
             for name, bit in COUNTS.items():
                 check(int(a[name]) == int(np.count_nonzero(mask & bit)), f"{name} equals the mask's count")
+            # Format 1.1: the estimate and reason maps, by the spec's tables.
+            if "estimate" in g or "reason" in g:
+                check("estimate" in g and "reason" in g, "estimate and reason: both or neither")
+                estimate, reason = g["estimate"][()], g["reason"][()]
+                for name in ("estimate", "reason"):
+                    check(g[name].dtype == np.uint8 and g[name].shape == (height, width), f"{name} uint8 per pixel")
+                    check_storage(g[name], f"{rf_id}/{name}")
+                check(np.all((estimate == 0) == ~valid) and int(estimate.max()) <= 5, "estimate 0 exactly where invalid")
+                check(int(reason.max()) <= 12, "reason at most 12")
+                bit_of = np.array([1, 2, 4, 8, 16, 32, 16, 16, 64, 32, 32, 64, 32], dtype=np.uint8)
+                invalid_reason = reason[~valid]
+                check(np.all(invalid_reason != 0) and np.all((mask[~valid] & bit_of[np.minimum(invalid_reason, 12)]) != 0),
+                      "an invalid pixel's reason sets one of its mask bits")
+                check(np.all(np.isin(reason[valid], (0, 4, 5, 7))), "a valid pixel's reason is none or a fallback's")
             check(valid.sum() > 100, "the sample has points")
             total_valid += int(valid.sum())
 

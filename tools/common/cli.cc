@@ -20,6 +20,9 @@ struct Tool::ThreadLimit {
 
 Tool::Tool(std::string name, const std::string& description)
     : name_(std::move(name)), app_(description, "polescan-" + name_) {
+  // Every option's default shows in --help (an option without one, such as
+  // an output path, shows none).
+  app_.option_defaults()->always_capture_default();
   app_.set_version_flag("--version", VersionLine(name_));
   app_.add_option("--threads", threads_, "Worker threads (0 = all cores); outputs do not depend on it")
       ->check(CLI::Range(0, 1024));

@@ -115,14 +115,17 @@ int main(int argc, char** argv) {
       spdlog::warn("{}: rangefinder {} has no valid pixel (dark or unlit stack): its range image is empty", capture_path, id);
     }
     if (!errors.empty()) {
-      std::cout << "error against the truth (valid points on surface lit by the own projector only; mm along the ray):\n";
+      std::cout << "error against the truth (valid points on surface lit by the own projector only; mm along the ray;\n"
+                   "RMS, p99, max and > 5 mm over the sub-stripe points, then the codes' > 5 mm):\n";
       std::cout << "  rangefinder   lit px   valid on lit  RMS @0.8-1.2 m (n)      RMS    p99    max  > 5 mm   "
-                   "valid but shadowed / no surface / interfered (> 5 mm)\n";
+                   "codes (> 5 mm)   valid but shadowed / no surface / interfered (> 5 mm)\n";
       for (const ViewError& e : errors) {
-        std::cout << fmt::format("  {:<10} {:>9} {:>14} {:>9.3f} ({:>7}) {:>8.3f} {:>6.3f} {:>6.2f} {:>7}   {} / {} / {} ({})\n",
-                                 e.id, e.lit, e.valid_lit, e.rms_1m_mm, e.near_1m, e.rms_mm, e.p99_mm, e.max_mm,
-                                 e.over_5mm, e.valid_shadowed, e.valid_no_surface, e.valid_interfered,
-                                 e.interfered_over_5mm);
+        const std::string at_1m = e.near_1m ? fmt::format("{:>9.3f} ({:>7})", e.rms_1m_mm, e.near_1m) : "no points        ";
+        const std::string rms = e.sub_stripe ? fmt::format("{:>8.3f} {:>6.3f} {:>6.2f}", e.rms_mm, e.p99_mm, e.max_mm)
+                                             : "       no points     ";
+        std::cout << fmt::format("  {:<10} {:>9} {:>14} {} {} {:>7}   {:>6} ({:>5})   {} / {} / {} ({})\n", e.id, e.lit,
+                                 e.valid_lit, at_1m, rms, e.over_5mm, e.codes, e.codes_over_5mm, e.valid_shadowed,
+                                 e.valid_no_surface, e.valid_interfered, e.interfered_over_5mm);
       }
       // Per estimate, every view together.
       std::int64_t points[kRangeEstimateCount] = {}, over[kRangeEstimateCount] = {};

@@ -57,6 +57,12 @@ std::vector<ViewError> CompareWithTruth(const RangeBundle& range, const std::vec
           estimate_sum2[k] += error * error;
           e.estimate_over_5mm[k] += error > 5;
         }
+        if (!image.IsSubStripe(i)) {
+          ++e.codes;
+          e.codes_over_5mm += error > 5;
+          continue;
+        }
+        ++e.sub_stripe;
         errors.push_back(error);
         sum2 += error * error;
         e.over_5mm += error > 5;

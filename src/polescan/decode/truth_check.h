@@ -18,12 +18,17 @@ struct ViewError {
   std::int64_t lit = 0;            // pixels the own projector lights, no second projector
   std::int64_t valid = 0;          // pixels with a point
   std::int64_t valid_lit = 0;      // of them, on lit, uninterfered surface
-  // Over valid points on lit, uninterfered surface seen at 0.8-1.2 m ("about 1 m").
+  // Over the sub-stripe points (fine, wide and noise fits; every valid point
+  // of a format 1.0 bundle) on lit, uninterfered surface seen at 0.8-1.2 m
+  // ("about 1 m").
   std::int64_t near_1m = 0;
   double rms_1m_mm = 0;
-  // Over all valid points on lit, uninterfered surface.
+  // Over every sub-stripe point on lit, uninterfered surface.
+  std::int64_t sub_stripe = 0;
   double rms_mm = 0, p99_mm = 0, max_mm = 0;
   std::int64_t over_5mm = 0;
+  // Over the codes (stripe and block) on lit, uninterfered surface.
+  std::int64_t codes = 0, codes_over_5mm = 0;
   // Valid points where the truth says no point can be measured.
   std::int64_t valid_no_surface = 0;   // the ray hits nothing
   std::int64_t valid_shadowed = 0;     // not lit by the own projector

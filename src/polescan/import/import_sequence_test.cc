@@ -99,5 +99,25 @@ TEST(ImportSequence, ErrorsNameTheField) {
                 .find("miss the projector's 1024 pixels"), std::string::npos);
 }
 
+// format/import.md's example of a dropped finest bit: 11 column bits of which
+// bit 0 is not projected, white and black first, no inverses.
+TEST(ImportSequence, DroppedFinestBitIsWiderStripes) {
+  std::string frames = R"({"role": "white"}, {"role": "black"})";
+  std::string images = R"("00.png", "01.png")";
+  for (int bit = 10; bit >= 1; --bit) {
+    frames += R"(, {"role": "gray_code", "axis": "u", "bit": )" + std::to_string(bit) + "}";
+    images += ", \"" + std::string(bit > 8 ? "0" : "") + std::to_string(12 - bit) + ".png\"";
+  }
+  const ImportSequence s = Parse(R"({"projector_width": 1920, "projector_height": 1080,
+      "axes": [{"axis": "u", "code_bits": 11}], "frames": [)" + frames + R"(], "images": [)" + images + "]}");
+  ASSERT_EQ(s.sequence.axes.size(), 1u);
+  EXPECT_EQ(s.sequence.axes[0].code_bits, 10);
+  EXPECT_EQ(s.sequence.axes[0].stripe_width_px, 2.0);
+  EXPECT_EQ(s.sequence.num_frames(), 12);
+  EXPECT_EQ(s.sequence.FindCodeFrame(PatternAxis::kU, 9, false), 2);
+  EXPECT_EQ(s.sequence.FindCodeFrame(PatternAxis::kU, 0, false), 11);
+  EXPECT_EQ(s.images.size(), 12u);
+}
+
 }  // namespace
 }  // namespace polescan

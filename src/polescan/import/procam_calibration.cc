@@ -19,14 +19,16 @@ bool ProcamCalibrationOptions::Check(std::string* why) const {
     return false;
   };
   if (translation_unit != "mm" && translation_unit != "cm" && translation_unit != "m") {
-    return fail("translation unit \"" + translation_unit + "\" is not mm, cm or m");
+    return fail("--translation-unit \"" + translation_unit + "\" is not mm, cm or m");
   }
   if (rt_direction != "camera-to-projector" && rt_direction != "projector-to-camera") {
-    return fail("R, T direction \"" + rt_direction + "\" is not camera-to-projector or projector-to-camera");
+    return fail("--rt-direction \"" + rt_direction + "\" is not camera-to-projector or projector-to-camera");
   }
-  for (const std::string* key : {&keys.camera_matrix, &keys.camera_distortion, &keys.projector_matrix,
-                                 &keys.projector_distortion, &keys.rotation, &keys.translation}) {
-    if (key->empty()) return fail("calibration key names must not be empty");
+  for (const auto& [key, flag] : {std::pair<const std::string*, const char*>{&keys.camera_matrix, "--cam-int-key"},
+                                  {&keys.camera_distortion, "--cam-dist-key"}, {&keys.projector_matrix, "--proj-int-key"},
+                                  {&keys.projector_distortion, "--proj-dist-key"}, {&keys.rotation, "--rotation-key"},
+                                  {&keys.translation, "--translation-key"}}) {
+    if (key->empty()) return fail(std::string(flag) + " must not be empty");
   }
   return true;
 }
@@ -55,9 +57,16 @@ class CalibrationFile {
 
   bool Has(const std::string& key) const { return !storage_[key].empty() && !storage_[key].isNone(); }
 
-  Entry Read(const std::string& key) const {
+  // "missing; the file has K1, K2, ...; FLAG picks another key".
+  std::string MissingMessage(const std::string& flag, const std::string& first = "missing") const {
+    std::string have;
+    for (const std::string& name : storage_.root().keys()) have += (have.empty() ? "" : ", ") + name;
+    return first + "; the file has " + (have.empty() ? "no entries" : have) + "; " + flag + " picks another key";
+  }
+
+  Entry Read(const std::string& key, const std::string& flag) const {
     const cv::FileNode node = storage_[key];
-    if (node.empty() || node.isNone()) Fail(key, "missing");
+    if (node.empty() || node.isNone()) Fail(key, MissingMessage(flag));
     Entry entry;
     try {
       if (node.isMap()) {
@@ -117,8 +126,8 @@ class CalibrationFile {
   cv::FileStorage storage_;
 };
 
-Eigen::Matrix3d ReadIntrinsics(const CalibrationFile& file, const std::string& key, CameraModel* model) {
-  const Entry e = file.Read(key);
+Eigen::Matrix3d ReadIntrinsics(const CalibrationFile& file, const std::string& key, const std::string& flag, CameraModel* model) {
+  const Entry e = file.Read(key, flag);
   if (e.rows != 3 || e.cols != 3) file.Fail(key, "expected a 3 x 3 matrix, got " + e.Shape());
   Eigen::Matrix3d k;
   for (int i = 0; i < 9; ++i) k(i / 3, i % 3) = e.values[std::size_t(i)];
@@ -128,8 +137,8 @@ Eigen::Matrix3d ReadIntrinsics(const CalibrationFile& file, const std::string& k
   return k;
 }
 
-int ReadDistortion(const CalibrationFile& file, const std::string& key, CameraModel* model) {
-  const Entry e = file.Read(key);
+int ReadDistortion(const CalibrationFile& file, const std::string& key, const std::string& flag, CameraModel* model) {
+  const Entry e = file.Read(key, flag);
   if (e.rows != 1 && e.cols != 1) file.Fail(key, "expected a vector of coefficients, got a " + e.Shape() + " matrix");
   const int n = int(e.values.size());
   if (n == 8 || n == 12 || n == 14) {
@@ -153,8 +162,8 @@ int ReadDistortion(const CalibrationFile& file, const std::string& key, CameraMo
   return n;
 }
 
-Eigen::Matrix3d ReadRotation(const CalibrationFile& file, const std::string& key) {
-  const Entry e = file.Read(key);
+Eigen::Matrix3d ReadRotation(const CalibrationFile& file, const std::string& key, const std::string& flag) {
+  const Entry e = file.Read(key, flag);
   if (e.values.size() == 3 && (e.rows == 1 || e.cols == 1)) {
     // Rodrigues vector: axis times angle.
     const Eigen::Vector3d w(e.values[0], e.values[1], e.values[2]);
@@ -183,22 +192,23 @@ ProcamCalibration LoadProcamCalibration(const std::string& path, const ProcamCal
   const CalibrationFile file(path);
   const CalibrationKeys& keys = options.keys;
   ProcamCalibration c;
-  ReadIntrinsics(file, keys.camera_matrix, &c.camera);
-  c.camera_distortion_entries = ReadDistortion(file, keys.camera_distortion, &c.camera);
-  ReadIntrinsics(file, keys.projector_matrix, &c.projector);
-  c.projector_distortion_entries = ReadDistortion(file, keys.projector_distortion, &c.projector);
+  ReadIntrinsics(file, keys.camera_matrix, "--cam-int-key", &c.camera);
+  c.camera_distortion_entries = ReadDistortion(file, keys.camera_distortion, "--cam-dist-key", &c.camera);
+  ReadIntrinsics(file, keys.projector_matrix, "--proj-int-key", &c.projector);
+  c.projector_distortion_entries = ReadDistortion(file, keys.projector_distortion, "--proj-dist-key", &c.projector);
 
   c.rotation_key = keys.rotation;
   if (keys.rotation == CalibrationKeys().rotation && !file.Has(keys.rotation) && file.Has("roration")) {
     c.rotation_key = "roration";  // kamino410/procam-calibration's spelling
   }
   if (!file.Has(c.rotation_key)) {
-    file.Fail(c.rotation_key, keys.rotation == CalibrationKeys().rotation ? "missing (nor its misspelling roration)"
-                                                                          : "missing");
+    file.Fail(c.rotation_key, file.MissingMessage("--rotation-key", keys.rotation == CalibrationKeys().rotation
+                                                                        ? "missing (nor its misspelling roration)"
+                                                                        : "missing"));
   }
-  const Eigen::Matrix3d r = ReadRotation(file, c.rotation_key);
+  const Eigen::Matrix3d r = ReadRotation(file, c.rotation_key, "--rotation-key");
 
-  const Entry t = file.Read(keys.translation);
+  const Entry t = file.Read(keys.translation, "--translation-key");
   if (t.values.size() != 3 || (t.rows != 1 && t.cols != 1)) {
     file.Fail(keys.translation, "expected 3 entries, got a " + t.Shape() + " matrix");
   }

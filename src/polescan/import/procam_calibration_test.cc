@@ -79,6 +79,16 @@ TEST(ProcamCalibration, MissingKeysNameFileAndKey) {
     const std::string expected = std::string(key) == "roration" ? "cal.xml: rotation: missing (nor its misspelling roration)"
                                                                 : "cal.xml: " + std::string(key) + ": missing";
     EXPECT_NE(e.find(expected), std::string::npos) << e;
+    // The keys the file does have, and the option that picks another.
+    EXPECT_NE(e.find("; the file has "), std::string::npos) << e;
+    if (std::string(key) != "cam_int") EXPECT_NE(e.find("cam_int"), std::string::npos) << e;
+    const char* flag = std::string(key) == "cam_int"      ? "--cam-int-key"
+                       : std::string(key) == "cam_dist"   ? "--cam-dist-key"
+                       : std::string(key) == "proj_int"   ? "--proj-int-key"
+                       : std::string(key) == "proj_dist"  ? "--proj-dist-key"
+                       : std::string(key) == "roration"   ? "--rotation-key"
+                                                          : "--translation-key";
+    EXPECT_NE(e.find(std::string(flag) + " picks another key"), std::string::npos) << e;
   }
   // A custom key that is absent: no roration fallback.
   CalibrationText text;
@@ -150,7 +160,7 @@ TEST(ProcamCalibration, RefusesOtherLensModelsAndBadMatrices) {
             std::string::npos);
   ProcamCalibrationOptions bad;
   bad.translation_unit = "inch";
-  EXPECT_NE(ErrorOf([&] { LoadProcamCalibration(path, bad); }).find("translation unit \"inch\" is not mm, cm or m"),
+  EXPECT_NE(ErrorOf([&] { LoadProcamCalibration(path, bad); }).find("--translation-unit \"inch\" is not mm, cm or m"),
             std::string::npos);
 }
 
