@@ -148,8 +148,16 @@ def bench_decode(work):
             report("")
     report("Whole captures (read, decode, triangulate, write the range bundle):")
     report("")
-    report("| rig | subject | rangefinders | image | decode wall s (min of 3) | peak MB | points | range bundle MB |")
-    report("|---|---|---|---|---|---|---|---|")
+    # POLESCAN_BASELINE_DECODE=/path/to/an/older/polescan-decode: that binary's runs alternate with this
+    # one's on the same captures, in the same run, and the table gains their ratio.
+    baseline = os.environ.get("POLESCAN_BASELINE_DECODE")
+    if baseline and not os.access(baseline, os.X_OK):
+        raise SystemExit(f"POLESCAN_BASELINE_DECODE: {baseline}: not an executable")
+    repetitions = 5 if baseline else 3
+    extra = " | baseline wall s | this / baseline" if baseline else ""
+    report(f"| rig | subject | rangefinders | image | decode wall s (min of {repetitions}) | peak MB | points | "
+           f"range bundle MB{extra} |")
+    report("|---|---|---|---|---|---|---|---|" + ("---|---|" if baseline else ""))
     for rig, image in (("yamauchi2007", "640 x 480"), ("quad1280", "1280 x 1024")):
         bundle = os.path.join(work, f"decode-{rig}.h5")
         truth = os.path.join(work, f"decode-truth-{rig}")
@@ -160,16 +168,23 @@ def bench_decode(work):
         # The capture just written goes to disk first: its writeback would otherwise run during the decode.
         # Minimum wall of 3 runs (one run varies by a third here), the largest peak.
         subprocess.run(["sync"], check=True)
-        runs = []
-        for _ in range(3):
-            if os.path.exists(range_path):
-                os.remove(range_path)
-            runs.append(timed([os.path.join(bin_dir, "polescan-decode"), bundle, "--out", range_path]))
+        runs, baseline_runs = [], []
+        for _ in range(repetitions):
+            for program, into in ((baseline, baseline_runs), (os.path.join(bin_dir, "polescan-decode"), runs)):
+                if not program:
+                    continue
+                if os.path.exists(range_path):
+                    os.remove(range_path)
+                into.append(timed([program, bundle, "--out", range_path]))
         wall, peak, text = min(r[0] for r in runs), max(r[1] for r in runs), runs[-1][2]
         points = text.split(" points")[0].split(", ")[-1]
         count = 12 if rig == "yamauchi2007" else 16
+        tail = ""
+        if baseline:
+            baseline_wall = min(r[0] for r in baseline_runs)
+            tail = f" {baseline_wall:.2f} | {wall / baseline_wall:.2f} |"
         report(f"| {rig} | sampled body | {count} | {image} | {wall:.2f} | {peak:.0f} | {points} | "
-               f"{os.path.getsize(range_path) / 1e6:.1f} |")
+               f"{os.path.getsize(range_path) / 1e6:.1f} |{tail}")
     report("")
 
 

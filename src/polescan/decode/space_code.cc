@@ -113,8 +113,16 @@ NoiseModel EstimateNoise(const T* stack, int width, int height, const PatternSeq
   struct Sample {
     float level, square;
   };
-  // Every 8th row (or column) through the image, in blocks of rows (in parallel, gathered in order).
-  constexpr int kStride = 8;
+  // Every 2nd column of every row_step-th row through the image, in blocks
+  // of rows (in parallel, gathered in order): every 8th row, or fewer where
+  // that would give more than kMaxPositions samples to test (a few thousand
+  // per level bin are all the medians below need; a 1.3 MP stack with two
+  // axes would otherwise spend a third of its fits' time here).
+  constexpr std::int64_t kMaxPositions = 131072;
+  std::int64_t bits_tested = 0;
+  for (const AxisCoding& coding : sequence.axes) bits_tested += std::min(4, coding.code_bits);
+  const std::int64_t positions = std::int64_t(std::max(0, height - 2) / 8 + 1) * (width / 2) * bits_tested;
+  const int row_step = 8 * std::max(1, int((positions + kMaxPositions - 1) / kMaxPositions));
   const int blocks = (height + 63) / 64;
   std::vector<std::vector<Sample>> found(static_cast<std::size_t>(blocks));
   tbb::parallel_for(0, blocks, [&](int block) {
@@ -134,7 +142,7 @@ NoiseModel EstimateNoise(const T* stack, int width, int height, const PatternSeq
         const T* wf = white >= 0 ? frame(white) : nullptr;
         const T* bf = black >= 0 ? frame(black) : nullptr;
         for (int y = std::max(1, block * 64); y < std::min(height - 1, (block + 1) * 64); ++y) {
-          if (y % kStride != 0) continue;
+          if (y % row_step != 0) continue;
           for (int x = 1; x + 1 < width; x += 2) {
             const std::size_t i = std::size_t(y) * std::size_t(width) + std::size_t(x);
             float value[3], level = 0;
@@ -642,8 +650,13 @@ void DemoteAmongFailures(int failed_neighbours, bool fallback, SpaceCodeResult* 
   const int width = result->width, height = result->height;
   // The sub-stripe verdicts: a valid pixel with a fallback's estimate as unreliable.
   std::vector<std::uint8_t> fits(result->mask);
-  for (std::size_t i = 0; i < fits.size(); ++i) {
-    if (fits[i] == kRangeValid && result->estimate[i] >= std::uint8_t(RangeEstimate::kNoiseFit)) fits[i] = kRangeUnreliableBit;
+  {
+    std::uint8_t* __restrict f = fits.data();
+    const std::uint8_t* __restrict e = result->estimate.data();
+    for (std::size_t i = 0, n = fits.size(); i < n; ++i) {
+      const bool demote = f[i] == kRangeValid && e[i] >= std::uint8_t(RangeEstimate::kNoiseFit);
+      f[i] = demote ? std::uint8_t(kRangeUnreliableBit) : f[i];
+    }
   }
   const std::uint8_t* mask = fits.data();
   constexpr int kBlockRows = 64;
@@ -747,9 +760,11 @@ void CodeFallback(const T* stack, const KernelPlan& plan, const SpaceCodeOptions
     RangeEstimate other_estimate[kMaxAxes][3];
     int others[kMaxAxes];
   };
-  auto eligible = [&](std::size_t i) {
-    const std::uint8_t m = result->mask[i];
-    const RangeReason why = RangeReason(result->reason[i]);
+  const std::uint8_t* const mask = result->mask.data();
+  const std::uint8_t* const reasons = result->reason.data();
+  auto eligible = [mask, reasons](std::size_t i) {
+    const std::uint8_t m = mask[i];
+    const RangeReason why = RangeReason(reasons[i]);
     // (With two axes, one may be unreliable and the other inconsistent.)
     return m != 0 && (m & ~(kRangeUnreliableBit | kRangeInconsistent)) == 0 &&
            (why == RangeReason::kFewEdges || why == RangeReason::kFitInconsistent ||
@@ -759,10 +774,11 @@ void CodeFallback(const T* stack, const KernelPlan& plan, const SpaceCodeOptions
   const int blocks = (height + kBlockRows - 1) / kBlockRows;
   std::vector<std::vector<Decision>> decided(static_cast<std::size_t>(blocks));
   tbb::parallel_for(0, blocks, [&](int block) {
-    for (int y = block * kBlockRows; y < std::min(height, (block + 1) * kBlockRows); ++y) {
-      for (int x = 0; x < width; ++x) {
-        const std::size_t i = std::size_t(y) * std::size_t(width) + std::size_t(x);
-        if (!eligible(i)) continue;
+    const std::size_t first = std::size_t(block) * kBlockRows * std::size_t(width);
+    const std::size_t last = std::min(std::size_t(height), std::size_t(block + 1) * kBlockRows) * std::size_t(width);
+    ForEachMasked(mask, first, last, kRangeUnreliableBit | kRangeInconsistent, [&](std::size_t i) {
+        if (!eligible(i)) return;
+        const int x = int(i % std::size_t(width)), y = int(i / std::size_t(width));
         Decision d{i, RangeReason::kNone, RangeEstimate::kStripeCode, {}, {}, {}, {}, {}};
         // At the edge of the lit surface a code cannot tell the surfaces apart.
         std::uint8_t masks[9];
@@ -780,7 +796,7 @@ void CodeFallback(const T* stack, const KernelPlan& plan, const SpaceCodeOptions
         if (!InsideLitSurface(masks + 4, contrasts + 4, 3)) {
           d.failure = RangeReason::kSurfaceEdge;
           decided[std::size_t(block)].push_back(d);
-          continue;
+          return;
         }
         // With slot-mates, no code within 2 pixels of foreign light found
         // (it fades out over some pixels, and codes cannot tell).
@@ -796,7 +812,7 @@ void CodeFallback(const T* stack, const KernelPlan& plan, const SpaceCodeOptions
           if (near_foreign) {
             d.failure = RangeReason::kInterfered;
             decided[std::size_t(block)].push_back(d);
-            continue;
+            return;
           }
         }
         const PixelSamples<T> sample{stack, plan, i};
@@ -907,8 +923,7 @@ void CodeFallback(const T* stack, const KernelPlan& plan, const SpaceCodeOptions
           }
         }
         decided[std::size_t(block)].push_back(d);
-      }
-    }
+    });
   });
   // Support: on each axis a code needs one of the 24 pixels within 2 of it
   // to hold a point (a fit, or a code decided above) that agrees with it,
@@ -921,10 +936,11 @@ void CodeFallback(const T* stack, const KernelPlan& plan, const SpaceCodeOptions
   // such points, 19 with this test; on the kamino410 captures it takes
   // 0.1-0.4% of the pixels the whole-stripe decode gets right, most of them
   // codes far off).
+  // (The codes decided wait in the result's coordinates, which hold NaN at
+  // every pixel a code is decided for until the decisions are applied below.)
   {
     std::vector<std::uint8_t> code_estimate(result->mask.size(), 0);  // per pixel: the coarser axis's decided code
-    std::vector<std::vector<float>> coordinates(std::size_t(plan.num_axes));
-    for (int a = 0; a < plan.num_axes; ++a) coordinates[std::size_t(a)] = result->coordinate[std::size_t(a)];
+    std::vector<std::vector<float>>& coordinates = result->coordinate;
     for (const std::vector<Decision>& list : decided) {
       for (const Decision& d : list) {
         if (d.failure != RangeReason::kNone) continue;
@@ -1008,12 +1024,11 @@ void CodeFallback(const T* stack, const KernelPlan& plan, const SpaceCodeOptions
   // Left to clear: an axis's fit on a pixel whose other axis failed for a
   // reason no code follows (with one axis there is none).
   if (plan.num_axes > 1) {
-    for (std::size_t i = 0; i < result->mask.size(); ++i) {
-      if (result->mask[i] == kRangeValid) continue;
+    ForEachMasked(mask, 0, result->mask.size(), std::uint8_t(~kRangeValid), [&](std::size_t i) {
       for (std::vector<float>& axis : result->coordinate) axis[i] = nan;
       for (std::vector<float>& axis : result->residual_px) axis[i] = nan;
       for (std::vector<std::uint8_t>& axis : result->axis_estimate) axis[i] = 0;
-    }
+    });
   }
 }
 
