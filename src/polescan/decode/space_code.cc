@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <memory>
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -203,8 +204,19 @@ NoiseModel EstimateNoise(const T* stack, int width, int height, const PatternSeq
   for (int bin = 0; bin < kBins; ++bin) {
     std::vector<float>& values = bins[std::size_t(bin)];
     if (values.size() < 50) continue;
-    std::nth_element(values.begin(), values.begin() + std::ptrdiff_t(values.size() / 2), values.end());
-    const double variance = double(values[values.size() / 2]) / 0.4549;
+    // A bin holding more than kMaxBin samples (a scene of one brightness)
+    // takes its median over every stride-th of them.
+    constexpr std::size_t kMaxBin = 32768;
+    std::vector<float> subset;
+    std::vector<float>* median_of = &values;
+    if (values.size() > kMaxBin) {
+      const std::size_t stride = (values.size() + kMaxBin - 1) / kMaxBin;
+      for (std::size_t k = 0; k < values.size(); k += stride) subset.push_back(values[k]);
+      median_of = &subset;
+    }
+    std::vector<float>& m = *median_of;
+    std::nth_element(m.begin(), m.begin() + std::ptrdiff_t(m.size() / 2), m.end());
+    const double variance = double(m[m.size() / 2]) / 0.4549;
     const double level = (bin + 0.5) * top / kBins;
     const double weight = double(values.size()) / std::max(1e-3, variance * variance);
     sw += weight;
@@ -649,16 +661,18 @@ void SetMask(SpaceCodeResult* result, std::size_t i, std::uint8_t mask) {
 void DemoteAmongFailures(int failed_neighbours, bool fallback, SpaceCodeResult* result) {
   const int width = result->width, height = result->height;
   // The sub-stripe verdicts: a valid pixel with a fallback's estimate as unreliable.
-  std::vector<std::uint8_t> fits(result->mask);
-  {
-    std::uint8_t* __restrict f = fits.data();
+  const std::size_t n = result->mask.size();
+  const std::unique_ptr<std::uint8_t[]> fits(new std::uint8_t[n]);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1 << 16), [&](const tbb::blocked_range<std::size_t>& range) {
+    std::uint8_t* __restrict f = fits.get();
+    const std::uint8_t* __restrict m = result->mask.data();
     const std::uint8_t* __restrict e = result->estimate.data();
-    for (std::size_t i = 0, n = fits.size(); i < n; ++i) {
-      const bool demote = f[i] == kRangeValid && e[i] >= std::uint8_t(RangeEstimate::kNoiseFit);
-      f[i] = demote ? std::uint8_t(kRangeUnreliableBit) : f[i];
+    for (std::size_t i = range.begin(); i < range.end(); ++i) {
+      const bool demote = m[i] == kRangeValid && e[i] >= std::uint8_t(RangeEstimate::kNoiseFit);
+      f[i] = demote ? std::uint8_t(kRangeUnreliableBit) : m[i];
     }
-  }
-  const std::uint8_t* mask = fits.data();
+  });
+  const std::uint8_t* mask = fits.get();
   constexpr int kBlockRows = 64;
   const int blocks = (height + kBlockRows - 1) / kBlockRows;
   std::vector<std::vector<std::size_t>> found(static_cast<std::size_t>(blocks));
