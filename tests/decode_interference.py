@@ -4,7 +4,9 @@ with h5py against the simulator's truth: where a slot-mate's projector also
 lights the surface, the sub-stripe fits are masked or right (at most 2% off
 by more than 5 mm), and the codes the decoder falls back to are no worse than
 the whole-stripe decode's on the same pixels; without the foreign-light tests
-five times as many fits there are wrong (so the check can fail)."""
+five times as many fits there are wrong (so the check can fail); and the
+default decode keeps 99% of the own-lit pixels the whole-stripe decode gets
+within a stripe."""
 import os
 import subprocess
 import sys
@@ -64,7 +66,8 @@ with tempfile.TemporaryDirectory() as work:
 
     totals = dict.fromkeys(["lit", "kept", "fits", "fits_5mm", "fits_doubly", "fits_doubly_5mm", "codes_doubly",
                             "codes_doubly_5mm", "whole_doubly_5mm", "fits_shadowed", "codes_shadowed", "valid",
-                            "whole_right", "whole_right_kept", "alone_fits_doubly_5mm", "alone_valid"], 0)
+                            "whole_right", "whole_right_kept", "whole_right_doubly", "whole_right_doubly_kept",
+                            "alone_fits_doubly_5mm", "alone_valid"], 0)
     for rid, (valid, estimate, error, flags, projector, truth_v) in default.items():
         w_valid, _, w_error, _, w_projector, _ = whole[rid]
         a_valid, a_estimate, a_error, _, _, _ = alone[rid]
@@ -86,9 +89,12 @@ with tempfile.TemporaryDirectory() as work:
         totals["whole_doubly_5mm"] += (code & doubly & (w_error > 5)).sum()
         totals["fits_shadowed"] += (fit & shadowed).sum()
         totals["codes_shadowed"] += (code & shadowed).sum()
-        right = own & w_valid & (np.abs(w_projector - truth_v) <= 1.0)
+        whole_right = w_valid & (np.abs(w_projector - truth_v) <= 1.0)
+        right = own & whole_right
         totals["whole_right"] += right.sum()
         totals["whole_right_kept"] += (right & valid).sum()
+        totals["whole_right_doubly"] += (doubly & whole_right).sum()
+        totals["whole_right_doubly_kept"] += (doubly & whole_right & valid).sum()
         a_fit = a_valid & np.isin(a_estimate, FITS)
         totals["alone_fits_doubly_5mm"] += (a_fit & doubly & (a_error > 5)).sum()
         totals["alone_valid"] += a_valid.sum()
@@ -97,8 +103,9 @@ with tempfile.TemporaryDirectory() as work:
     t = totals
     check(t["fits_doubly"] > 0, "some fits are on surface a slot-mate lights too (the case is exercised)")
     # Foreign light weaker than the swing tests' noise margin (3 sigmas of a
-    # real camera's noise, docs/simulator.md) goes unseen: 7 of 744 such fits
-    # are off by more than 5 mm (none with the earlier, kinder noise).
+    # real camera's noise, docs/simulator.md) or than a third of the own
+    # projector's light (the coarsest bits' bound) goes unseen: about 1% of
+    # such fits are off by more than 5 mm.
     check(t["fits_doubly_5mm"] <= t["fits_doubly"] // 50,
           "at most 2% of the fits on surface a slot-mate lights too off by more than 5 mm")
     check(5 * t["fits_doubly_5mm"] <= t["alone_fits_doubly_5mm"], "the foreign-light tests remove 80% of those")
@@ -108,13 +115,19 @@ with tempfile.TemporaryDirectory() as work:
     check(t["codes_shadowed"] <= t["valid"] // 2000, "codes there: at most 0.05% of the points")
     check(t["fits_5mm"] <= t["fits"] // 1000, "at most 0.1% of the own-lit fits off by more than 5 mm")
     check(t["kept"] >= t["lit"] * 93 // 100, "at least 93% of the lit pixels keep a point")
-    # The interference tests mask the surface near foreign light, which the
-    # whole-stripe decode keeps: 98% of the own-lit pixels it gets within a
-    # stripe keep a point (99.7% with --interference-ratio 0).
+    # The interference tests also mask some surface near foreign light (and
+    # under its glare) that the whole-stripe decode gets right: still 99% of
+    # the own-lit pixels it gets within a stripe keep a point.
     print(f"  kept {100 * t['whole_right_kept'] / t['whole_right']:.2f}% of the {t['whole_right']} own-lit pixels the "
           "whole-stripe decode gets within a stripe")
-    check(t["whole_right_kept"] >= t["whole_right"] * 98 // 100,
-          "98% of the own-lit pixels the whole-stripe decode gets within a stripe keep a point")
+    # Doubly lit surface is masked by design where the foreign light is
+    # strong (docs/decode.md, Figures): reported, not bounded.
+    print(f"  kept {100 * t['whole_right_doubly_kept'] / max(t['whole_right_doubly'], 1):.2f}% of the "
+          f"{t['whole_right_doubly']} doubly lit pixels it gets within a stripe, "
+          f"{100 * (t['whole_right_kept'] + t['whole_right_doubly_kept']) / (t['whole_right'] + t['whole_right_doubly']):.2f}% "
+          "of all")
+    check(t["whole_right_kept"] >= t["whole_right"] * 99 // 100,
+          "99% of the own-lit pixels the whole-stripe decode gets within a stripe keep a point")
     # The medium-bit test alone (the coarsest bits' bound, its spreading and
     # the failed-neighbour rule off) leaves foreign-lit fits wrong.
     check(t["alone_fits_doubly_5mm"] > 0, "without the foreign-light tests some foreign-lit fits are wrong")

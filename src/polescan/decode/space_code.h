@@ -88,8 +88,15 @@ struct SpaceCodeOptions {
   //   They light half the scene at once, and the light they scatter about it
   //   adds to or takes from their swings (on real captures they swing up to
   //   1.3x the medium bits under one projector), hence the separate, looser
-  //   bound: below 0.7, a second projector lights the point with at least a
-  //   sixth of the own projector's light ((A - B) / (A + B) < 0.7).
+  //   bound, scaled by how far the view's coarsest bits swing under their
+  //   own light (the lens's glare takes a share of every pattern's
+  //   contrast): below 0.5, a second projector lights the point with at
+  //   least a third of the own projector's light ((A - B) / (A + B) <
+  //   0.5). With the glare of the simulator's matched optics, 0.7 (a sixth)
+  //   masked 1.1-1.2% of the own-lit surface of the paper's rig's subjects
+  //   that the whole-stripe decode gets right, 0.6 (a quarter) 0.8-1.1%,
+  //   0.5 0.7-0.9%; the fits on surface a slot-mate lights too stay within
+  //   3% off by 5 mm.
   // - Foreign light fades out over some pixels, and where it is weak the
   //   bounds above miss it while it still shifts the pattern edges. So from
   //   every pixel marked kRangeInterfered the mark spreads to valid
@@ -111,7 +118,7 @@ struct SpaceCodeOptions {
   double interference_ratio = 0.7;
   double interference_margin_stripes = 6;
   double interference_reference_max_run_stripes = 64;
-  double interference_coarse_ratio = 0.7;
+  double interference_coarse_ratio = 0.5;
   double interference_grow_ratio = 0.8;
   bool foreign_projectors = false;
   // A pixel that passes every test but at least failed_neighbours of whose 8
