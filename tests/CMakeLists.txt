@@ -144,3 +144,31 @@ add_test(NAME surface/poisson_mesh_cli
          COMMAND ${DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/poisson_mesh_cli.py
                  $<TARGET_FILE:polescan-poisson-mesh> $<TARGET_FILE:surface_data>)
 set_tests_properties(surface/poisson_mesh_cli PROPERTIES TIMEOUT 300 LABELS surface)
+
+# A user's own body mesh through polescan-acquire and polescan-plan: units, facing and height checked, no misleading figure.
+add_test(NAME simulate/mesh_subjects
+         COMMAND ${DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/mesh_subjects.py
+                 $<TARGET_FILE:polescan-acquire> $<TARGET_FILE:polescan-plan> $<TARGET_FILE:polescan-body>
+                 ${PROJECT_SOURCE_DIR}/datasets/rigs)
+set_tests_properties(simulate/mesh_subjects PROPERTIES TIMEOUT 300 LABELS simulate)
+
+# A MakeHuman body (outside the project; skipped when absent) through every stage with --truth DIR: the printed
+# figures match an independent computation against the posed truth.
+add_test(NAME fuse/truth_frames
+         COMMAND ${DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/truth_frames.py
+                 $<TARGET_FILE:polescan-acquire> $<TARGET_FILE:polescan-decode> $<TARGET_FILE:polescan-calibrate>
+                 $<TARGET_FILE:polescan-fuse> $<TARGET_FILE:polescan-poisson-mesh> ${PROJECT_SOURCE_DIR}/datasets/rigs
+                 ${PROJECT_SOURCE_DIR}/datasets/targets ${PROJECT_SOURCE_DIR}/../shared/data)
+set_tests_properties(fuse/truth_frames PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77 LABELS fuse)
+
+# Landmarks on any standing body mesh (measure/landmarks.h) against the generator's, and on the MakeHuman bodies.
+polescan_add_test(MODULE measure NAME landmarks SOURCES landmarks_test.cc
+                  DEPS polescan::measure polescan::body polescan::simulate)
+
+# Every tool's summary on a one-slot rig with an empty view: no share above 100%, no statistic of zero points.
+add_test(NAME simulate/summaries
+         COMMAND ${DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/summaries.py
+                 $<TARGET_FILE:polescan-acquire> $<TARGET_FILE:polescan-inspect> $<TARGET_FILE:polescan-decode>
+                 $<TARGET_FILE:polescan-calibrate> $<TARGET_FILE:polescan-fuse> $<TARGET_FILE:polescan-poisson-mesh>
+                 $<TARGET_FILE:polescan-plan> ${PROJECT_SOURCE_DIR}/datasets/rigs ${PROJECT_SOURCE_DIR}/datasets/targets)
+set_tests_properties(simulate/summaries PROPERTIES TIMEOUT 600 LABELS simulate)

@@ -104,8 +104,8 @@ with tempfile.TemporaryDirectory() as work:
     # Bad input: exit 2, one line naming the problem, nothing at the output path.
     open_mesh = os.path.join(work, "open.ply")
     ellipsoid_ply(open_mesh, 150, 200, 800, 850, drop_faces=5)
-    far_mesh = os.path.join(work, "far.obj")
-    with open(far_mesh, "w") as f:  # a closed tetrahedron 20 m away
+    small_mesh = os.path.join(work, "small.obj")
+    with open(small_mesh, "w") as f:  # a closed tetrahedron 100 mm tall: not a person
         f.write("v 20000 20000 0\nv 20100 20000 0\nv 20000 20100 0\nv 20000 20000 100\n"
                 "f 1 3 2\nf 1 2 4\nf 2 3 4\nf 3 1 4\n")
     empty_mesh = os.path.join(work, "empty.ply")
@@ -118,8 +118,8 @@ with tempfile.TemporaryDirectory() as work:
     json.dump(rig, open(overlap_rig, "w"))
     cases = [
         (["--rig", tiny, "--mesh", open_mesh], "open.ply", "not a closed surface"),
-        (["--rig", tiny, "--mesh", empty_mesh], "empty.ply", "no faces"),
-        (["--rig", tiny, "--mesh", far_mesh], "outside every camera's view", "outside every camera's view"),
+        (["--rig", tiny, "--mesh", empty_mesh], "empty.ply", "no vertices"),
+        (["--rig", tiny, "--mesh", small_mesh], "small.obj", "a person is 0.5-2.5 m"),
         (["--rig", tiny, "--mesh", body, "--mesh-units", "furlong"], "--mesh-units", "furlong"),
         (["--rig", overlap_rig, "--mesh", body], "overlap.json", "overlaps pole"),
         (["--rig", tiny], "give a subject", "give a subject"),

@@ -2,8 +2,10 @@
 """polescan-poisson-mesh through its command line: a closed 2-manifold binary
 PLY with the same bytes at any thread count and its provenance (tool, version,
 options, the cloud's sha256) in a comment; the trimmed mesh open at the holes;
---truth distances; bad input giving one line naming the file (exit 2) and
-nothing written."""
+--truth distances; the floor cut (on by default, --no-floor); bad input giving
+one line naming the file (exit 2) and nothing written. The test ellipsoid lies
+about the origin, so it is meshed with --no-floor except where the floor is
+tested."""
 import json
 import os
 import subprocess
@@ -59,7 +61,7 @@ with tempfile.TemporaryDirectory() as work:
     outs = []
     for threads in ("1", "2"):
         out = os.path.join(work, f"mesh-{threads}.ply")
-        r = run(tool, cloud, "--out", out, "--depth", "6", "--threads", threads)
+        r = run(tool, cloud, "--out", out, "--depth", "6", "--threads", threads, "--no-floor")
         check(r.returncode == 0, f"mesh at {threads} thread(s) exits 0: {r.stderr.strip()}")
         outs.append(out)
     check(sha(outs[0]) == sha(outs[1]), "same bytes at 1 and 2 threads")
@@ -78,6 +80,24 @@ with tempfile.TemporaryDirectory() as work:
         check(provenance["options"]["depth"] == 6 and "point_weight" in provenance["options"], "provenance has the options")
         check(provenance["inputs"][0]["sha256"] == cloud_sha, "provenance has the cloud's sha256")
         check("threads" not in provenance["options"], "the thread count is not an option")
+        check(provenance["options"]["cut_at_floor"] is False and provenance["options"]["floor_z_mm"] == 0,
+              "provenance has the floor options")
+
+    # The floor (z = 0 by default) cuts the ellipsoid in half and closes it with a flat cap on the floor.
+    floored = os.path.join(work, "floored.ply")
+    r = run(tool, cloud, "--out", floored, "--depth", "6")
+    check(r.returncode == 0, f"mesh with the floor exits 0: {r.stderr.strip()}")
+    check("cut there, closed by a flat cap" in r.stdout, f"the summary reports the cut: {r.stdout.strip()}")
+    _, vertices, faces = read_ply(floored)
+    check(closed_manifold(faces), "the cut mesh is closed")
+    check(vertices[:, 2].min() == 0.0, f"the lowest vertex lies on the floor ({vertices[:, 2].min()})")
+    above = vertices[vertices[:, 2] > 3]
+    radius = np.sqrt((above[:, 0] / 90) ** 2 + (above[:, 1] / 70) ** 2 + (above[:, 2] / 50) ** 2)
+    check(np.all(np.abs(radius - 1) < 0.02), "above the floor every vertex lies on the ellipsoid")
+    r = run(tool, cloud, "--out", os.path.join(work, "raised.ply"), "--depth", "6", "--floor-z-mm", "-60")
+    check(r.returncode == 0 and "not reached, no cut" in r.stdout, f"a floor below the surface cuts nothing: {r.stdout}")
+    help_text = run(tool, "--help").stdout
+    check("--no-floor" in help_text and "--floor-z-mm FLOAT=0" in help_text, "--help shows the floor options and default")
 
     # A cloud with a hole (one cap of the ellipsoid cut away): the mesh stays closed, the trimmed one is open.
     holed = os.path.join(work, "holed.ply")
@@ -94,7 +114,8 @@ with tempfile.TemporaryDirectory() as work:
         f.write(head.replace(f"element vertex {count}", f"element vertex {len(kept)}").encode())
         f.write(kept.tobytes())
     out, trimmed = os.path.join(work, "holed-mesh.ply"), os.path.join(work, "holed-trimmed.ply")
-    r = run(tool, holed, "--out", out, "--trimmed", trimmed, "--depth", "6", "--truth", truth, "--captured-mm", "5")
+    r = run(tool, holed, "--out", out, "--trimmed", trimmed, "--depth", "6", "--truth", truth, "--captured-mm", "5",
+            "--no-floor")
     check(r.returncode == 0, f"a cloud with a hole meshes: {r.stderr.strip()}")
     _, _, faces = read_ply(out)
     check(closed_manifold(faces), "the mesh over the hole is closed")
@@ -122,6 +143,7 @@ with tempfile.TemporaryDirectory() as work:
     refused([empty], "empty.ply", "empty cloud")
     refused([bare], "normals", "cloud without normals")
     refused([cloud, "--depth", "20"], "depth", "bad depth")
+    refused([cloud, "--floor-z-mm", "nan"], "floor_z_mm", "a floor that is not a number")
     refused([cloud, "--truth", os.path.join(work, "no-truth.ply")], "no-truth.ply", "missing truth")
 
 finish()

@@ -5,10 +5,12 @@
 #include <iostream>
 
 #include <fmt/format.h>
+#include <spdlog/spdlog.h>
 
 #include "polescan/body/body_generator.h"
 #include "polescan/body/body_parameters.h"
 #include "polescan/util/random.h"
+#include "polescan/measure/landmarks.h"
 #include "polescan/mesh/mesh_io.h"
 #include "polescan/rig/rig.h"
 #include "polescan/simulate/acquire.h"
@@ -79,7 +81,9 @@ std::unique_ptr<Subject> MakeSubject(const Arguments& a, const Rig& rig) {
   }
   if (!a.body.empty()) return BodySubject(LoadBodyParameters(a.body), a);
   if (!a.mesh.empty()) {
-    TriangleMesh mesh = PlaceStanding(ReadMesh(a.mesh), a.placement);
+    std::vector<std::string> warnings;
+    TriangleMesh mesh = PlaceStanding(ReadMesh(a.mesh), a.placement, a.mesh, &warnings);
+    for (const std::string& w : warnings) spdlog::warn("{}", w);
     const MeshTopology topology = AnalyzeTopology(mesh);
     if (mesh.faces.empty()) throw InputError::At(a.mesh, "", "the mesh has no faces");
     if (!topology.IsClosedManifold()) {
@@ -87,6 +91,14 @@ std::unique_ptr<Subject> MakeSubject(const Arguments& a, const Rig& rig) {
     }
     if (mesh.SignedVolume() < 0) {
       throw InputError::At(a.mesh, "", "faces are oriented inwards (negative volume): flip the faces");
+    }
+    // The zones a scanner sees badly, found on the body itself (into the truth's subject.ply).
+    const SurfaceLandmarks landmarks = FindSurfaceLandmarks(mesh);
+    mesh.vertex_zones = ZonesAroundLandmarks(mesh, landmarks);
+    if (mesh.vertex_zones.empty()) {
+      std::string why;
+      for (const std::string& w : landmarks.not_found) why += (why.empty() ? "" : "; ") + w;
+      spdlog::warn("{}: chin, armpit and groin zones unknown ({})", a.mesh, why);
     }
     return MakeSkinSubject(std::move(mesh), SkinTone(a.skin, SeedFrom("skin/" + a.subject_id, a.seed)),
                            "mesh " + std::filesystem::path(a.mesh).filename().string());
@@ -135,9 +147,11 @@ int main(int argc, char** argv) {
   app.add_option("--sex", a.sex, "with --sample: male or female (default: drawn)");
   auto* body = app.add_option("--body", a.body, "body parameters (JSON, format/body.md)");
   auto* mesh = app.add_option("--mesh", a.mesh, "any closed triangle mesh (PLY or OBJ) as the subject");
-  app.add_option("--mesh-units", a.placement.units, "with --mesh: mm, cm, dm or m");
+  app.add_option("--mesh-units", a.placement.units,
+                 "with --mesh: the file's unit, mm, cm, dm or m (a height outside 0.5-2.5 m is refused)");
   app.add_option("--mesh-up", a.placement.up, "with --mesh: the file's up axis (+x -x +y -y +z -z)");
-  app.add_option("--mesh-front", a.placement.front, "with --mesh: the axis the subject faces");
+  app.add_option("--mesh-front", a.placement.front,
+                 "with --mesh: the file's axis the subject faces (a warning when the feet point elsewhere)");
   auto* cylinder = app.add_flag("--cylinder", a.cylinder, "the calibration cylinder (415 x 1800 mm, ChArUco chart)");
   auto* board = app.add_option("--board", a.board, "a ChArUco board: RANGEFINDER:K (pose K 0..11 in front of it) or POSE.json");
   sample->excludes(body, mesh, cylinder, board);
@@ -192,6 +206,13 @@ int main(int argc, char** argv) {
     a.options.sway.within_slot = a.sway_within_slot;
     a.options.rig_error.scale = a.rig_error_scale;
     const std::unique_ptr<Subject> subject = MakeSubject(a, rig);
+    if (subject->kind() == CaptureKind::kSubject) {
+      std::vector<Rigid3d> poses;
+      for (const Rangefinder& rf : rig.rangefinders) poses.push_back(rf.world_from_camera);
+      for (const std::string& w : FieldOfViewWarnings(rig, poses, subject->mesh(), a.mesh.empty() ? "subject" : a.mesh)) {
+        spdlog::warn("{}", w);
+      }
+    }
 
     Provenance provenance = Provenance::ForTool("polescan-acquire");
     provenance.AddInput("rig", a.rig);

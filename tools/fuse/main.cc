@@ -55,7 +55,9 @@ int main(int argc, char** argv) {
                           {"merge_cell_mm", options.merge_cell_mm},
                           {"free_space_margin_mm", options.free_space_margin_mm},
                           {"fragment_max_px", options.fragment_max_px}, {"max_incidence_deg", options.max_incidence_deg}};
-    WriteCloudPly(out_path, cloud, "polescan " + CanonicalJson(provenance.ToJson()));
+    nlohmann::json header = provenance.ToJson();
+    header["frame"] = {{"reference_slot", report.reference_slot}};  // format/cloud.md
+    WriteCloudPly(out_path, cloud, "polescan " + CanonicalJson(header));
     std::cout << fmt::format("{} -> {}: {} points from {} rangefinders, {:.2f} s (sway correction {:.2f} s)\n", range_path,
                              out_path, cloud.size(), range.rangefinders.size(), report.seconds, report.sway_seconds);
     std::cout << "  rangefinder slot      valid   isolated    grazing  unsupported  seen-through    merged     output\n";
@@ -84,12 +86,14 @@ int main(int argc, char** argv) {
       if (!by_view.empty()) std::cout << "  beyond 5 mm by rangefinder:" << by_view << "\n";
       std::cout << fmt::format("  coverage: {:.2f}% of {} true-surface samples within 2 mm of a point\n",
                                100 * t.coverage, t.samples);
-      for (const CloudTruthReport::Part& p : t.zones) {
-        std::cout << fmt::format("    {:<18} {:>6.2f}% of {}\n", p.name, 100 * p.coverage, p.samples);
-      }
-      for (const CloudTruthReport::Part& p : t.parts) {
-        std::cout << fmt::format("    {:<18} {:>6.2f}% of {}\n", p.name, 100 * p.coverage, p.samples);
-      }
+      auto part_line = [](const CloudTruthReport::Part& p) {
+        return p.samples > 0 ? fmt::format("    {:<18} {:>6.2f}% of {}\n", p.name, 100 * p.coverage, p.samples)
+                             : fmt::format("    {:<18} no surface\n", p.name);
+      };
+      if (t.zones.empty()) std::cout << "    chin, armpits, groin: unknown (the truth's subject.ply marks no zones)\n";
+      for (const CloudTruthReport::Part& p : t.zones) std::cout << part_line(p);
+      if (t.parts.empty()) std::cout << "    body parts: unknown (the truth's subject.ply has no part labels)\n";
+      for (const CloudTruthReport::Part& p : t.parts) std::cout << part_line(p);
       std::cout << fmt::format("  seams: {} points beside another view's, offset along the normal median {:.3f} mm, "
                                "p95 {:.3f} mm\n",
                                t.seam_pairs, t.seam_median_mm, t.seam_p95_mm);

@@ -6,9 +6,11 @@
 #include <iostream>
 
 #include <fmt/format.h>
+#include <spdlog/spdlog.h>
 
 #include "polescan/body/body_generator.h"
 #include "polescan/body/body_parameters.h"
+#include "polescan/measure/landmarks.h"
 #include "polescan/mesh/mesh_io.h"
 #include "polescan/rig/rig.h"
 #include "polescan/simulate/acquire.h"
@@ -28,10 +30,12 @@ int main(int argc, char** argv) {
   app.add_option("RIG", rig_path, "rig description")->required();
   app.add_option("--subject", subject, "median-male, median-female, or both (the two medians)");
   app.add_option("--body", body_path, "a body description (format/body.md) instead of --subject");
-  app.add_option("--mesh", mesh_path, "any closed mesh instead of --subject (no zones)");
-  app.add_option("--mesh-units", placement.units, "with --mesh: mm, cm, dm or m");
-  app.add_option("--mesh-up", placement.up, "with --mesh: the file's up axis");
-  app.add_option("--mesh-front", placement.front, "with --mesh: the axis the subject faces");
+  app.add_option("--mesh", mesh_path, "any closed mesh instead of --subject (zones found on it: measure/landmarks.h)");
+  app.add_option("--mesh-units", placement.units,
+                 "with --mesh: the file's unit, mm, cm, dm or m (a height outside 0.5-2.5 m is refused)");
+  app.add_option("--mesh-up", placement.up, "with --mesh: the file's up axis (+x -x +y -y +z -z)");
+  app.add_option("--mesh-front", placement.front,
+                 "with --mesh: the file's axis the subject faces (a warning when the feet point elsewhere)");
   app.add_option("--image", image_path, "write the coverage views (PNG): red unmeasured, amber 1, green 2 or more");
   app.add_option("--json", json_path, "write the figures as JSON");
   app.add_option("--spacing-mm", options.sample_spacing_mm, "surface sample spacing, mm");
@@ -57,7 +61,16 @@ int main(int argc, char** argv) {
     };
     std::vector<Body> bodies;
     if (!mesh_path.empty()) {
-      bodies.push_back({mesh_path, PlaceStanding(ReadMesh(mesh_path), placement), {}});
+      std::vector<std::string> warnings;
+      TriangleMesh mesh = PlaceStanding(ReadMesh(mesh_path), placement, mesh_path, &warnings);
+      for (const std::string& w : warnings) spdlog::warn("{}", w);
+      // The zones found on the body itself; unknown (not empty) where its landmarks are not found.
+      const SurfaceLandmarks landmarks = FindSurfaceLandmarks(mesh);
+      std::vector<std::uint8_t> zones = ZonesAroundLandmarks(mesh, landmarks);
+      for (const std::string& why : zones.empty() ? landmarks.not_found : std::vector<std::string>()) {
+        spdlog::warn("{}: zone landmark not found: {}", mesh_path, why);
+      }
+      bodies.push_back({mesh_path, std::move(mesh), std::move(zones)});
     } else if (!body_path.empty()) {
       const GeneratedBody b = GenerateBody(LoadBodyParameters(body_path));
       bodies.push_back({b.id, b.mesh, b.zones});
@@ -76,11 +89,17 @@ int main(int argc, char** argv) {
                                          {kZoneGroin, "groin"}};
     nlohmann::json out = {{"rig_id", rig.rig_id}, {"bodies", nlohmann::json::array()}};
     for (std::size_t b = 0; b < bodies.size(); ++b) {
+      for (const std::string& w : FieldOfViewWarnings(rig, poses, bodies[b].mesh, bodies[b].name)) spdlog::warn("{}", w);
       const PlanReport report = PlanRig(rig, poses, bodies[b].mesh, bodies[b].zones, zones, options,
                                         bodies[b].zones.empty() ? std::vector<std::string>() : BodyPartNames());
       std::cout << "== " << bodies[b].name << " in rig " << rig.rig_id << " ==\n" << report.Report(rig);
       nlohmann::json coverage = nlohmann::json::array();
       for (const CoverageRow& row : report.coverage) {
+        // A zone the body does not mark is null, not 0.
+        if (!row.known) {
+          coverage.push_back({{"region", row.name}, {"area_mm2", nullptr}, {"seen_by_1", nullptr}, {"seen_by_2", nullptr}});
+          continue;
+        }
         coverage.push_back({{"region", row.name}, {"area_mm2", row.area_mm2}, {"seen_by_1", row.seen_by_1},
                             {"seen_by_2", row.seen_by_2}});
       }
@@ -89,6 +108,7 @@ int main(int argc, char** argv) {
         for (std::size_t r = 0; r < s.slot_of.size(); ++r) slots[rig.rangefinders[r].id] = s.slot_of[r];
         return nlohmann::json{{"num_slots", s.num_slots}, {"slot_of", slots}, {"interference_mm2", s.interference_mm2},
                               {"interference_fraction", s.interference_fraction},
+                              {"multiply_lit_mm2", report.multiply_lit_mm2},
                               {"capture_duration_s", s.capture_duration_s}};
       };
       nlohmann::json fewer = nlohmann::json::array();

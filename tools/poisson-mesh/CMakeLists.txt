@@ -1,1 +1,1 @@
-polescan_add_tool(NAME poisson-mesh SOURCES main.cc DEPS polescan::surface polescan::mesh)
+polescan_add_tool(NAME poisson-mesh SOURCES main.cc DEPS polescan::surface polescan::mesh polescan::fuse)

@@ -1,11 +1,16 @@
 // polescan-poisson-mesh CLOUD.ply --out MESH.ply: the watertight surface of an
 // oriented cloud by screened Poisson reconstruction (surface/poisson.h,
-// docs/surface.md). --trimmed also writes the open mesh of the captured area
-// alone; --truth prints the distances to a true surface both ways.
+// docs/surface.md). The surface is cut at the floor (--floor-z-mm, default
+// z = 0; --no-floor) and closed there by a flat cap. --trimmed also writes the
+// open mesh of the captured area and the cap; --truth prints the distances to
+// a true surface both ways.
+#include <filesystem>
 #include <iostream>
+#include <optional>
 
 #include <fmt/format.h>
 
+#include "polescan/fuse/cloud_truth.h"
 #include "polescan/mesh/mesh_io.h"
 #include "polescan/mesh/point_cloud.h"
 #include "polescan/surface/mesh_accuracy.h"
@@ -35,18 +40,29 @@ int main(int argc, char** argv) {
                  "collapse edges shorter than this fraction of a cell after extraction (0: keep all)");
   bool no_projection = false;
   app.add_flag("--no-projection", no_projection, "keep marching tetrahedra's vertices (no Newton steps onto the surface)");
-  app.add_option("--trimmed", trimmed_path, "also write the open mesh of the captured area alone (binary PLY)");
-  app.add_option("--truth", truth_path, "a true surface (.ply or .obj): print the distances to it both ways");
+  app.add_option("--floor-z-mm", options.floor_z_mm,
+                 "the floor the subject stands on, world z, mm: where the surface reaches below it, it is cut there and "
+                 "closed by a flat cap");
+  bool no_floor = false;
+  app.add_flag("--no-floor", no_floor, "no floor: for clouds not in a scanner's world frame (floor at z = 0, +Z up)");
+  app.add_option("--trimmed", trimmed_path,
+                 "also write the open mesh of the captured area and the floor cap (binary PLY)");
+  app.add_option("--truth", truth_path,
+                 "a simulated capture's truth folder (the subject at the pose of the cloud's reference slot), or a true "
+                 "surface (.ply or .obj) in the cloud's frame: print the distances to it both ways");
   app.add_option("--captured-mm", accuracy.captured_mm, "with --truth: the captured area lies within this of a sample, mm");
   return tool.Run(argc, argv, [&] {
     options.project_vertices = !no_projection;
+    options.cut_at_floor = !no_floor;
     std::string why;
     if (!options.Check(&why)) throw InputError("options: " + why);
     // Read everything first: bad input must leave nothing behind.
     const PointCloud cloud = ReadCloudPly(cloud_path);
     CheckOrientedCloud(cloud, cloud_path);
     TriangleMesh truth;
-    if (!truth_path.empty()) truth = ReadMesh(truth_path);
+    const bool truth_folder = !truth_path.empty() && std::filesystem::is_directory(truth_path);
+    if (truth_folder) truth = TrueSurfaceFor(truth_path, cloud_path);
+    else if (!truth_path.empty()) truth = ReadMesh(truth_path);
     if (!truth_path.empty() && truth.faces.empty()) throw InputError::At(truth_path, "face", "the true surface has no faces");
 
     SurfaceReport report;
@@ -60,15 +76,24 @@ int main(int argc, char** argv) {
                           {"tolerance", options.tolerance},
                           {"far_distance_mm", options.far_distance_mm},
                           {"collapse_fraction", options.collapse_fraction},
-                          {"project_vertices", options.project_vertices}};
+                          {"project_vertices", options.project_vertices},
+                          {"cut_at_floor", options.cut_at_floor},
+                          {"floor_z_mm", options.floor_z_mm}};
     provenance.AddInput("cloud", cloud_path);
     PlyWriteOptions ply;
-    ply.comment = "provenance " + provenance.ToJson().dump();
+    // The mesh is in the cloud's frame: carry the cloud's reference slot on (format/cloud.md).
+    const int reference_slot = RecordedReferenceSlot(cloud_path);
+    nlohmann::json header = provenance.ToJson();
+    if (reference_slot >= 0) header["frame"] = {{"reference_slot", reference_slot}};
+    ply.comment = "provenance " + header.dump();
     WritePly(out_path, mesh, ply);
     if (!trimmed_path.empty()) {
       provenance.options["trimmed_at_mm"] = report.far_distance_mm;
-      ply.comment = "provenance " + provenance.ToJson().dump();
-      WritePly(trimmed_path, TrimFarSurface(mesh, cloud, report.far_distance_mm), ply);
+      header["options"] = provenance.options;
+      ply.comment = "provenance " + header.dump();
+      // The floor cap is no bridge: it stays (surface/poisson.h).
+      const std::optional<double> floor_z = report.floor_cut ? std::optional<double>(report.floor_z_mm) : std::nullopt;
+      WritePly(trimmed_path, TrimFarSurface(mesh, cloud, report.far_distance_mm, floor_z), ply);
     }
 
     std::cout << fmt::format("{} -> {}: {} points, depth {} ({:.3f} mm cells), {} vertices, {} faces, {} component(s), "
@@ -77,9 +102,19 @@ int main(int argc, char** argv) {
                              report.faces, report.components, report.total_seconds, report.setup_seconds,
                              report.solve_seconds, report.extract_seconds);
     std::cout << fmt::format("  area {:.0f} cm^2, volume {:.3f} l; {:.2f} % of the area is farther than {:.2f} mm from "
-                             "every sample (bridges holes in the data)\n",
-                             report.area_mm2 / 100, report.volume_mm3 / 1e6, 100 * report.far_area_fraction,
-                             report.far_distance_mm);
+                             "every sample (bridges holes in the data){}\n",
+                             report.area_mm2 / 100, report.volume_mm3 / 1e6, 100 * report.bridged_area_fraction,
+                             report.far_distance_mm, report.floor_cut ? ", besides the floor cap" : "");
+    if (!options.cut_at_floor) {
+      std::cout << fmt::format("  no floor (--no-floor); lowest vertex at z = {:.2f} mm\n", report.lowest_z_mm);
+    } else if (report.floor_cut) {
+      std::cout << fmt::format("  floor z = {:g} mm: the surface reached below it, cut there, closed by a flat cap of "
+                               "{:.1f} cm^2 on it; lowest vertex at z = {:.2f} mm\n",
+                               report.floor_z_mm, report.floor_contact_mm2 / 100, report.lowest_z_mm);
+    } else {
+      std::cout << fmt::format("  floor z = {:g} mm: not reached, no cut; lowest vertex at z = {:.2f} mm\n",
+                               report.floor_z_mm, report.lowest_z_mm);
+    }
     std::cout << "  depth   cell mm      nodes     solved  iterations  residual  seconds\n";
     for (const SurfaceLevel& l : report.levels) {
       std::cout << fmt::format("  {:>5} {:>9.3f} {:>10} {:>10} {:>11} {:>9.1e} {:>8.2f}\n", l.depth, l.cell_mm, l.nodes,
@@ -87,8 +122,11 @@ int main(int argc, char** argv) {
     }
     if (!truth_path.empty()) {
       const SurfaceAccuracy a = CompareWithTruth(mesh, truth, cloud, accuracy);
+      const std::string against =
+          truth_folder ? fmt::format("the true surface of {} at slot {}'s pose", truth_path, RecordedReferenceSlot(cloud_path))
+                       : truth_path;
       std::cout << fmt::format("against {} (captured area: within {:g} mm of a sample, {:.1f} % of the truth):\n",
-                               truth_path, accuracy.captured_mm, 100 * a.captured_fraction);
+                               against, accuracy.captured_mm, 100 * a.captured_fraction);
       std::cout << fmt::format("  mesh -> truth: mean {:.3f} mm, p99 {:.3f} mm, max {:.3f} mm ({} vertices)\n",
                                a.mesh_to_truth.mean_mm, a.mesh_to_truth.p99_mm, a.mesh_to_truth.max_mm,
                                a.mesh_to_truth.count);

@@ -11,6 +11,7 @@
 #include "polescan/body/body_shape.h"
 #include "polescan/body/edge_collapse.h"
 #include "polescan/body/marching_tetrahedra.h"
+#include "polescan/measure/landmarks.h"
 #include "polescan/util/error.h"
 #include "polescan/util/logging.h"
 
@@ -19,9 +20,12 @@ namespace {
 
 // Zone radii around their centres, mm: a hand's breadth under the chin, about
 // the armpit's hollow, the crotch and the inner thighs beside it.
-constexpr double kSubmentalRadius = 50;
-constexpr double kAxillaryRadius = 60;
-constexpr double kGroinRadius = 85;
+// The zones' radii are those of measure/landmarks.h, which finds the same zones on any body.
+constexpr double kSubmentalRadius = kSubmentalRadiusMm;
+constexpr double kAxillaryRadius = kAxillaryRadiusMm;
+constexpr double kGroinRadius = kGroinRadiusMm;
+static_assert(kLandmarkZoneSubmental == kZoneSubmental && kLandmarkZoneAxillary == kZoneAxillary &&
+              kLandmarkZoneGroin == kZoneGroin);
 
 bool BoxNearZ(const Eigen::Vector3d& lower, const Eigen::Vector3d& upper, double z, double margin) {
   return lower.z() <= z + margin && upper.z() >= z - margin;

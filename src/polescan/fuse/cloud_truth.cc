@@ -4,6 +4,8 @@
 #include <filesystem>
 #include <cmath>
 
+#include <nlohmann/json.hpp>
+
 #include "polescan/body/body_parts.h"
 #include "polescan/mesh/closest_point.h"
 #include "polescan/mesh/mesh_io.h"
@@ -163,6 +165,34 @@ CloudTruthReport CompareCloudWithTruth(const PointCloud& cloud, const TriangleMe
     r.seam_p95_mm = Percentile(offsets, 0.95);
   }
   return r;
+}
+
+int RecordedReferenceSlot(const std::string& ply_path) {
+  for (const std::string& comment : ReadPlyComments(ply_path)) {
+    for (const char* prefix : {"polescan ", "provenance "}) {
+      if (comment.rfind(prefix, 0) != 0) continue;
+      const nlohmann::json j = nlohmann::json::parse(comment.substr(std::string(prefix).size()), nullptr, false);
+      if (j.is_object() && j.contains("frame") && j["frame"].contains("reference_slot") &&
+          j["frame"]["reference_slot"].is_number_integer()) {
+        return j["frame"]["reference_slot"].get<int>();
+      }
+    }
+  }
+  return -1;
+}
+
+TriangleMesh TrueSurfaceFor(const std::string& truth_dir, const std::string& ply_path) {
+  for (const char* file : {"subject.ply", "truth.json"}) {
+    if (!std::filesystem::is_regular_file(std::filesystem::path(truth_dir) / file)) {
+      throw InputError(truth_dir + ": no " + file + " (not a truth folder of polescan-acquire)");
+    }
+  }
+  const int slot = RecordedReferenceSlot(ply_path);
+  if (slot < 0) {
+    throw InputError::At(ply_path, "header", "records no frame.reference_slot (not written by polescan-fuse or "
+                                             "polescan-poisson-mesh): give the true surface as a .ply or .obj instead");
+  }
+  return TrueSurfaceAtSlot(truth_dir, slot);
 }
 
 TriangleMesh TrueSurfaceAtSlot(const std::string& truth_dir, int slot) {

@@ -54,4 +54,13 @@ CloudTruthReport CompareCloudWithTruth(const PointCloud& cloud, const TriangleMe
 // sway; as it is when the truth has none).
 TriangleMesh TrueSurfaceAtSlot(const std::string& truth_dir, int slot);
 
+// The reference slot a cloud or mesh polescan wrote records in its PLY
+// header (format/cloud.md, "frame"); -1 when it records none.
+int RecordedReferenceSlot(const std::string& ply_path);
+
+// The true surface in the frame of a cloud or mesh: the truth folder's
+// subject at the reference slot the file records. Errors name the file when
+// it records none, or the truth folder when it is not one.
+TriangleMesh TrueSurfaceFor(const std::string& truth_dir, const std::string& ply_path);
+
 }  // namespace polescan

@@ -12,6 +12,7 @@
 #include "polescan/bundle/range_fragments.h"
 #include "polescan/fuse/sway.h"
 #include "polescan/mesh/point_grid.h"
+#include "polescan/rig/rig.h"
 #include "polescan/util/error.h"
 
 namespace polescan {
@@ -208,6 +209,9 @@ PointCloud FuseRangeImages(const RangeBundle& range, const std::string& range_na
     view.insert(view.end(), views[k].positions.size(), int(k));
   }
   if (positions.empty()) throw InputError(range_name + ": no range point survives: nothing to fuse");
+  std::vector<int> slot_of_view(n);
+  for (std::size_t k = 0; k < n; ++k) slot_of_view[k] = range.rangefinders[k].time_slot;
+  report->reference_slot = ReferenceTimeSlot(slot_of_view);
   report->slot_corrections.assign(std::size_t(num_slots), Rigid3d());
   report->slot_overlap_rms_mm.assign(std::size_t(num_slots), 0.0);
   if (o.align_slots && num_slots > 1) {
@@ -223,7 +227,9 @@ PointCloud FuseRangeImages(const RangeBundle& range, const std::string& range_na
         fit_slot.push_back(slot[i]);
       }
     }
-    const SlotAlignment a = AlignTimeSlots(fit_positions, fit_normals, fit_slot, num_slots, SlotAlignmentOptions{});
+    SlotAlignmentOptions alignment;
+    alignment.reference_slot = report->reference_slot;
+    const SlotAlignment a = AlignTimeSlots(fit_positions, fit_normals, fit_slot, num_slots, alignment);
     report->reference_slot = a.reference_slot;
     report->slot_corrections = a.corrected_from_measured;
     report->slot_overlap_rms_mm = a.overlap_rms_mm;

@@ -75,7 +75,8 @@ struct FuseViewReport {
 
 struct FuseReport {
   std::vector<FuseViewReport> views;
-  int reference_slot = 0;                    // the slot every other was aligned to
+  int reference_slot = 0;                    // the slot whose subject pose frames the cloud (ReferenceTimeSlot, or
+                                             // the slot of most points when that one has none); the others align to it
   std::vector<Rigid3d> slot_corrections;     // per slot: corrected_from_measured (identity for the reference)
   std::vector<double> slot_overlap_rms_mm;   // per slot, point-to-plane RMS on overlaps after alignment
   std::int64_t points = 0;

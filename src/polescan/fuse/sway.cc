@@ -54,8 +54,12 @@ SlotAlignment AlignTimeSlots(const std::vector<Eigen::Vector3f>& positions, cons
   out.overlap_pairs.assign(std::size_t(num_slots), 0);
   std::vector<std::int64_t> count(std::size_t(num_slots), 0);
   for (int s : slot_of_point) ++count[std::size_t(s)];
-  for (int s = 0; s < num_slots; ++s) {
-    if (count[std::size_t(s)] > count[std::size_t(out.reference_slot)]) out.reference_slot = s;
+  if (o.reference_slot >= 0 && o.reference_slot < num_slots && count[std::size_t(o.reference_slot)] > 0) {
+    out.reference_slot = o.reference_slot;
+  } else {
+    for (int s = 0; s < num_slots; ++s) {
+      if (count[std::size_t(s)] > count[std::size_t(out.reference_slot)]) out.reference_slot = s;
+    }
   }
   const double cos_max = std::cos(o.max_normal_angle_deg * M_PI / 180);
   // One Gauss-Newton problem over every slot but the reference (6 unknowns

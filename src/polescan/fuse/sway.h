@@ -27,6 +27,7 @@ struct SlotAlignmentOptions {
   int sample_stride = 6;          // every 6th point pairs up ...
   int max_samples = 200000;       // ... or fewer, for large clouds
   int min_pairs = 200;            // fewer: the slot has no usable overlap and keeps its pose
+  int reference_slot = -1;        // the slot the others align to; -1, or a slot without points: the one of most points
   bool Check(std::string* why) const;
 };
 

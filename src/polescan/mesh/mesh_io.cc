@@ -103,6 +103,7 @@ class PlyValueReader {
 struct PlyHeader {
   bool ascii = false, big_endian = false;
   std::vector<PlyElement> elements;
+  std::vector<std::string> comments;
 };
 
 // Reads the header up to end_header; `in` is left at the body.
@@ -119,7 +120,11 @@ PlyHeader ReadPlyHeader(std::istream& in, const std::string& path) {
     std::string keyword;
     words >> keyword;
     if (keyword == "end_header") break;
-    if (keyword == "comment" || keyword == "obj_info" || keyword.empty()) continue;
+    if (keyword == "comment") {
+      h.comments.push_back(line.size() > 8 ? line.substr(8) : std::string());
+      continue;
+    }
+    if (keyword == "obj_info" || keyword.empty()) continue;
     if (keyword == "format") {
       std::string format;
       words >> format;
@@ -392,6 +397,12 @@ void WriteCloudPly(const std::string& path, const PointCloud& cloud, const std::
     if (!cloud.quality.empty()) put(&cloud.quality[i], 4);
   }
   WriteFileAtomically(path, header + body);
+}
+
+std::vector<std::string> ReadPlyComments(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError::At(path, "", "cannot open for reading");
+  return ReadPlyHeader(in, path).comments;
 }
 
 PointCloud ReadCloudPly(const std::string& path) {

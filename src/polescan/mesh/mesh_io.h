@@ -5,6 +5,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "polescan/mesh/triangle_mesh.h"
 
@@ -15,6 +16,10 @@ namespace polescan {
 TriangleMesh ReadMesh(const std::string& path);
 TriangleMesh ReadPly(const std::string& path);
 TriangleMesh ReadObj(const std::string& path);
+
+// The text of the header's comment lines (after "comment "), in order; the
+// body is not read.
+std::vector<std::string> ReadPlyComments(const std::string& path);
 
 struct PlyWriteOptions {
   bool write_labels = true;     // per-vertex int "label" and uchar "zone" properties when the mesh has them

@@ -145,6 +145,20 @@ int Rig::FindRangefinder(const std::string& id) const {
   return -1;
 }
 
+int ReferenceTimeSlot(const std::vector<int>& slot_of_rangefinder) {
+  std::vector<int> count;
+  for (int s : slot_of_rangefinder) {
+    if (s < 0) continue;
+    if (std::size_t(s) >= count.size()) count.resize(std::size_t(s) + 1, 0);
+    ++count[std::size_t(s)];
+  }
+  int best = 0;
+  for (std::size_t s = 0; s < count.size(); ++s) {
+    if (count[s] > count[std::size_t(best)]) best = int(s);
+  }
+  return best;
+}
+
 double Rig::SlotStart(int slot) const {
   return slot * (sequence.num_frames() * timing.frame_period_s + timing.slot_gap_s);
 }

@@ -81,6 +81,11 @@ struct Rig {
   double CaptureDuration() const { return SlotStart(num_time_slots) - timing.slot_gap_s; }
 };
 
+// The time slot whose subject pose frames a fused cloud: the slot of the
+// most rangefinders, the lowest of those on ties (polescan-fuse aligns the
+// other slots to it; polescan-acquire writes the true surface at its pose).
+int ReferenceTimeSlot(const std::vector<int>& slot_of_rangefinder);
+
 // Parses and validates a rig description. Errors name the file and field:
 // unknown format version, missing fields, duplicate ids, unknown pole or model
 // names, out-of-range values, time slots, poles whose footprints overlap.

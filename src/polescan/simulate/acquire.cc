@@ -317,6 +317,17 @@ AcquireSummary RunAcquire(const Rig& described, const Rig& physical, const Subje
     ply.comment = "polescan truth: subject surface at rest, world frame, mm";
     written.push_back((folder / "subject.ply").string());
     WritePly(written.back(), mesh, ply);
+    // The same surface where polescan-fuse's clouds (and the meshes made from
+    // them) have it: at the reference slot's pose.
+    std::vector<int> slot_of_rangefinder;
+    for (const Rangefinder& r : described.rangefinders) slot_of_rangefinder.push_back(r.time_slot);
+    const int reference_slot = ReferenceTimeSlot(slot_of_rangefinder);
+    TriangleMesh posed = mesh;
+    posed.Transform(world_from_subject[std::size_t(reference_slot * frames_per_slot)]);
+    ply.comment = fmt::format("polescan truth: subject surface at time slot {}'s pose (the frame of fused clouds), "
+                              "world frame, mm", reference_slot);
+    written.push_back((folder / "subject_posed.ply").string());
+    WritePly(written.back(), posed, ply);
     written.push_back((folder / "range_truth.h5").string());
     WriteRangeTruth(written.back(), truth, truth_provenance);
     written.push_back((folder / "truth.json").string());

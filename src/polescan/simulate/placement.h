@@ -3,10 +3,14 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
+#include "polescan/geometry/rigid3.h"
 #include "polescan/mesh/triangle_mesh.h"
 
 namespace polescan {
+
+struct Rig;
 
 struct MeshPlacementOptions {
   std::string units = "mm";  // mm, cm, dm or m: the unit of the file's coordinates
@@ -15,9 +19,32 @@ struct MeshPlacementOptions {
   bool Check(std::string* why) const;
 };
 
+// A person's stature, mm: a placed mesh outside this range is refused.
+constexpr double kMinStatureMm = 500, kMaxStatureMm = 2500;
+
 // Scales to mm, turns `up` to +Z and `front` to +X, then moves the mesh so its
 // lowest point is on the floor (z = 0) and the centre of its bounding box is
-// above the rig centre (x = y = 0).
-TriangleMesh PlaceStanding(TriangleMesh mesh, const MeshPlacementOptions& options);
+// above the rig centre (x = y = 0). `source` names the file in errors and
+// warnings: a height outside kMinStatureMm..kMaxStatureMm is an InputError
+// naming the units assumed (and the units that would give a person). Into
+// `warnings` (when given): a mesh wider than tall (the up axis may be wrong)
+// and a facing that disagrees with the body's own (the feet point forward:
+// FacingFromFeet).
+TriangleMesh PlaceStanding(TriangleMesh mesh, const MeshPlacementOptions& options, const std::string& source = "mesh",
+                           std::vector<std::string>* warnings = nullptr);
+
+// The horizontal direction a standing body (+Z up, feet on z = 0) faces,
+// from its feet: the toes reach farther forward of the ankles than the heels
+// reach behind them, so the feet's centroid lies ahead of the ankles'. A unit
+// vector along +-X or +-Y, or zero when the feet do not tell (the offset is
+// under 10 mm or not within 30 degrees of an axis).
+Eigen::Vector3d FacingFromFeet(const TriangleMesh& standing);
+
+// Warnings for a subject that does not fit the rig's views (camera and
+// projector both, occlusion ignored): the height above the highest point any
+// rangefinder sees, naming the rangefinders that see highest, and the share
+// of the surface below it outside every view.
+std::vector<std::string> FieldOfViewWarnings(const Rig& rig, const std::vector<Rigid3d>& world_from_camera,
+                                             const TriangleMesh& subject, const std::string& source);
 
 }  // namespace polescan

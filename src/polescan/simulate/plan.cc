@@ -73,16 +73,6 @@ struct Device {
   CameraModel lens;
 };
 
-double SumOver(const std::vector<int>& slot_of, const std::vector<std::vector<double>>& pair) {
-  double total = 0;
-  for (std::size_t i = 0; i < slot_of.size(); ++i) {
-    for (std::size_t j = i + 1; j < slot_of.size(); ++j) {
-      if (slot_of[i] == slot_of[j]) total += pair[i][j];
-    }
-  }
-  return total;
-}
-
 // Assigns n nodes to at most k slots minimising the summed pair cost of nodes
 // sharing a slot (branch and bound; slot labels in order of first use).
 std::vector<int> BestSchedule(const std::vector<std::vector<double>>& pair, int k, double* best_cost) {
@@ -225,8 +215,8 @@ PlanReport PlanRig(const Rig& rig, const std::vector<Rigid3d>& world_from_camera
     for (int k = 0; k < 3; ++k) count += (vertex_zones[std::size_t(face[k])] & bit) ? 1 : 0;
     return count >= 2;
   };
-  std::vector<CoverageRow> rows = {{"whole body", 0, 0, 0}};
-  for (const ZoneName& z : zones) rows.push_back({z.name, 0, 0, 0});
+  std::vector<CoverageRow> rows = {{"whole body", 0, 0, 0, true}};
+  for (const ZoneName& z : zones) rows.push_back({z.name, 0, 0, 0, !vertex_zones.empty()});
   auto on_floor = [&](std::size_t s) {
     return samples.points[s].z() < options.floor_contact_mm && samples.normals[s].z() < -0.5;
   };
@@ -274,9 +264,7 @@ PlanReport PlanRig(const Rig& rig, const std::vector<Rigid3d>& world_from_camera
   // Time slots: the conflict graph's fewest colours, then the least interference with fewer.
   std::vector<std::vector<double>> pair(std::size_t(n), std::vector<double>(std::size_t(n), 0));
   std::vector<std::vector<double>> conflict(std::size_t(n), std::vector<double>(std::size_t(n), 0));
-  double total_measured = 0;
   for (int i = 0; i < n; ++i) {
-    total_measured += report.measured_area_mm2[std::size_t(i)];
     for (int j = 0; j < n; ++j) {
       if (i == j) continue;
       pair[std::size_t(i)][std::size_t(j)] = report.overlap_mm2[std::size_t(i)][std::size_t(j)] + report.overlap_mm2[std::size_t(j)][std::size_t(i)];
@@ -284,12 +272,37 @@ PlanReport PlanRig(const Rig& rig, const std::vector<Rigid3d>& world_from_camera
     }
   }
   const double frame_time = rig.sequence.num_frames() * rig.timing.frame_period_s;
+  // The surface a schedule can interfere over at most: measured by a camera
+  // and lit by two projectors or more (each sample's area once).
+  for (std::size_t s = 0; s < num_samples; ++s) {
+    const std::uint8_t* row = &sees[s * num_devices];
+    int projectors = 0;
+    for (int i = 0; i < n; ++i) projectors += row[2 * i + 1];
+    if (sample_count[s] >= 1 && projectors >= 2) report.multiply_lit_mm2 += samples.areas[s];
+  }
+  // The measured surface a camera sees under another projector of its slot,
+  // each sample's area once however many cameras and projectors meet there.
+  auto interfered_area = [&](const std::vector<int>& slot_of) {
+    double area = 0;
+    for (std::size_t s = 0; s < num_samples; ++s) {
+      const std::uint8_t* row = &sees[s * num_devices];
+      bool interfered = false;
+      for (int j = 0; j < n && !interfered; ++j) {
+        if (!(row[2 * j] && row[2 * j + 1])) continue;
+        for (int i = 0; i < n && !interfered; ++i) {
+          interfered = i != j && row[2 * i + 1] && slot_of[std::size_t(i)] == slot_of[std::size_t(j)];
+        }
+      }
+      if (interfered) area += samples.areas[s];
+    }
+    return area;
+  };
   auto make_schedule = [&](std::vector<int> slot_of) {
     SlotSchedule s;
     s.slot_of = std::move(slot_of);
     s.num_slots = s.slot_of.empty() ? 0 : *std::max_element(s.slot_of.begin(), s.slot_of.end()) + 1;
-    s.interference_mm2 = SumOver(s.slot_of, pair);
-    s.interference_fraction = total_measured > 0 ? s.interference_mm2 / total_measured : 0;
+    s.interference_mm2 = s.slot_of.empty() ? 0 : interfered_area(s.slot_of);
+    s.interference_fraction = report.multiply_lit_mm2 > 0 ? s.interference_mm2 / report.multiply_lit_mm2 : 0;
     s.capture_duration_s = s.num_slots * frame_time + std::max(0, s.num_slots - 1) * rig.timing.slot_gap_s;
     return s;
   };
@@ -327,8 +340,14 @@ std::string PlanReport::Report(const Rig& rig) const {
                      "{:.0f} cm^2 of soles on the floor left out\n", floor_contact_area_mm2 / 100);
   out << fmt::format("  {:<22} {:>10} {:>9} {:>9}\n", "region", "area cm^2", ">= 1", ">= 2");
   for (const CoverageRow& row : coverage) {
-    out << fmt::format("  {:<22} {:>10.1f} {:>8.2f}% {:>8.2f}%\n", row.name, row.area_mm2 / 100, 100 * row.seen_by_1,
-                       100 * row.seen_by_2);
+    if (!row.known) {
+      out << fmt::format("  {:<22} {:>10}\n", row.name, "unknown (not found on this body)");
+    } else if (row.area_mm2 <= 0) {
+      out << fmt::format("  {:<22} {:>10}\n", row.name, "none (no surface)");
+    } else {
+      out << fmt::format("  {:<22} {:>10.1f} {:>8.2f}% {:>8.2f}%\n", row.name, row.area_mm2 / 100, 100 * row.seen_by_1,
+                         100 * row.seen_by_2);
+    }
   }
   if (!parts.empty()) {
     out << "  by body part:";
@@ -357,17 +376,26 @@ std::string PlanReport::Report(const Rig& rig) const {
     }
     return text;
   };
-  out << fmt::format("time slots: fewest interference-free: {} (capture {:.2f} s):{}\n", min_slots,
-                     best.capture_duration_s, schedule_text(best));
-  for (const SlotSchedule& s : fewer) {
-    out << fmt::format("  with {} slot{} (capture {:.2f} s) the least interference is {:.1f} cm^2, {:.2f}% of the measured "
-                       "surface:{}\n",
-                       s.num_slots, s.num_slots == 1 ? "" : "s", s.capture_duration_s, s.interference_mm2 / 100,
-                       100 * s.interference_fraction, schedule_text(s));
+  // Interference as area, and as a share of the surface lit by more than one
+  // projector (a schedule cannot interfere anywhere else, so never above 100%).
+  auto interference_text = [&](const SlotSchedule& s) {
+    if (multiply_lit_mm2 <= 0) return fmt::format("{:.1f} cm^2 (no surface is lit by two projectors)", s.interference_mm2 / 100);
+    return fmt::format("{:.1f} cm^2, {:.2f}% of the {:.0f} cm^2 lit by two projectors or more", s.interference_mm2 / 100,
+                       100 * s.interference_fraction, multiply_lit_mm2 / 100);
+  };
+  if (min_slots > 0) {
+    out << fmt::format("time slots: fewest interference-free: {} (capture {:.2f} s):{}\n", min_slots,
+                       best.capture_duration_s, schedule_text(best));
+  } else {
+    out << "time slots: not searched (--coverage-only)\n";
   }
-  out << fmt::format("  the rig's own {} slots (capture {:.2f} s): interference {:.1f} cm^2, {:.2f}%\n",
-                     rig_schedule.num_slots, rig_schedule.capture_duration_s, rig_schedule.interference_mm2 / 100,
-                     100 * rig_schedule.interference_fraction);
+  for (const SlotSchedule& s : fewer) {
+    out << fmt::format("  with {} slot{} (capture {:.2f} s) the least interference is {}:{}\n", s.num_slots,
+                       s.num_slots == 1 ? "" : "s", s.capture_duration_s, interference_text(s), schedule_text(s));
+  }
+  out << fmt::format("  the rig's own {} slot{} (capture {:.2f} s): interference {}\n", rig_schedule.num_slots,
+                     rig_schedule.num_slots == 1 ? "" : "s", rig_schedule.capture_duration_s,
+                     interference_text(rig_schedule));
   return out.str();
 }
 

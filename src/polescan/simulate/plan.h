@@ -44,13 +44,14 @@ struct CoverageRow {
   double area_mm2 = 0;
   double seen_by_1 = 0;      // fraction of the area measured by at least one rangefinder
   double seen_by_2 = 0;      // by at least two
+  bool known = true;         // false: a zone the body does not mark (a mesh without zones): area and shares unknown
 };
 
 struct SlotSchedule {
   int num_slots = 0;
   std::vector<int> slot_of;  // per rangefinder
-  double interference_mm2 = 0;  // surface measured by a camera and lit by another projector of its slot, summed
-  double interference_fraction = 0;  // over the total measured area of all cameras
+  double interference_mm2 = 0;  // measured surface a camera sees under another projector of its slot (each area once)
+  double interference_fraction = 0;  // of multiply_lit_mm2 (0 when nothing is lit twice)
   double capture_duration_s = 0;
 };
 
@@ -64,7 +65,8 @@ struct PlanReport {
   std::vector<double> expected_points;
   double total_expected_points = 0;
   std::vector<std::vector<double>> overlap_mm2;  // [projector i][camera j]: area camera j measures that projector i lights
-  int min_slots = 0;                        // fewest interference-free slots
+  double multiply_lit_mm2 = 0;              // measured surface lit by two projectors or more (what can interfere)
+  int min_slots = 0;                        // fewest interference-free slots (0: not searched)
   SlotSchedule best;                        // an interference-free schedule with min_slots
   std::vector<SlotSchedule> fewer;          // the least interfering schedules with min_slots - 1 .. 1 slots
   SlotSchedule rig_schedule;                // the rig description's own slots, evaluated

@@ -210,6 +210,24 @@ struct ScreenedCell {
 };
 constexpr int kMaxSamplesKept = 6;
 
+// The floor as the extraction sees it. The cut plane lies midway between two
+// lattice planes: every node below it is outside (f - iso is raised to at
+// least +kCutValue), and on the lattice plane just above it f - iso is raised
+// to at least -kCutValue; nodes higher up keep f - iso. An edge between a
+// node below with f - iso under +kCutValue and a node above with f - iso
+// under -kCutValue then crosses the cut plane exactly half way.
+struct FloorCut {
+  long long plane_above = 0;  // world lattice index (z / cell) of the lattice plane just above the cut plane
+};
+// Under the soles, just above the floor, f is barely inside: on the median
+// man at depth 9, 69 % of the inside nodes just above the cut plane have
+// f - iso above -0.15 (-1/2 deep inside a sampled surface). With 0.05 most edges that cross the cut plane meet it half way and
+// the cap is the lattice's mid-plane section (right isosceles triangles);
+// larger values move the cap's vertices towards the upper nodes, into slivers
+// (the median man at depth 9, 5th percentile of the cap triangles' smallest
+// angle: 45 degrees with 0.05, 13 with 0.25, 3 with 1).
+constexpr double kCutValue = 0.05;
+
 class Solver {
  public:
   Solver(const PointCloud& cloud, const SurfaceOptions& options) : options_(options) {
@@ -299,17 +317,38 @@ class Solver {
 
   double iso() const { return levels_.back().iso; }
 
-  // f - iso at world points on the finest lattice (marching tetrahedra's callback).
-  void FieldAtLatticePoints(const std::vector<Eigen::Vector3d>& points, std::vector<double>* values) const {
+  // Whether f < iso at some node of the finest level below world height z_mm:
+  // the surface (or a piece of it) reaches below that height.
+  bool ReachesBelow(double z_mm) const {
+    const Level& finest = levels_.back();
+    const int ny = finest.cells.y();
+    for (std::size_t r = 0; r + 1 < finest.row_start.size(); ++r) {
+      const long long k = (long long)(r / std::size_t(ny + 1));
+      if (!(double(origin_.z() + k) * h_ < z_mm)) break;  // rows run up the lattice
+      for (std::int32_t n = finest.row_start[r]; n < finest.row_start[r + 1]; ++n) {
+        if (finest.value[std::size_t(n)] < finest.iso) return true;
+      }
+    }
+    return false;
+  }
+
+  // f - iso at world points on the finest lattice (marching tetrahedra's
+  // callback), with the floor's cut (FloorCut) when given.
+  void FieldAtLatticePoints(const std::vector<Eigen::Vector3d>& points, std::vector<double>* values,
+                            const FloorCut* cut = nullptr) const {
     values->resize(points.size());
     const Level& finest = levels_.back();
     const double iso = finest.iso;
     ParallelBlocks(points.size(), [&](std::size_t begin, std::size_t end) {
       for (std::size_t n = begin; n < end; ++n) {
         const Eigen::Vector3d u = points[n] / h_ - origin_.cast<double>();
-        const std::int32_t node = finest.Find(int(std::lround(u.x())), int(std::lround(u.y())), int(std::lround(u.z())));
+        const int k = int(std::lround(u.z()));
+        const std::int32_t node = finest.Find(int(std::lround(u.x())), int(std::lround(u.y())), k);
         const double f = node >= 0 ? double(finest.value[std::size_t(node)]) : Evaluate(int(levels_.size()) - 2, u);
-        (*values)[n] = f - iso;
+        double value = f - iso;
+        const long long plane = origin_.z() + k;
+        if (cut && plane <= cut->plane_above) value = std::max(value, plane < cut->plane_above ? kCutValue : -kCutValue);
+        (*values)[n] = value;
       }
     });
   }
@@ -318,12 +357,18 @@ class Solver {
   // gradient of the trilinear f: marching tetrahedra interpolates f linearly
   // along the cube and face diagonals, where trilinear f is not linear, and
   // the edge collapse puts vertices at edge midpoints; both leave vertices off
-  // the surface by up to a tenth of a cell.
-  void ProjectOntoSurface(std::vector<Eigen::Vector3d>* vertices) const {
+  // the surface by up to a tenth of a cell. With a floor, the vertices on it
+  // (the cap and its rim) stay, and so does a vertex that the steps would take
+  // below it. Moving the rim onto f = iso within the floor plane instead folds
+  // the cap where the surface meets the floor at a glancing angle (at depth 9
+  // the rim would move a median 0.36 cells, a tenth of it the steps' limit of
+  // 0.75, and 41 cap faces turned up).
+  void ProjectOntoSurface(std::vector<Eigen::Vector3d>* vertices, std::optional<double> floor_z_mm) const {
     const double iso = levels_.back().iso;
     const int finest = int(levels_.size()) - 1;
     ParallelBlocks(vertices->size(), [&](std::size_t begin, std::size_t end) {
       for (std::size_t v = begin; v < end; ++v) {
+        if (floor_z_mm && (*vertices)[v].z() == *floor_z_mm) continue;
         Eigen::Vector3d u = (*vertices)[v] / h_ - origin_.cast<double>();
         for (int step = 0; step < 3; ++step) {
           Eigen::Vector3d gradient;
@@ -336,7 +381,8 @@ class Solver {
           u += move;
           if (length < 1e-4) break;
         }
-        (*vertices)[v] = (u + origin_.cast<double>()) * h_;
+        const Eigen::Vector3d projected = (u + origin_.cast<double>()) * h_;
+        if (!floor_z_mm || projected.z() >= *floor_z_mm) (*vertices)[v] = projected;
       }
     });
   }
@@ -738,6 +784,55 @@ std::vector<char> NearSamples(const TriangleMesh& mesh, const PointCloud& cloud,
   return near;
 }
 
+// Lowers the cap onto the floor: the faces of marching tetrahedra whose three
+// vertices lie on lattice edges that cross the cut plane (below the next
+// lattice plane up, upper_plane_mm; every vertex lies at or above the cut).
+// Such a face comes from a tetrahedron whose upper corners are all inside
+// and lower ones all outside, where the field falls strictly along every
+// vertical line (in a Kuhn tetrahedron d/dz of the linear interpolant is the
+// difference of one upper and one lower corner value): it faces down and
+// stays so when lowered, with no fold.
+void LowerCapOntoFloor(TriangleMesh* mesh, double upper_plane_mm, double floor_z_mm, double tolerance_mm) {
+  auto crosses = [&](int v) { return mesh->vertices[std::size_t(v)].z() < upper_plane_mm - tolerance_mm; };
+  std::vector<char> lower(mesh->vertices.size(), 0);
+  for (const auto& face : mesh->faces) {
+    if (!(crosses(face[0]) && crosses(face[1]) && crosses(face[2]))) continue;
+    for (int v : face) lower[std::size_t(v)] = 1;
+  }
+  for (std::size_t v = 0; v < lower.size(); ++v) {
+    if (lower[v]) mesh->vertices[v].z() = floor_z_mm;
+  }
+}
+
+// A face of the floor cap: its three vertices exactly on the floor.
+bool OnFloor(const TriangleMesh& mesh, const std::array<int, 3>& face, double floor_z_mm) {
+  for (int v : face) {
+    if (mesh.vertices[std::size_t(v)].z() != floor_z_mm) return false;
+  }
+  return true;
+}
+
+// Area, volume, the far and bridged shares (near: per vertex, within the far
+// distance of a sample), the floor contact and the lowest vertex.
+void ReportAreas(const TriangleMesh& mesh, const std::vector<char>& near, std::optional<double> floor_z_mm,
+                 SurfaceReport* out) {
+  double far_area = 0, far_floor_area = 0;
+  for (int f = 0; f < mesh.num_faces(); ++f) {
+    const auto& face = mesh.faces[std::size_t(f)];
+    const bool on_floor = floor_z_mm && OnFloor(mesh, face, *floor_z_mm);
+    const double area = mesh.FaceArea(f);
+    if (on_floor) out->floor_contact_mm2 += area;
+    if (near[std::size_t(face[0])] && near[std::size_t(face[1])] && near[std::size_t(face[2])]) continue;
+    far_area += area;
+    if (on_floor) far_floor_area += area;
+  }
+  out->area_mm2 = mesh.SurfaceArea();
+  out->volume_mm3 = mesh.SignedVolume();
+  out->far_area_fraction = out->area_mm2 > 0 ? far_area / out->area_mm2 : 0.0;
+  out->bridged_area_fraction = out->area_mm2 > 0 ? (far_area - far_floor_area) / out->area_mm2 : 0.0;
+  out->lowest_z_mm = mesh.Min().z();
+}
+
 }  // namespace
 
 bool SurfaceOptions::Check(std::string* why) const {
@@ -753,6 +848,7 @@ bool SurfaceOptions::Check(std::string* why) const {
   if (!(tolerance > 0 && tolerance < 1)) return fail("tolerance must be in (0, 1)");
   if (!(far_distance_mm >= 0)) return fail("far_distance_mm must be >= 0");
   if (!(collapse_fraction >= 0 && collapse_fraction < 0.5)) return fail("collapse_fraction must be in [0, 0.5)");
+  if (!std::isfinite(floor_z_mm)) return fail("floor_z_mm must be finite");
   return true;
 }
 
@@ -794,17 +890,28 @@ TriangleMesh ReconstructSurface(const PointCloud& cloud, const SurfaceOptions& o
   out.solve_seconds = SecondsSince(solve_start);
 
   const auto extract_start = Clock::now();
+  // The cut plane: the first plane midway between two lattice planes at or above the floor.
+  FloorCut cut;
+  cut.plane_above = (long long)std::ceil(options.floor_z_mm / solver.cell_mm() - 0.5) + 1;
+  const double cut_z_mm = (double(cut.plane_above) - 0.5) * solver.cell_mm();
+  out.floor_z_mm = options.floor_z_mm;
+  out.floor_cut = options.cut_at_floor && solver.ReachesBelow(cut_z_mm);
   MarchingOptions marching;
   marching.spacing_mm = solver.cell_mm();
   Eigen::AlignedBox3d bounds;
   for (const Eigen::Vector3f& p : cloud.positions) bounds.extend(p.cast<double>());
   TriangleMesh mesh = MarchTetrahedra(
       [&](const std::vector<Eigen::Vector3d>& points, std::vector<double>* values) {
-        solver.FieldAtLatticePoints(points, values);
+        solver.FieldAtLatticePoints(points, values, out.floor_cut ? &cut : nullptr);
       },
       bounds, marching, nullptr, solver.Seeds());
+  if (out.floor_cut) {
+    LowerCapOntoFloor(&mesh, double(cut.plane_above) * solver.cell_mm(), options.floor_z_mm, 1e-4 * solver.cell_mm());
+  }
   if (options.collapse_fraction > 0) CollapseShortEdges(&mesh, options.collapse_fraction * solver.cell_mm());
-  if (options.project_vertices) solver.ProjectOntoSurface(&mesh.vertices);
+  if (options.project_vertices) {
+    solver.ProjectOntoSurface(&mesh.vertices, out.floor_cut ? std::optional<double>(options.floor_z_mm) : std::nullopt);
+  }
   const MeshTopology topology = AnalyzeTopology(mesh);
   if (mesh.faces.empty() || !topology.IsClosedManifold()) {
     throw InternalError("surface: the reconstructed mesh is not a closed 2-manifold: " + topology.Describe());
@@ -812,29 +919,24 @@ TriangleMesh ReconstructSurface(const PointCloud& cloud, const SurfaceOptions& o
   out.extract_seconds = SecondsSince(extract_start);
 
   out.far_distance_mm = options.far_distance_mm > 0 ? options.far_distance_mm : 3 * solver.cell_mm();
-  const std::vector<char> near = NearSamples(mesh, cloud, out.far_distance_mm);
-  double far_area = 0;
-  for (int f = 0; f < mesh.num_faces(); ++f) {
-    const auto& face = mesh.faces[std::size_t(f)];
-    if (!(near[std::size_t(face[0])] && near[std::size_t(face[1])] && near[std::size_t(face[2])])) far_area += mesh.FaceArea(f);
-  }
   out.vertices = mesh.num_vertices();
   out.faces = mesh.num_faces();
   out.components = topology.components;
-  out.area_mm2 = mesh.SurfaceArea();
-  out.volume_mm3 = mesh.SignedVolume();
-  out.far_area_fraction = out.area_mm2 > 0 ? far_area / out.area_mm2 : 0.0;
+  ReportAreas(mesh, NearSamples(mesh, cloud, out.far_distance_mm),
+              out.floor_cut ? std::optional<double>(options.floor_z_mm) : std::nullopt, &out);
   out.total_seconds = SecondsSince(start);
   return mesh;
 }
 
-TriangleMesh TrimFarSurface(const TriangleMesh& closed, const PointCloud& cloud, double distance_mm) {
+TriangleMesh TrimFarSurface(const TriangleMesh& closed, const PointCloud& cloud, double distance_mm,
+                            std::optional<double> floor_z_mm) {
   Require(distance_mm > 0, "surface: the trimming distance must be > 0");
   const std::vector<char> near = NearSamples(closed, cloud, distance_mm);
   TriangleMesh trimmed;
   std::vector<int> index(closed.vertices.size(), -1);
   for (const auto& face : closed.faces) {
-    if (!(near[std::size_t(face[0])] && near[std::size_t(face[1])] && near[std::size_t(face[2])])) continue;
+    const bool measured = near[std::size_t(face[0])] && near[std::size_t(face[1])] && near[std::size_t(face[2])];
+    if (!measured && !(floor_z_mm && OnFloor(closed, face, *floor_z_mm))) continue;
     std::array<int, 3> kept;
     for (int k = 0; k < 3; ++k) {
       int& id = index[std::size_t(face[std::size_t(k)])];

@@ -8,7 +8,8 @@
 //   SurfaceReport report;
 //   const TriangleMesh mesh = ReconstructSurface(ReadCloudPly("work/S1/cloud.ply"), options, &report);
 //   // AnalyzeTopology(mesh).IsClosedManifold() holds (else InternalError);
-//   // report.far_area_fraction: the share of the surface that bridges holes in the data.
+//   // report.bridged_area_fraction: the share of the surface that bridges holes in the data;
+//   // report.floor_contact_mm2: the flat cap closing the soles on the floor z = 0.
 //
 // Method. An indicator-like function f (about -1/2 inside, +1/2 outside) is
 // the minimiser of
@@ -31,17 +32,37 @@
 // (Poisson's far-away bubbles) are not delivered. Short edges are collapsed
 // and every vertex is moved onto the trilinear f = iso by Newton steps.
 //
+// The floor. The subject stands on the world's floor z = floor_z_mm, and no
+// rangefinder sees the soles: Poisson bridges them with a dome that reached
+// 28-31 mm below the floor on the clouds of docs/surface.md. Where the surface
+// reaches below the floor (f < iso at a lattice node below the cut plane), the
+// extraction takes the boundary of {f < iso} and {z > cut}: cut is the first
+// plane midway between two lattice planes at or above the floor (half a cell
+// up for a floor on a lattice plane, as z = 0 always is), so that the cap's
+// vertices fall on the lattice edges that cross it, mostly half way, away
+// from the nodes. Marching tetrahedra of this one field keeps the result a
+// closed 2-manifold. The cap (the faces whose three vertices lie on edges that
+// cross the cut plane) is then lowered onto the floor, where it faces down
+// with no fold. Its vertices, the rim among them, take no Newton steps, nor
+// does a vertex the steps would take below the floor. The soles end in a flat
+// cap on the floor and no vertex lies below it. A surface that does not reach
+// below the cut plane comes out exactly as without the floor.
+//
 // Trimming. A body scanner leaves holes (soles, armpits, the crotch), and
 // Poisson bridges them with smooth surface. The delivered mesh keeps those
 // bridges, because volume, girths and the template fit need a closed body;
 // ReconstructSurface reports how much of it lies farther than far_distance_mm
 // from every sample, and TrimFarSurface gives the open mesh of the measured
-// area alone, for users who want only what the scanner saw.
+// area alone, for users who want only what the scanner saw. The floor cap is
+// no bridge: it lies on the floor, the world frame's z = 0.
+// far_area_fraction counts it (no sample lies near it), bridged_area_fraction
+// does not, and TrimFarSurface keeps it when given the floor.
 //
 // Deterministic: the same cloud and options give the same mesh at any number
 // of threads (fixed summation order everywhere).
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -79,6 +100,12 @@ struct SurfaceOptions {
   // tetrahedra's linear interpolation along cell diagonals and the collapse
   // leave them up to a tenth of a cell off it). false: as extracted.
   bool project_vertices = true;
+  // The floor the subject stands on: the world plane z = floor_z_mm, mm
+  // (polescan-fuse's clouds are in the world frame, floor at z = 0, +Z up).
+  // Where the surface would reach below it, it is cut there and closed by a
+  // flat cap. cut_at_floor false: no floor, for clouds in any other frame.
+  bool cut_at_floor = true;
+  double floor_z_mm = 0;
   bool Check(std::string* why) const;
 };
 
@@ -101,6 +128,11 @@ struct SurfaceReport {
   int vertices = 0, faces = 0, components = 0;
   double area_mm2 = 0, volume_mm3 = 0;
   double far_area_fraction = 0;        // share of the area farther than far_distance_mm from every sample
+  double bridged_area_fraction = 0;    // the same without the floor cap: the share that bridges holes
+  bool floor_cut = false;              // the surface reached below the floor and was cut there
+  double floor_z_mm = 0;               // the floor, as given (whether cut or not)
+  double floor_contact_mm2 = 0;        // area of the flat cap on the floor (0 without a cut)
+  double lowest_z_mm = 0;              // the lowest vertex
   double setup_seconds = 0, solve_seconds = 0, extract_seconds = 0, total_seconds = 0;
 };
 
@@ -117,7 +149,10 @@ void CheckOrientedCloud(const PointCloud& cloud, const std::string& source);
 TriangleMesh ReconstructSurface(const PointCloud& cloud, const SurfaceOptions& options, SurfaceReport* report = nullptr);
 
 // The faces of `closed` whose three vertices all lie within distance_mm of a
-// sample of `cloud`: the measured area alone, open at the holes.
-TriangleMesh TrimFarSurface(const TriangleMesh& closed, const PointCloud& cloud, double distance_mm);
+// sample of `cloud`: the measured area alone, open at the holes. With a floor
+// (report.floor_cut: report.floor_z_mm), the faces lying on it (the cap) are
+// kept too.
+TriangleMesh TrimFarSurface(const TriangleMesh& closed, const PointCloud& cloud, double distance_mm,
+                            std::optional<double> floor_z_mm = std::nullopt);
 
 }  // namespace polescan
