@@ -14,7 +14,7 @@ namespace {
 
 // Distances from the captured points to `target`.
 DistanceStatistics Distances(const std::vector<Eigen::Vector3d>& points, const TriangleMesh& target,
-                             const PointGrid& cloud, const AccuracyOptions& options) {
+                             const NearestPointGrid& cloud, const AccuracyOptions& options) {
   const TriangleGrid grid(target, 4.0);
   std::vector<double> distance(points.size(), -1.0);
   tbb::parallel_for(std::size_t(0), points.size(), [&](std::size_t n) {
@@ -42,7 +42,7 @@ SurfaceAccuracy CompareWithTruth(const TriangleMesh& mesh, const TriangleMesh& t
           "accuracy: captured_mm, max_distance_mm and truth_samples must be > 0");
   Require(!mesh.faces.empty() && !truth.faces.empty() && !cloud.empty(),
           "accuracy: the mesh, the truth and the cloud must not be empty");
-  const PointGrid near(cloud.positions, options.captured_mm);
+  const NearestPointGrid near(cloud.positions, options.captured_mm);
   SurfaceAccuracy a;
   a.mesh_to_truth = Distances(mesh.vertices, truth, near, options);
   CloudSampling sampling;

@@ -776,7 +776,7 @@ class Solver {
 
 // Per vertex: within distance_mm of some sample.
 std::vector<char> NearSamples(const TriangleMesh& mesh, const PointCloud& cloud, double distance_mm) {
-  const PointGrid grid(cloud.positions, distance_mm);
+  const NearestPointGrid grid(cloud.positions, distance_mm);
   std::vector<char> near(mesh.vertices.size());
   ParallelBlocks(near.size(), [&](std::size_t begin, std::size_t end) {
     for (std::size_t v = begin; v < end; ++v) near[v] = grid.Nearest(mesh.vertices[v], distance_mm) <= distance_mm;

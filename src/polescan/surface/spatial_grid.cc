@@ -82,7 +82,7 @@ void CellMap::Grow() {
   }
 }
 
-PointGrid::PointGrid(const std::vector<Eigen::Vector3f>& points, double cell_mm) : cell_(cell_mm) {
+NearestPointGrid::NearestPointGrid(const std::vector<Eigen::Vector3f>& points, double cell_mm) : cell_(cell_mm) {
   std::vector<std::pair<std::uint64_t, std::int32_t>> keyed(points.size());
   for (std::size_t n = 0; n < points.size(); ++n) {
     const Eigen::Vector3i c = CellOf(points[n].cast<double>(), cell_);
@@ -101,7 +101,7 @@ PointGrid::PointGrid(const std::vector<Eigen::Vector3f>& points, double cell_mm)
   begin_.push_back(std::int32_t(keyed.size()));
 }
 
-double PointGrid::Nearest(const Eigen::Vector3d& query, double reach_mm) const {
+double NearestPointGrid::Nearest(const Eigen::Vector3d& query, double reach_mm) const {
   const int reach = std::max(1, int(std::ceil(reach_mm / cell_)));
   const Eigen::Vector3i c = CellOf(query, cell_);
   const Eigen::Vector3f q = query.cast<float>();

@@ -2,7 +2,7 @@
 // (trimming, the captured area) and the nearest point of a triangle mesh
 // (accuracy against a true surface).
 //
-//   const PointGrid samples(cloud.positions, 4.0);
+//   const NearestPointGrid samples(cloud.positions, 4.0);
 //   const bool near = samples.Nearest(vertex, 4.0) <= 4.0;
 //   const TriangleGrid truth(true_mesh, 4.0);
 //   const double d = truth.Distance(point, 20.0);   // mm, capped at 20
@@ -38,9 +38,9 @@ class CellMap {
 // 21 bits per axis, offset so that negative cells work (+-1e6 cells).
 std::uint64_t PackCell(std::int64_t i, std::int64_t j, std::int64_t k);
 
-class PointGrid {
+class NearestPointGrid {
  public:
-  PointGrid(const std::vector<Eigen::Vector3f>& points, double cell_mm);
+  NearestPointGrid(const std::vector<Eigen::Vector3f>& points, double cell_mm);
   // Distance to the nearest point, searching the cells within `reach_mm`
   // (at most a few cells); +infinity when none is within reach_mm.
   double Nearest(const Eigen::Vector3d& query, double reach_mm) const;
