@@ -1,1 +1,1 @@
-polescan_add_tool(NAME acquire SOURCES main.cc DEPS polescan::simulate polescan::body polescan::measure polescan::rig)
+polescan_add_tool(NAME acquire SOURCES main.cc DEPS polescan::simulate polescan::body polescan::rig)

@@ -10,7 +10,6 @@
 #include "polescan/body/body_generator.h"
 #include "polescan/body/body_parameters.h"
 #include "polescan/util/random.h"
-#include "polescan/measure/landmarks.h"
 #include "polescan/mesh/mesh_io.h"
 #include "polescan/rig/rig.h"
 #include "polescan/simulate/acquire.h"
@@ -82,8 +81,7 @@ std::unique_ptr<Subject> MakeSubject(const Arguments& a, const Rig& rig) {
   if (!a.body.empty()) return BodySubject(LoadBodyParameters(a.body), a);
   if (!a.mesh.empty()) {
     std::vector<std::string> warnings;
-    TriangleMesh mesh = PlaceStanding(ReadMesh(a.mesh), a.placement, a.mesh, &warnings);
-    for (const std::string& w : warnings) spdlog::warn("{}", w);
+    TriangleMesh mesh = PlaceMeshSubject(ReadMesh(a.mesh), a.placement, a.mesh, &warnings);
     const MeshTopology topology = AnalyzeTopology(mesh);
     if (mesh.faces.empty()) throw InputError::At(a.mesh, "", "the mesh has no faces");
     if (!topology.IsClosedManifold()) {
@@ -92,14 +90,8 @@ std::unique_ptr<Subject> MakeSubject(const Arguments& a, const Rig& rig) {
     if (mesh.SignedVolume() < 0) {
       throw InputError::At(a.mesh, "", "faces are oriented inwards (negative volume): flip the faces");
     }
-    // The zones a scanner sees badly, found on the body itself (into the truth's subject.ply).
-    const SurfaceLandmarks landmarks = FindSurfaceLandmarks(mesh);
-    mesh.vertex_zones = ZonesAroundLandmarks(mesh, landmarks);
-    if (mesh.vertex_zones.empty()) {
-      std::string why;
-      for (const std::string& w : landmarks.not_found) why += (why.empty() ? "" : "; ") + w;
-      spdlog::warn("{}: chin, armpit and groin zones unknown ({})", a.mesh, why);
-    }
+    // Warnings only for a mesh that is taken (a refused one gets its one error line).
+    for (const std::string& w : warnings) spdlog::warn("{}", w);
     return MakeSkinSubject(std::move(mesh), SkinTone(a.skin, SeedFrom("skin/" + a.subject_id, a.seed)),
                            "mesh " + std::filesystem::path(a.mesh).filename().string());
   }

@@ -42,9 +42,7 @@ int main(int argc, char** argv) {
     std::string why;
     if (!options.Check(&why)) throw InputError("options: " + why);
     const CalibrationFile calibration = ReadCalibration(calibration_path);
-    if (!truth_dir.empty() && !std::filesystem::exists(std::filesystem::path(truth_dir) / "subject.ply")) {
-      throw InputError(truth_dir + ": no subject.ply (not a truth folder)");
-    }
+    if (!truth_dir.empty()) CheckTruthFolder(truth_dir);
     const RangeBundle range = ReadRangeBundle(range_path);
     FuseReport report;
     const PointCloud cloud = FuseRangeImages(range, range_path, calibration, calibration_path, options, &report);

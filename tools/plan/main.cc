@@ -10,7 +10,6 @@
 
 #include "polescan/body/body_generator.h"
 #include "polescan/body/body_parameters.h"
-#include "polescan/measure/landmarks.h"
 #include "polescan/mesh/mesh_io.h"
 #include "polescan/rig/rig.h"
 #include "polescan/simulate/acquire.h"
@@ -62,14 +61,9 @@ int main(int argc, char** argv) {
     std::vector<Body> bodies;
     if (!mesh_path.empty()) {
       std::vector<std::string> warnings;
-      TriangleMesh mesh = PlaceStanding(ReadMesh(mesh_path), placement, mesh_path, &warnings);
+      TriangleMesh mesh = PlaceMeshSubject(ReadMesh(mesh_path), placement, mesh_path, &warnings);
       for (const std::string& w : warnings) spdlog::warn("{}", w);
-      // The zones found on the body itself; unknown (not empty) where its landmarks are not found.
-      const SurfaceLandmarks landmarks = FindSurfaceLandmarks(mesh);
-      std::vector<std::uint8_t> zones = ZonesAroundLandmarks(mesh, landmarks);
-      for (const std::string& why : zones.empty() ? landmarks.not_found : std::vector<std::string>()) {
-        spdlog::warn("{}: zone landmark not found: {}", mesh_path, why);
-      }
+      std::vector<std::uint8_t> zones = std::move(mesh.vertex_zones);
       bodies.push_back({mesh_path, std::move(mesh), std::move(zones)});
     } else if (!body_path.empty()) {
       const GeneratedBody b = GenerateBody(LoadBodyParameters(body_path));

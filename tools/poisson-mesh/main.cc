@@ -60,8 +60,10 @@ int main(int argc, char** argv) {
     const PointCloud cloud = ReadCloudPly(cloud_path);
     CheckOrientedCloud(cloud, cloud_path);
     TriangleMesh truth;
+    // The frame the cloud records (format/cloud.md): the truth folder's subject is posed there, and the mesh keeps it.
+    const int reference_slot = RecordedReferenceSlot(cloud_path);
     const bool truth_folder = !truth_path.empty() && std::filesystem::is_directory(truth_path);
-    if (truth_folder) truth = TrueSurfaceFor(truth_path, cloud_path);
+    if (truth_folder) truth = TrueSurfaceFor(truth_path, cloud_path, reference_slot);
     else if (!truth_path.empty()) truth = ReadMesh(truth_path);
     if (!truth_path.empty() && truth.faces.empty()) throw InputError::At(truth_path, "face", "the true surface has no faces");
 
@@ -81,8 +83,6 @@ int main(int argc, char** argv) {
                           {"floor_z_mm", options.floor_z_mm}};
     provenance.AddInput("cloud", cloud_path);
     PlyWriteOptions ply;
-    // The mesh is in the cloud's frame: carry the cloud's reference slot on (format/cloud.md).
-    const int reference_slot = RecordedReferenceSlot(cloud_path);
     nlohmann::json header = provenance.ToJson();
     if (reference_slot >= 0) header["frame"] = {{"reference_slot", reference_slot}};
     ply.comment = "provenance " + header.dump();
@@ -123,7 +123,7 @@ int main(int argc, char** argv) {
     if (!truth_path.empty()) {
       const SurfaceAccuracy a = CompareWithTruth(mesh, truth, cloud, accuracy);
       const std::string against =
-          truth_folder ? fmt::format("the true surface of {} at slot {}'s pose", truth_path, RecordedReferenceSlot(cloud_path))
+          truth_folder ? fmt::format("the true surface of {} at slot {}'s pose", truth_path, reference_slot)
                        : truth_path;
       std::cout << fmt::format("against {} (captured area: within {:g} mm of a sample, {:.1f} % of the truth):\n",
                                against, accuracy.captured_mm, 100 * a.captured_fraction);

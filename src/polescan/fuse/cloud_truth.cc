@@ -181,13 +181,16 @@ int RecordedReferenceSlot(const std::string& ply_path) {
   return -1;
 }
 
-TriangleMesh TrueSurfaceFor(const std::string& truth_dir, const std::string& ply_path) {
+void CheckTruthFolder(const std::string& truth_dir) {
   for (const char* file : {"subject.ply", "truth.json"}) {
     if (!std::filesystem::is_regular_file(std::filesystem::path(truth_dir) / file)) {
       throw InputError(truth_dir + ": no " + file + " (not a truth folder of polescan-acquire)");
     }
   }
-  const int slot = RecordedReferenceSlot(ply_path);
+}
+
+TriangleMesh TrueSurfaceFor(const std::string& truth_dir, const std::string& ply_path, int slot) {
+  CheckTruthFolder(truth_dir);
   if (slot < 0) {
     throw InputError::At(ply_path, "header", "records no frame.reference_slot (not written by polescan-fuse or "
                                              "polescan-poisson-mesh): give the true surface as a .ply or .obj instead");

@@ -58,9 +58,13 @@ TriangleMesh TrueSurfaceAtSlot(const std::string& truth_dir, int slot);
 // header (format/cloud.md, "frame"); -1 when it records none.
 int RecordedReferenceSlot(const std::string& ply_path);
 
+// InputError naming the folder unless it holds polescan-acquire's subject.ply and truth.json.
+void CheckTruthFolder(const std::string& truth_dir);
+
 // The true surface in the frame of a cloud or mesh: the truth folder's
-// subject at the reference slot the file records. Errors name the file when
-// it records none, or the truth folder when it is not one.
-TriangleMesh TrueSurfaceFor(const std::string& truth_dir, const std::string& ply_path);
+// subject at `reference_slot`, the slot the file records
+// (RecordedReferenceSlot(ply_path)). Errors name the file when it records
+// none (-1), or the truth folder when it is not one.
+TriangleMesh TrueSurfaceFor(const std::string& truth_dir, const std::string& ply_path, int reference_slot);
 
 }  // namespace polescan

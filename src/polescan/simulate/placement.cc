@@ -5,6 +5,7 @@
 
 #include <fmt/format.h>
 
+#include "polescan/measure/landmarks.h"
 #include "polescan/rig/rig.h"
 #include "polescan/util/error.h"
 
@@ -156,6 +157,19 @@ TriangleMesh PlaceStanding(TriangleMesh mesh, const MeshPlacementOptions& option
   return mesh;
 }
 
+TriangleMesh PlaceMeshSubject(TriangleMesh mesh, const MeshPlacementOptions& options, const std::string& source,
+                              std::vector<std::string>* warnings) {
+  mesh = PlaceStanding(std::move(mesh), options, source, warnings);
+  const SurfaceLandmarks landmarks = FindSurfaceLandmarks(mesh);
+  mesh.vertex_zones = ZonesAroundLandmarks(mesh, landmarks);
+  if (mesh.vertex_zones.empty() && warnings) {
+    std::string why;
+    for (const std::string& w : landmarks.not_found) why += (why.empty() ? "" : "; ") + w;
+    warnings->push_back(fmt::format("{}: chin, armpit and groin zones unknown ({})", source, why));
+  }
+  return mesh;
+}
+
 std::vector<std::string> FieldOfViewWarnings(const Rig& rig, const std::vector<Rigid3d>& world_from_camera,
                                              const TriangleMesh& subject, const std::string& source) {
   if (world_from_camera.size() != rig.rangefinders.size()) throw InternalError("FieldOfViewWarnings: one pose per rangefinder");
@@ -168,11 +182,13 @@ std::vector<std::string> FieldOfViewWarnings(const Rig& rig, const std::vector<R
   // Per face (its centroid): the rangefinders whose camera and projector both have it in view.
   std::vector<double> top_seen(n, -1e300);
   std::vector<char> seen(subject.faces.size(), 0);
+  std::vector<double> height(subject.faces.size(), 0);  // of each face's centroid
   double total_area = 0;
   for (std::size_t f = 0; f < subject.faces.size(); ++f) {
     const auto& face = subject.faces[f];
     const Eigen::Vector3d c = (subject.vertices[std::size_t(face[0])] + subject.vertices[std::size_t(face[1])] +
                                subject.vertices[std::size_t(face[2])]) / 3;
+    height[f] = c.z();
     total_area += subject.FaceArea(int(f));
     for (std::size_t r = 0; r < n; ++r) {
       const Rangefinder& rf = rig.rangefinders[r];
@@ -201,11 +217,7 @@ std::vector<std::string> FieldOfViewWarnings(const Rig& rig, const std::vector<R
   }
   double unseen_below = 0;
   for (std::size_t f = 0; f < subject.faces.size(); ++f) {
-    if (seen[f]) continue;
-    const auto& face = subject.faces[f];
-    const double z = (subject.vertices[std::size_t(face[0])].z() + subject.vertices[std::size_t(face[1])].z() +
-                      subject.vertices[std::size_t(face[2])].z()) / 3;
-    if (z < highest - 10) unseen_below += subject.FaceArea(int(f));
+    if (!seen[f] && height[f] < highest - 10) unseen_below += subject.FaceArea(int(f));
   }
   if (total_area > 0 && unseen_below > 0.005 * total_area) {
     out.push_back(fmt::format("{}: {:.1f}% of the surface below {:.0f} mm lies outside every rangefinder's view (wider "

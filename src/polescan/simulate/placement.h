@@ -33,6 +33,13 @@ constexpr double kMinStatureMm = 500, kMaxStatureMm = 2500;
 TriangleMesh PlaceStanding(TriangleMesh mesh, const MeshPlacementOptions& options, const std::string& source = "mesh",
                            std::vector<std::string>* warnings = nullptr);
 
+// A user's mesh as a subject: PlaceStanding, then the chin, armpit and groin
+// zones found on the body itself (measure/landmarks.h) into vertex_zones.
+// Where a landmark is not found the zones stay empty (unknown, not none) and
+// a warning says why.
+TriangleMesh PlaceMeshSubject(TriangleMesh mesh, const MeshPlacementOptions& options, const std::string& source,
+                              std::vector<std::string>* warnings);
+
 // The horizontal direction a standing body (+Z up, feet on z = 0) faces,
 // from its feet: the toes reach farther forward of the ankles than the heels
 // reach behind them, so the feet's centroid lies ahead of the ankles'. A unit
