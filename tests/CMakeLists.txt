@@ -14,6 +14,9 @@ add_test(NAME format/inspect_fixtures
 # Layering: HDF5 only in bundle/, CLI parsing only in tools/, modules use only lower layers.
 add_test(NAME project/layering
          COMMAND ${DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/layering.py ${PROJECT_SOURCE_DIR})
+# ... and fails on a copy of the tree with each rule broken by a planted include.
+add_test(NAME project/layering_planted
+         COMMAND ${DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/layering_planted.py ${PROJECT_SOURCE_DIR})
 
 # The decoder's AVX2 and AVX-512 kernels export nothing a generic caller could be linked to.
 add_test(NAME decode/kernel_symbols
@@ -46,6 +49,7 @@ set_tests_properties(format/range_h5py_reader format/inspect_range PROPERTIES FI
 set_tests_properties(format/h5py_reader format/inspect_fixtures project/layering tools/common_flags decode/kernel_symbols
                      format/range_samples format/range_h5py_reader format/inspect_range
                      PROPERTIES TIMEOUT 300)
+set_tests_properties(project/layering_planted PROPERTIES TIMEOUT 300)
 
 # The simulator's default noise reproduces the paper's 2 mm at 1 m for a plain whole-stripe decode.
 polescan_add_test(MODULE simulate NAME whole_stripe_accuracy SOURCES simulator_accuracy_test.cc

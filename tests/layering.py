@@ -4,6 +4,9 @@
 - CLI parsing (CLI11) happens only in tools/;
 - a module includes only modules of lower layers (or earlier ones of its own
   data/shared layer); stage modules never include one another;
+- a module's internal headers (src/polescan/M/internal/) are included only
+  by M's own files: not by another module, a tool or a test outside M
+  (bench/ may, since the benchmarks time internals on purpose);
 - CGAL appears only in src/polescan/surface (licence boundary)."""
 import os
 import re
@@ -26,11 +29,12 @@ hdf5_pattern = re.compile(r'#\s*include\s*[<"](hdf5\.h|H5Cpp\.h|H5[A-Za-z]*\.h)[
 cli_pattern = re.compile(r'#\s*include\s*[<"]CLI/')
 cgal_pattern = re.compile(r'#\s*include\s*[<"]CGAL/')
 include_pattern = re.compile(r'#\s*include\s*"polescan/([a-z_]+)/')
+internal_pattern = re.compile(r'#\s*include\s*"(polescan/([a-z_]+)/internal/[^"]+)"')
 problems = []
 for base in ("src", "tools", "tests"):
     for folder, _, files in os.walk(os.path.join(root, base)):
         for name in files:
-            if not name.endswith((".cc", ".h")):
+            if not name.endswith((".cc", ".h", ".inl")):
                 continue
             path = os.path.join(folder, name)
             rel = os.path.relpath(path, root)
@@ -41,6 +45,9 @@ for base in ("src", "tools", "tests"):
                 problems.append(f"{rel}: parses a command line outside tools/")
             if cgal_pattern.search(text) and not rel.startswith("src/polescan/surface/"):
                 problems.append(f"{rel}: uses CGAL outside src/polescan/surface")
+            for header, owner in internal_pattern.findall(text):
+                if not rel.startswith(f"src/polescan/{owner}/"):
+                    problems.append(f"{rel}: includes {header}, internal to module {owner}")
             if rel.startswith("src/polescan/"):
                 module = rel.split("/")[2]
                 if module not in rank:
