@@ -101,7 +101,7 @@ TEST(TargetReprojectionCost, ZeroAtTruthScaledBySigmaAndDerivatives) {
   const Eigen::Vector3d world = world_from_camera * in_camera;
   // The templated projection is CameraModel::Project.
   double pixel[2];
-  ProjectBrown(camera, in_camera.data(), pixel);
+  ProjectBrownConrady(camera, in_camera.data(), pixel);
   const Eigen::Vector2d expected = camera.Project(in_camera);
   EXPECT_NEAR(pixel[0], expected.x(), 1e-9);
   EXPECT_NEAR(pixel[1], expected.y(), 1e-9);

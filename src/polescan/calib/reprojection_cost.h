@@ -16,21 +16,6 @@
 
 namespace polescan {
 
-// Camera-frame point -> pixel, templated for automatic differentiation;
-// the same model as CameraModel::Project.
-template <typename T>
-void ProjectBrown(const CameraModel& c, const T* p, T* pixel) {
-  const T x = p[0] / p[2], y = p[1] / p[2];
-  const T r2 = x * x + y * y;
-  const double k1 = c.distortion[0], k2 = c.distortion[1], p1 = c.distortion[2], p2 = c.distortion[3],
-               k3 = c.distortion[4];
-  const T radial = T(1.0) + r2 * (k1 + r2 * (k2 + r2 * k3));
-  const T xd = radial * x + 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x);
-  const T yd = radial * y + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y;
-  pixel[0] = c.fx * xd + c.skew * yd + c.cx;
-  pixel[1] = c.fy * yd + c.cy;
-}
-
 class TargetReprojectionCost {
  public:
   TargetReprojectionCost(const CameraModel& camera, const Eigen::Vector3d& point_world, const Eigen::Vector2d& observed,
@@ -44,7 +29,7 @@ class TargetReprojectionCost {
     WorldToCamera(pose, world, camera);
     if (!(camera[2] > T(1e-6))) return false;  // behind the camera: reject the step
     T pixel[2];
-    ProjectBrown(camera_, camera, pixel);
+    ProjectBrownConrady(camera_, camera, pixel);
     residual[0] = (pixel[0] - observed_.x()) * inverse_sigma_;
     residual[1] = (pixel[1] - observed_.y()) * inverse_sigma_;
     return true;

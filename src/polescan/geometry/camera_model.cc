@@ -43,11 +43,9 @@ bool CameraModel::HasDistortion() const {
 }
 
 Eigen::Vector2d CameraModel::Distort(const Eigen::Vector2d& n) const {
-  const double k1 = distortion[0], k2 = distortion[1], p1 = distortion[2], p2 = distortion[3], k3 = distortion[4];
-  const double x = n.x(), y = n.y();
-  const double r2 = x * x + y * y;
-  const double radial = 1 + r2 * (k1 + r2 * (k2 + r2 * k3));
-  return {x * radial + 2 * p1 * x * y + p2 * (r2 + 2 * x * x), y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y};
+  Eigen::Vector2d d;
+  DistortBrownConrady(distortion, n.x(), n.y(), &d.x(), &d.y());
+  return d;
 }
 
 Eigen::Vector2d CameraModel::Undistort(const Eigen::Vector2d& d) const {
@@ -68,8 +66,9 @@ Eigen::Vector2d CameraModel::Undistort(const Eigen::Vector2d& d) const {
 }
 
 Eigen::Vector2d CameraModel::Project(const Eigen::Vector3d& p) const {
-  const Eigen::Vector2d d = Distort(Eigen::Vector2d(p.x() / p.z(), p.y() / p.z()));
-  return {fx * d.x() + skew * d.y() + cx, fy * d.y() + cy};
+  Eigen::Vector2d pixel;
+  ProjectBrownConrady(*this, p.data(), pixel.data());
+  return pixel;
 }
 
 Eigen::Vector3d CameraModel::PixelToRay(const Eigen::Vector2d& pixel) const {

@@ -46,6 +46,31 @@ struct CameraModel {
   }
 };
 
+// The lens model itself, written once for every number type: double for
+// CameraModel and ceres::Jet for the calibration's automatic differentiation
+// (calib/*_cost.h). The operation order is part of the contract: the plain
+// and the differentiated projections give the same bits for the same inputs.
+//
+// Normalised image coordinates (x, y) -> distorted normalised (xd, yd).
+template <typename T>
+void DistortBrownConrady(const std::array<double, 5>& distortion, const T& x, const T& y, T* xd, T* yd) {
+  const double k1 = distortion[0], k2 = distortion[1], p1 = distortion[2], p2 = distortion[3], k3 = distortion[4];
+  const T r2 = x * x + y * y;
+  const T radial = T(1.0) + r2 * (k1 + r2 * (k2 + r2 * k3));
+  *xd = radial * x + 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x);
+  *yd = radial * y + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y;
+}
+
+// Camera-frame point (3 values, z > 0) -> pixel (2 values); CameraModel::Project.
+template <typename T>
+void ProjectBrownConrady(const CameraModel& camera, const T* point_in_camera, T* pixel) {
+  const T x = point_in_camera[0] / point_in_camera[2], y = point_in_camera[1] / point_in_camera[2];
+  T xd, yd;
+  DistortBrownConrady(camera.distortion, x, y, &xd, &yd);
+  pixel[0] = camera.fx * xd + camera.skew * yd + camera.cx;
+  pixel[1] = camera.fy * yd + camera.cy;
+}
+
 // Which projector coordinates the patterns encode.
 enum class CodedAxes { kU, kV, kUV };
 std::string ToString(CodedAxes axes);
