@@ -24,11 +24,11 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
 set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
 
-# ---- dependencies: every one of ../shared/TOOLCHAIN.md, found at configure time ----
+# ---- dependencies of ../shared/TOOLCHAIN.md that the build uses, found at configure time ----
 find_package(Threads REQUIRED)
 find_package(OpenMP REQUIRED)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
-find_package(HDF5 REQUIRED COMPONENTS C CXX)
+find_package(HDF5 REQUIRED COMPONENTS C)  # the C API only (bundle/h5.h); no H5Cpp
 find_package(ZLIB REQUIRED)  # capture stacks inflated in parallel (HDF5's own deflate is zlib)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d aruco structured_light)
 find_package(Ceres REQUIRED)
@@ -42,11 +42,14 @@ find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(fmt REQUIRED)
 find_package(spdlog REQUIRED)
-find_package(GTest REQUIRED)
-find_package(benchmark REQUIRED)
-find_program(COLMAP_EXECUTABLE colmap REQUIRED)
-find_program(H5DUMP_EXECUTABLE h5dump REQUIRED)
-find_program(DEBIAN_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH REQUIRED)
+# Test and benchmark libraries only when those are built (tests/CMakeLists.txt
+# finds the programs the tests run).
+if(POLESCAN_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+endif()
+if(POLESCAN_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+endif()
 
 include(cmake/PolescanModule.cmake)
 

@@ -1,4 +1,11 @@
 # Integration, format-conformance and end-to-end tests.
+
+# Programs the tests run: Debian's python3 (with h5py and numpy) by path, and
+# colmap and h5dump, which the tests call from PATH (colmap_roundtrip_test.cc,
+# calibrate_cli.py, acquire_cli.py); missing ones fail here, not mid-test.
+find_program(DEBIAN_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH REQUIRED)
+find_program(COLMAP_PROGRAM colmap REQUIRED)
+find_program(H5DUMP_PROGRAM h5dump REQUIRED)
 set(fixtures ${PROJECT_SOURCE_DIR}/format/fixtures)
 
 # The format is readable without polescan: h5py following only format/capture-bundle.md.

@@ -3,7 +3,7 @@ polescan_add_module(NAME bundle
   SOURCES capture_reader.cc capture_writer.cc fixtures.cc h5.cc metadata.cc range_bundle.cc range_fragments.cc range_sample.cc
           shared_layout.cc test_card.cc truth_bundle.cc
   DEPS polescan::rig polescan::geometry polescan::util
-  PRIVATE_DEPS hdf5::hdf5_cpp hdf5::hdf5 TBB::tbb ZLIB::ZLIB)
+  PRIVATE_DEPS hdf5::hdf5 TBB::tbb ZLIB::ZLIB)
 
 polescan_add_test(MODULE bundle NAME capture_bundle SOURCES capture_bundle_test.cc DEPS polescan::bundle)
 polescan_add_test(MODULE bundle NAME fixtures SOURCES fixtures_test.cc DEPS polescan::bundle)
