@@ -17,7 +17,7 @@ using layout::DimsText;
 using layout::Join;
 
 // Parses one file into CaptureMetadata, reporting every problem to the sink.
-class Parser : public layout::Parser {
+class CaptureParser : public layout::Parser {
  public:
   using layout::Parser::Parser;
 
@@ -28,7 +28,7 @@ class Parser : public layout::Parser {
   std::optional<PatternSequence> Sequence(hid_t parent, const std::string& parent_path, int* num_frames);
 };
 
-std::optional<PatternSequence> Parser::Sequence(hid_t parent, const std::string& parent_path, int* num_frames) {
+std::optional<PatternSequence> CaptureParser::Sequence(hid_t parent, const std::string& parent_path, int* num_frames) {
   auto group = OpenGroup(parent, parent_path, "sequence");
   if (!group) return std::nullopt;
   const std::string path = Join(parent_path, "sequence");
@@ -132,7 +132,7 @@ std::optional<PatternSequence> Parser::Sequence(hid_t parent, const std::string&
   return sequence;
 }
 
-bool Parser::Parse(CaptureMetadata* m, std::vector<h5::Id>* frames, std::vector<h5::Id>* textures) {
+bool CaptureParser::Parse(CaptureMetadata* m, std::vector<h5::Id>* frames, std::vector<h5::Id>* textures) {
   const hid_t root = file();
   auto version = FormatIdentity(kCaptureFormatName, kCaptureFormatMajor);
   if (!version) return false;
@@ -299,7 +299,7 @@ std::vector<Violation> ValidateCaptureBundle(const std::string& path, const Vali
   if (!file.valid()) return sink.violations();
   CaptureMetadata metadata;
   std::vector<h5::Id> frames, textures;
-  Parser parser(file.get(), sink);
+  CaptureParser parser(file.get(), sink);
   if (!parser.Parse(&metadata, &frames, &textures)) return sink.violations();
   if (options.read_all_data) {
     for (std::size_t r = 0; r < metadata.rangefinders.size(); ++r) {
@@ -340,7 +340,7 @@ CaptureReader::CaptureReader(const std::string& path) : impl_(std::make_unique<I
   impl_->path = path;
   ViolationSink sink(path, /*strict=*/true);
   impl_->file = layout::OpenReadOnly(path, sink);
-  Parser parser(impl_->file.get(), sink);
+  CaptureParser parser(impl_->file.get(), sink);
   parser.Parse(&impl_->metadata, &impl_->frames, &impl_->textures);
 }
 

@@ -34,13 +34,13 @@ CaptureMetadata FixtureMetadata(const Rig& rig) {
 }
 
 // Opens a just-written fixture for editing.
-class Editor {
+class FixtureEditor {
  public:
-  explicit Editor(const std::string& path) {
+  explicit FixtureEditor(const std::string& path) {
     h5::SilenceErrorPrinting();
     file_ = h5::Id(h5::CheckId(H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), "open fixture " + path));
   }
-  ~Editor() {
+  ~FixtureEditor() {
     if (file_.valid()) H5Fclose(file_.Release());
   }
   hid_t file() const { return file_.get(); }
@@ -160,7 +160,7 @@ std::vector<FixtureRecord> WriteFormatFixtures(const std::string& rig_path, cons
     const std::string name = "valid/future-minor-version.h5";
     const std::string path = target(name);
     WriteTestCardBundle(path, base);
-    Editor e(path);
+    FixtureEditor e(path);
     e.SetString("/", "format_version", "1.4.0");
     e.SetString("/", "added_in_1_4", "readers of 1.x ignore what they do not know");
     h5::Id extra = h5::CreateGroup(e.file(), "calibration_hints");
@@ -170,7 +170,7 @@ std::vector<FixtureRecord> WriteFormatFixtures(const std::string& rig_path, cons
   // ---- invalid: one violation each ----
   struct Case {
     std::string name, path, message, description;
-    std::function<void(const Editor&)> edit;
+    std::function<void(const FixtureEditor&)> edit;
   };
   const std::string a1 = "/rangefinders/A1", b1 = "/rangefinders/B1";
   const hsize_t frames = hsize_t(base.rangefinders[0].num_frames());
@@ -178,33 +178,33 @@ std::vector<FixtureRecord> WriteFormatFixtures(const std::string& rig_path, cons
   auto checksum_only = [](hid_t dcpl) { H5Pset_fletcher32(dcpl); };
   const std::vector<Case> cases = {
       {"unknown-major-version", "/", "unsupported major version 2", "format_version 2.0.0",
-       [](const Editor& e) { e.SetString("/", "format_version", "2.0.0"); }},
+       [](const FixtureEditor& e) { e.SetString("/", "format_version", "2.0.0"); }},
       {"wrong-format-name", "/", "format_name \"some-other-format\", expected \"polescan-capture\"",
-       "another format's name", [](const Editor& e) { e.SetString("/", "format_name", "some-other-format"); }},
+       "another format's name", [](const FixtureEditor& e) { e.SetString("/", "format_name", "some-other-format"); }},
       {"missing-root-attribute", "/", "attribute session_id is missing", "no session_id",
-       [](const Editor& e) { e.DeleteAttribute("/", "session_id"); }},
+       [](const FixtureEditor& e) { e.DeleteAttribute("/", "session_id"); }},
       {"bad-created-utc", "/", "created_utc \"yesterday\" is not ISO 8601 UTC", "created_utc not a time",
-       [](const Editor& e) { e.SetString("/", "created_utc", "yesterday"); }},
+       [](const FixtureEditor& e) { e.SetString("/", "created_utc", "yesterday"); }},
       {"missing-frames", a1 + "/frames", "required dataset is missing", "no pattern stack",
-       [&](const Editor& e) { e.Delete(a1 + "/frames"); }},
+       [&](const FixtureEditor& e) { e.Delete(a1 + "/frames"); }},
       {"missing-sequence-column", b1 + "/sequence/bit", "required dataset is missing", "sequence without bits",
-       [&](const Editor& e) { e.Delete(b1 + "/sequence/bit"); }},
+       [&](const FixtureEditor& e) { e.Delete(b1 + "/sequence/bit"); }},
       {"missing-provenance", "/provenance", "required group is missing", "no provenance group",
-       [](const Editor& e) { e.Delete("/provenance"); }},
+       [](const FixtureEditor& e) { e.Delete("/provenance"); }},
       {"wrong-frames-dtype", a1 + "/frames", "dtype float32, expected uint8 or uint16", "float32 stack",
-       [&](const Editor& e) { e.ReplaceFrames(a1 + "/frames", H5T_IEEE_F32LE, {frames, h, w}, checksum_only); }},
+       [&](const FixtureEditor& e) { e.ReplaceFrames(a1 + "/frames", H5T_IEEE_F32LE, {frames, h, w}, checksum_only); }},
       {"wrong-frames-shape", a1 + "/frames", "does not match the camera's 48 x 36", "stack one column short",
-       [&](const Editor& e) { e.ReplaceFrames(a1 + "/frames", H5T_STD_U8LE, {frames, h, w - 1}, checksum_only); }},
+       [&](const FixtureEditor& e) { e.ReplaceFrames(a1 + "/frames", H5T_STD_U8LE, {frames, h, w - 1}, checksum_only); }},
       {"frame-count-mismatch", a1 + "/frames", "13 frames, but the sequence describes 14", "stack one frame short",
-       [&](const Editor& e) { e.ReplaceFrames(a1 + "/frames", H5T_STD_U8LE, {frames - 1, h, w}, checksum_only); }},
+       [&](const FixtureEditor& e) { e.ReplaceFrames(a1 + "/frames", H5T_STD_U8LE, {frames - 1, h, w}, checksum_only); }},
       {"too-many-frames", a1 + "/frames", "1025 frames, more than the limit of 1024", "stack beyond the frame limit",
-       [&](const Editor& e) { e.ReplaceFrames(a1 + "/frames", H5T_STD_U8LE, {1025, h, w}, checksum_only, false); }},
+       [&](const FixtureEditor& e) { e.ReplaceFrames(a1 + "/frames", H5T_STD_U8LE, {1025, h, w}, checksum_only, false); }},
       {"image-too-large", a1 + "/camera", "exceeds the limit of 16384", "camera width beyond the size limit",
-       [&](const Editor& e) { e.SetInt(a1 + "/camera", "width", 16385); }},
+       [&](const FixtureEditor& e) { e.SetInt(a1 + "/camera", "width", 16385); }},
       {"wrong-matrix-shape", a1 + "/camera/K", "shape [2, 3], expected [3, 3]", "K is 2 x 3",
-       [&](const Editor& e) { e.WriteMatrix(a1 + "/camera", "K", {2, 3}, {60, 0, 23.5, 0, 60, 17.5}); }},
+       [&](const FixtureEditor& e) { e.WriteMatrix(a1 + "/camera", "K", {2, 3}, {60, 0, 23.5, 0, 60, 17.5}); }},
       {"unknown-sequence-role", a1 + "/sequence/role", "frame 3: unknown role \"grey_code\"", "misspelt role",
-       [&](const Editor& e) {
+       [&](const FixtureEditor& e) {
          e.Delete(a1 + "/sequence/role");
          std::vector<std::string> roles;
          for (const FrameSpec& f : base.rangefinders[0].sequence.frames) roles.push_back(ToString(f.role));
@@ -213,7 +213,7 @@ std::vector<FixtureRecord> WriteFormatFixtures(const std::string& rig_path, cons
          h5::WriteStringDataset(g.get(), "role", roles);
        }},
       {"undecodable-sequence", a1 + "/sequence", "appears more than once", "bit 5 listed twice, bit 4 never",
-       [&](const Editor& e) {
+       [&](const FixtureEditor& e) {
          e.Delete(a1 + "/sequence/bit");
          std::vector<std::int32_t> bits;
          for (const FrameSpec& f : base.rangefinders[0].sequence.frames) bits.push_back(f.bit == 4 ? 5 : f.bit);
@@ -222,13 +222,13 @@ std::vector<FixtureRecord> WriteFormatFixtures(const std::string& rig_path, cons
        }},
       {"non-monotonic-timestamps", a1 + "/timestamps_s", "frame 5: timestamps must be finite, >= 0 and non-decreasing",
        "time runs backwards",
-       [&](const Editor& e) {
+       [&](const FixtureEditor& e) {
          std::vector<double> t = base.rangefinders[0].timestamps_s;
          std::swap(t[4], t[5]);
          e.WriteMatrix(a1, "timestamps_s", {frames}, t);
        }},
       {"bad-transform", b1 + "/nominal_world_from_camera", "not a rigid transform", "pose with a scaled rotation",
-       [&](const Editor& e) {
+       [&](const FixtureEditor& e) {
          Eigen::Matrix4d m = base.rangefinders[1].nominal_world_from_camera.ToMatrix();
          m.topLeftCorner<3, 3>() *= 1.05;
          std::vector<double> v;
@@ -238,16 +238,16 @@ std::vector<FixtureRecord> WriteFormatFixtures(const std::string& rig_path, cons
          e.WriteMatrix(b1, "nominal_world_from_camera", {4, 4}, v);
        }},
       {"time-slot-out-of-range", a1, "time_slot 5 outside 0..1", "slot beyond the rig's two",
-       [&](const Editor& e) { e.SetInt(a1, "time_slot", 5); }},
+       [&](const FixtureEditor& e) { e.SetInt(a1, "time_slot", 5); }},
       {"unknown-pole", a1, "pole \"Z\" is not in /rig/poles", "rangefinder on a pole the rig lacks",
-       [&](const Editor& e) { e.SetString(a1, "pole", "Z"); }},
+       [&](const FixtureEditor& e) { e.SetString(a1, "pole", "Z"); }},
       {"unlisted-rangefinder", "/rangefinders/C1", "not listed in /rangefinders ids", "a rangefinder group not in ids",
-       [&](const Editor& e) {
+       [&](const FixtureEditor& e) {
          h5::Id g = e.Open("/rangefinders");
          h5::CreateGroup(g.get(), "C1");
        }},
       {"texture-shape", a1 + "/texture", "expected [36, 48, 1 or 3]", "texture with 2 channels",
-       [&](const Editor& e) {
+       [&](const FixtureEditor& e) {
          h5::Id dcpl = h5::DatasetCreationProperties();
          const hsize_t chunk[3] = {h, w, 2};
          H5Pset_chunk(dcpl.get(), 3, chunk);
@@ -255,26 +255,26 @@ std::vector<FixtureRecord> WriteFormatFixtures(const std::string& rig_path, cons
          e.Replace(a1 + "/texture", H5T_STD_U8LE, {h, w, 2}, dcpl.get());
        }},
       {"external-link", a1 + "/frames", "external link", "stack linked from another file",
-       [&](const Editor& e) {
+       [&](const FixtureEditor& e) {
          e.Delete(a1 + "/frames");
          h5::Id g = e.Open(a1);
          h5::Check(H5Lcreate_external("elsewhere.h5", "/frames", g.get(), "frames", H5P_DEFAULT, H5P_DEFAULT), "link");
        }},
       {"external-storage", a1 + "/texture", "external storage", "texture bytes kept in a raw side file",
-       [&](const Editor& e) {
+       [&](const FixtureEditor& e) {
          h5::Id dcpl = h5::DatasetCreationProperties();
          h5::Check(H5Pset_external(dcpl.get(), "texture.raw", 0, h * w * 3), "external");
          e.Replace(a1 + "/texture", H5T_STD_U8LE, {h, w, 3}, dcpl.get());
        }},
       {"disallowed-filter", a1 + "/frames", "filter 6 (", "stack with the scale-offset filter",
-       [&](const Editor& e) {
+       [&](const FixtureEditor& e) {
          e.ReplaceFrames(a1 + "/frames", H5T_STD_U8LE, {frames, h, w}, [](hid_t dcpl) {
            H5Pset_scaleoffset(dcpl, H5Z_SO_INT, H5Z_SO_INT_MINBITS_DEFAULT);
            H5Pset_fletcher32(dcpl);
          });
        }},
       {"plugin-filter", a1 + "/frames", "filter 32004 (", "stack naming the LZ4 plugin filter",
-       [&](const Editor& e) {
+       [&](const FixtureEditor& e) {
          e.ReplaceFrames(a1 + "/frames", H5T_STD_U8LE, {frames, h, w},
                          [](hid_t dcpl) {
                            h5::Check(H5Pset_filter(dcpl, 32004, H5Z_FLAG_OPTIONAL, 0, nullptr), "lz4 filter");
@@ -282,7 +282,7 @@ std::vector<FixtureRecord> WriteFormatFixtures(const std::string& rig_path, cons
                          });
        }},
       {"no-checksum", a1 + "/frames", "no Fletcher32 checksum", "stack without checksums",
-       [&](const Editor& e) {
+       [&](const FixtureEditor& e) {
          e.ReplaceFrames(a1 + "/frames", H5T_STD_U8LE, {frames, h, w}, [](hid_t dcpl) { H5Pset_deflate(dcpl, 1); });
        }},
   };
@@ -291,7 +291,7 @@ std::vector<FixtureRecord> WriteFormatFixtures(const std::string& rig_path, cons
     const std::string path = target(name);
     WriteTestCardBundle(path, base);
     {
-      Editor editor(path);
+      FixtureEditor editor(path);
       c.edit(editor);
     }
     records.push_back({name, false, c.path, c.message, c.description});

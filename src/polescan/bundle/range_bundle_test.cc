@@ -52,13 +52,13 @@ bool SameBits(const std::vector<T>& a, const std::vector<T>& b) {
 }
 
 // Opens a written bundle for editing, to make files a writer never would.
-class Editor {
+class RangeFileEditor {
  public:
-  explicit Editor(const std::string& path) {
+  explicit RangeFileEditor(const std::string& path) {
     h5::SilenceErrorPrinting();
     file_ = h5::Id(h5::CheckId(H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), "open " + path));
   }
-  ~Editor() {
+  ~RangeFileEditor() {
     if (file_.valid()) H5Fclose(file_.Release());
   }
   void SetString(const std::string& object, const std::string& name, const std::string& value) const {
@@ -302,12 +302,12 @@ TEST_F(BrokenFiles, NotAFile) {
 }
 
 TEST_F(BrokenFiles, WrongDtype) {
-  Editor(path_).ReplaceWithFloat64("/rangefinders/A1/contrast");
+  RangeFileEditor(path_).ReplaceWithFloat64("/rangefinders/A1/contrast");
   EXPECT_EQ(ReadError(), path_ + ": /rangefinders/A1/contrast: dtype float64, expected float32");
 }
 
 TEST_F(BrokenFiles, MissingDataset) {
-  Editor(path_).Delete("/rangefinders/B1/mask");
+  RangeFileEditor(path_).Delete("/rangefinders/B1/mask");
   EXPECT_EQ(ReadError(), path_ + ": /rangefinders/B1/mask: required dataset is missing");
 }
 
@@ -324,7 +324,7 @@ TEST_F(BrokenFiles, MaskDisagreesWithXyz) {
   const std::size_t i = FirstValid(bundle_.rangefinders[0]);
   ASSERT_LT(i, mask.size());
   mask[i] = kRangeLowContrast;
-  Editor(path_).WriteMask("/rangefinders/A1/mask", mask);
+  RangeFileEditor(path_).WriteMask("/rangefinders/A1/mask", mask);
   const int w = bundle_.rangefinders[0].width;
   EXPECT_EQ(ReadError(), path_ + ": /rangefinders/A1/xyz_mm: 1 pixel not NaN where the mask says invalid (bit 1 "
                                  "clear), first at row " + std::to_string(i / w) + ", column " + std::to_string(i % w));
@@ -334,7 +334,7 @@ TEST_F(BrokenFiles, MaskDisagreesWithXyz) {
 }
 
 TEST_F(BrokenFiles, MajorVersionTwo) {
-  Editor(path_).SetString("/", "format_version", "2.0.0");
+  RangeFileEditor(path_).SetString("/", "format_version", "2.0.0");
   EXPECT_EQ(ReadError(), path_ + ": /: format_version \"2.0.0\": unsupported major version 2 (this reader knows 1)");
 }
 
@@ -350,7 +350,7 @@ TEST_F(BrokenFiles, CaptureIsNotARangeBundle) {
 
 TEST_F(BrokenFiles, FutureMinorVersionWithExtrasIsRead) {
   {
-    Editor e(path_);
+    RangeFileEditor e(path_);
     e.SetString("/", "format_version", "1.4.2");
     e.SetString("/rangefinders/A1", "future_note", "from a later writer");
     const double values[2] = {1, 2};
@@ -365,7 +365,7 @@ TEST_F(BrokenFiles, FutureMinorVersionWithExtrasIsRead) {
 
 TEST_F(BrokenFiles, ValidatorListsEveryViolation) {
   {
-    Editor e(path_);
+    RangeFileEditor e(path_);
     e.SetString("/", "kind", "person");
     e.Delete("/rangefinders/A1/texture");
     e.ReplaceWithFloat64("/rangefinders/B1/xyz_mm");

@@ -18,7 +18,7 @@ bool SurfacePointOptions::Check(std::string* why) const {
 
 namespace {
 
-struct Sample {
+struct DepthSample {
   double du, dv, z;
 };
 
@@ -31,7 +31,7 @@ Basis QuadraticBasis(double du, double dv) {
 }
 
 // Least-squares quadratic z(du, dv) over the samples not dropped; false when singular.
-bool Fit(const std::vector<Sample>& samples, const std::vector<bool>& keep, Basis* coefficients) {
+bool Fit(const std::vector<DepthSample>& samples, const std::vector<bool>& keep, Basis* coefficients) {
   Eigen::Matrix<double, 6, 6> normal = Eigen::Matrix<double, 6, 6>::Zero();
   Basis rhs = Basis::Zero();
   for (std::size_t k = 0; k < samples.size(); ++k) {
@@ -52,7 +52,7 @@ bool SurfacePointAt(const RangeImage& image, const Eigen::Vector2d& pixel, const
                     SurfacePoint* out) {
   const int r = o.radius_px;
   const int u0 = int(std::lround(pixel.x())), v0 = int(std::lround(pixel.y()));
-  std::vector<Sample> samples;
+  std::vector<DepthSample> samples;
   for (int v = std::max(0, v0 - r - 1); v <= std::min(image.height - 1, v0 + r + 1); ++v) {
     for (int u = std::max(0, u0 - r - 1); u <= std::min(image.width - 1, u0 + r + 1); ++u) {
       const double du = u - pixel.x(), dv = v - pixel.y();

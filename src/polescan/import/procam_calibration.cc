@@ -42,9 +42,9 @@ struct Entry {
   std::string Shape() const { return std::to_string(rows) + " x " + std::to_string(cols); }
 };
 
-class CalibrationFile {
+class OpenCvCalibrationFile {
  public:
-  explicit CalibrationFile(const std::string& path) : path_(path) {
+  explicit OpenCvCalibrationFile(const std::string& path) : path_(path) {
     std::error_code error;
     if (!std::filesystem::is_regular_file(path, error)) throw InputError::At(path, "", "calibration file does not exist");
     try {
@@ -126,7 +126,7 @@ class CalibrationFile {
   cv::FileStorage storage_;
 };
 
-Eigen::Matrix3d ReadIntrinsics(const CalibrationFile& file, const std::string& key, const std::string& flag, CameraModel* model) {
+Eigen::Matrix3d ReadIntrinsics(const OpenCvCalibrationFile& file, const std::string& key, const std::string& flag, CameraModel* model) {
   const Entry e = file.Read(key, flag);
   if (e.rows != 3 || e.cols != 3) file.Fail(key, "expected a 3 x 3 matrix, got " + e.Shape());
   Eigen::Matrix3d k;
@@ -137,7 +137,7 @@ Eigen::Matrix3d ReadIntrinsics(const CalibrationFile& file, const std::string& k
   return k;
 }
 
-int ReadDistortion(const CalibrationFile& file, const std::string& key, const std::string& flag, CameraModel* model) {
+int ReadDistortion(const OpenCvCalibrationFile& file, const std::string& key, const std::string& flag, CameraModel* model) {
   const Entry e = file.Read(key, flag);
   if (e.rows != 1 && e.cols != 1) file.Fail(key, "expected a vector of coefficients, got a " + e.Shape() + " matrix");
   const int n = int(e.values.size());
@@ -162,7 +162,7 @@ int ReadDistortion(const CalibrationFile& file, const std::string& key, const st
   return n;
 }
 
-Eigen::Matrix3d ReadRotation(const CalibrationFile& file, const std::string& key, const std::string& flag) {
+Eigen::Matrix3d ReadRotation(const OpenCvCalibrationFile& file, const std::string& key, const std::string& flag) {
   const Entry e = file.Read(key, flag);
   if (e.values.size() == 3 && (e.rows == 1 || e.cols == 1)) {
     // Rodrigues vector: axis times angle.
@@ -189,7 +189,7 @@ Eigen::Matrix3d ReadRotation(const CalibrationFile& file, const std::string& key
 ProcamCalibration LoadProcamCalibration(const std::string& path, const ProcamCalibrationOptions& options) {
   std::string why;
   if (!options.Check(&why)) throw InputError::At(path, "", why);
-  const CalibrationFile file(path);
+  const OpenCvCalibrationFile file(path);
   const CalibrationKeys& keys = options.keys;
   ProcamCalibration c;
   ReadIntrinsics(file, keys.camera_matrix, "--cam-int-key", &c.camera);

@@ -28,7 +28,7 @@ bool PlanOptions::Check(std::string* why) const {
 
 namespace {
 
-struct Samples {
+struct AreaSamples {
   std::vector<Eigen::Vector3d> points, normals;
   std::vector<double> areas;
   std::vector<int> faces;
@@ -38,8 +38,8 @@ struct Samples {
 // every spacing^2 of accumulated area (at the point of the face where the
 // accumulated area crosses its mark), each standing for spacing^2 of surface.
 // Deterministic, and as dense as asked whatever the mesh's triangle size.
-Samples SampleSurface(const TriangleMesh& mesh, double spacing) {
-  Samples s;
+AreaSamples SampleSurface(const TriangleMesh& mesh, double spacing) {
+  AreaSamples s;
   const double cell = spacing * spacing;
   double carried = 0.5 * cell;  // the first mark at half a cell
   for (int f = 0; f < mesh.num_faces(); ++f) {
@@ -119,7 +119,7 @@ PlanReport PlanRig(const Rig& rig, const std::vector<Rigid3d>& world_from_camera
   if (!options.Check(&why)) throw InputError(why);
   if (world_from_camera.size() != rig.rangefinders.size()) throw InternalError("PlanRig: one pose per rangefinder");
   const RayScene scene(body);
-  const Samples samples = SampleSurface(body, options.sample_spacing_mm);
+  const AreaSamples samples = SampleSurface(body, options.sample_spacing_mm);
   const int n = int(rig.rangefinders.size());
   std::vector<Device> devices;  // camera r at 2r, projector r at 2r + 1
   for (int r = 0; r < n; ++r) {

@@ -209,9 +209,9 @@ double ChartLayout::Reflectance(double s, double t) const {
 
 namespace {
 
-class CylinderTarget : public Subject {
+class CylinderTargetSubject : public Subject {
  public:
-  explicit CylinderTarget(const CylinderTargetOptions& o) : options_(o) {
+  explicit CylinderTargetSubject(const CylinderTargetOptions& o) : options_(o) {
     if (o.diameter_mm <= 0 || o.height_mm <= 0 || o.columns < 4 || o.columns % 2 || o.rows < 2 || o.facets < 16) {
       throw InputError("cylinder target: diameter and height must be positive, columns even and >= 4, rows >= 2");
     }
@@ -350,7 +350,7 @@ std::unique_ptr<Subject> MakeSkinSubject(TriangleMesh mesh, const SkinOptions& o
 }
 
 std::unique_ptr<Subject> MakeCylinderTarget(const CylinderTargetOptions& options) {
-  return std::make_unique<CylinderTarget>(options);
+  return std::make_unique<CylinderTargetSubject>(options);
 }
 
 std::unique_ptr<Subject> MakeBoardTarget(const BoardTargetOptions& options) {
