@@ -12,7 +12,7 @@ import sys
 root = sys.argv[1]
 LAYERS = [
     ["util", "geometry"],            # base (in order)
-    ["rig", "bundle", "mesh"],       # data (in order)
+    ["rig", "bundle", "range", "mesh"],  # data (in order)
     ["measure", "body"],             # shared (in order)
     ["simulate", "import", "decode", "calib", "fuse", "surface", "fit", "report"],  # stages (side by side)
 ]

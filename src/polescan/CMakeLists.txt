@@ -6,6 +6,7 @@ add_subdirectory(geometry)
 # data
 add_subdirectory(rig)
 add_subdirectory(bundle)
+add_subdirectory(range)
 add_subdirectory(mesh)
 # shared
 add_subdirectory(measure)

@@ -24,7 +24,7 @@ set_target_properties(polescan_decode_kernels PROPERTIES POSITION_INDEPENDENT_CO
 
 polescan_add_module(NAME decode
   SOURCES space_code.cc decode_capture.cc optics.cc truth_check.cc $<TARGET_OBJECTS:polescan_decode_kernels>
-  DEPS polescan::bundle polescan::rig polescan::geometry polescan::util TBB::tbb)
+  DEPS polescan::range polescan::bundle polescan::rig polescan::geometry polescan::util TBB::tbb)
 if(decode_x86)
   target_compile_definitions(polescan_decode PRIVATE POLESCAN_DECODE_X86_KERNELS)
 endif()

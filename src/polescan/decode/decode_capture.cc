@@ -11,7 +11,7 @@
 #include <tbb/parallel_for.h>
 
 #include "polescan/bundle/capture_bundle.h"
-#include "polescan/bundle/range_fragments.h"
+#include "polescan/range/range_fragments.h"
 #include "polescan/geometry/triangulation.h"
 #include "polescan/util/error.h"
 #include "polescan/util/sha256.h"

@@ -9,7 +9,7 @@
 #include <Eigen/Eigenvalues>
 #include <fmt/format.h>
 
-#include "polescan/bundle/range_fragments.h"
+#include "polescan/range/range_fragments.h"
 #include "polescan/fuse/sway.h"
 #include "polescan/mesh/point_grid.h"
 #include "polescan/rig/rig.h"

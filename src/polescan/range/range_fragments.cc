@@ -1,4 +1,4 @@
-#include "polescan/bundle/range_fragments.h"
+#include "polescan/range/range_fragments.h"
 
 #include <algorithm>
 #include <cmath>
