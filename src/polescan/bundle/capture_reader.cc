@@ -5,6 +5,7 @@
 #include <set>
 
 #include "polescan/bundle/capture_bundle.h"
+#include "polescan/bundle/chunk_filters.h"
 #include "polescan/bundle/h5.h"
 #include "polescan/bundle/metadata_check.h"
 #include "polescan/bundle/shared_layout.h"

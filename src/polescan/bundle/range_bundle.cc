@@ -10,6 +10,7 @@
 #include <limits>
 #include <set>
 
+#include "polescan/bundle/chunk_filters.h"
 #include "polescan/bundle/h5.h"
 #include "polescan/bundle/metadata_check.h"
 #include "polescan/bundle/shared_layout.h"

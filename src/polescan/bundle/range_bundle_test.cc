@@ -11,6 +11,7 @@
 
 #include <gtest/gtest.h>
 
+#include "polescan/bundle/chunk_filters.h"
 #include "polescan/bundle/fixtures.h"
 #include "polescan/bundle/h5.h"
 #include "polescan/bundle/range_sample.h"

@@ -4,7 +4,8 @@
 //   - reproducible files (superblock v2, no object timestamps);
 //   - a rangefinder's camera and projector groups, its nominal pose, 4 x 4
 //     row-major transforms;
-//   - chunked pixel datasets with built-in filters and Fletcher32;
+//   - chunked pixel datasets with built-in filters and Fletcher32 (the
+//     filters themselves, run outside HDF5: chunk_filters.h);
 //   - the /provenance group;
 //   - a parser that reports every problem to a ViolationSink as
 //     "<hdf5 path>: <problem>" (the reader's sink throws on the first, the
@@ -120,50 +121,5 @@ class Parser {
   ViolationSink& sink_;
   std::set<std::string> bad_links_;
 };
-
-// The message for a chunk that cannot be read back.
-std::string ChunkReadMessage(const std::string& cause);
-
-// HDF5's own filters on one chunk's bytes, run outside the library so that
-// chunks can be filtered on every core (the library runs them on one
-// thread and is not thread-safe): what H5Dwrite stores for a chunk of
-// `size` bytes through shuffle (of `element_size`-byte elements; none when
-// false or 1), deflate at `deflate_level` (0: none; zlib, as HDF5's deflate
-// filter calls it) and Fletcher32 (always).
-std::vector<std::uint8_t> FilterChunk(const std::uint8_t* data, std::size_t size, std::size_t element_size,
-                                      bool shuffle, int deflate_level);
-
-// The filters of a chunked dataset when they are these and in this order
-// (each optional): shuffle, deflate, Fletcher32.
-struct ChunkFilters {
-  bool known = false;  // only those filters, in that order
-  bool shuffle = false, deflate = false, fletcher32 = false;
-  int deflate_level = 0;
-};
-ChunkFilters ChunkFiltersOf(hid_t dcpl);
-
-// The reverse of the filters on one chunk's stored bytes, into `out`
-// (`size` bytes; `scratch`: room for as many, used to unshuffle). False
-// with the reason when the checksum or the deflate stream fails.
-bool UnfilterChunk(const std::vector<std::uint8_t>& stored, const ChunkFilters& filters, std::size_t element_size,
-                   std::uint8_t* out, std::size_t size, std::vector<std::uint8_t>* scratch, std::string* problem);
-
-// Reads a chunked dataset stored in blocks of whole rows (of its first
-// dimension; every other dimension whole), whose file type is
-// `memory_type` itself and whose filters are ChunkFilters' known ones:
-// HDF5 reads each chunk's stored bytes on this thread (the library is not
-// thread-safe) and the filters are undone on every core. kNotMine for any
-// other dataset (and any chunk HDF5 stored with a filter skipped, or never
-// wrote): read it with H5Dread. kFailed names the first chunk that fails
-// (its first row) and why.
-enum class RowChunkRead { kDone, kNotMine, kFailed };
-RowChunkRead ReadRowChunks(hid_t dataset, hid_t memory_type, void* out, hsize_t* failed_row, std::string* problem);
-
-// The writer's half: writes all of `data` (of `memory_type`, the file type
-// itself) into such a dataset, each chunk filtered on every core by
-// FilterChunk and handed to HDF5 as stored bytes in chunk order, the bytes
-// H5Dwrite would store. False, writing nothing, for any other dataset
-// (those without Fletcher32 too): write it with H5Dwrite.
-bool WriteRowChunks(hid_t dataset, hid_t memory_type, const void* data);
 
 }  // namespace polescan::layout
