@@ -1,6 +1,6 @@
 # The only module that calls HDF5.
 polescan_add_module(NAME bundle
-  SOURCES capture_reader.cc capture_writer.cc chunk_filters.cc fixtures.cc h5.cc metadata.cc range_bundle.cc range_sample.cc
+  SOURCES capture_reader.cc capture_writer.cc chunk_filters.cc fixtures.cc h5.cc metadata.cc range_metadata.cc range_reader.cc range_sample.cc range_writer.cc
           shared_layout.cc test_card.cc truth_bundle.cc
   DEPS polescan::rig polescan::geometry polescan::util
   PRIVATE_DEPS hdf5::hdf5 TBB::tbb ZLIB::ZLIB)
