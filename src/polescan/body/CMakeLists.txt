@@ -1,5 +1,5 @@
 polescan_add_module(NAME body
-  SOURCES ansur2_statistics.cc body_generator.cc body_parameters.cc body_shape.cc edge_collapse.cc implicit_shapes.cc
+  SOURCES ansur2_statistics.cc body_generator.cc body_landmarks.cc body_parameters.cc body_shape.cc edge_collapse.cc implicit_shapes.cc
           marching_tetrahedra.cc
   DEPS polescan::measure polescan::mesh polescan::geometry polescan::util TBB::tbb)
 

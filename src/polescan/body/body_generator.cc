@@ -8,6 +8,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include "polescan/body/body_landmarks.h"
 #include "polescan/body/body_shape.h"
 #include "polescan/body/edge_collapse.h"
 #include "polescan/body/marching_tetrahedra.h"
@@ -190,7 +191,7 @@ GeneratedBody GenerateBody(const BodyParameters& parameters, const GenerateBodyO
     const auto started = clock();
     controls = FromVector(u, targets);
     const BodyShape shape(parameters, controls);
-    const Landmarks landmarks = shape.ComputeLandmarks();
+    const Landmarks landmarks = FindBodyLandmarks(shape);
     // Seeds: the measuring landmarks, on the surface inside their regions.
     std::vector<Eigen::Vector3d> seeds;
     for (const char* name : {"vertex", kLandmarkChestPointLeft, kLandmarkChestPointRight, kLandmarkOmphalion,
@@ -237,7 +238,7 @@ GeneratedBody GenerateBody(const BodyParameters& parameters, const GenerateBodyO
   // The whole surface of the best controls, measured once more on the full mesh.
   auto started = clock();
   const BodyShape shape(parameters, best);
-  body.landmarks = shape.ComputeLandmarks();
+  body.landmarks = FindBodyLandmarks(shape);
   body.mesh = MarchTetrahedra(FieldOf(shape), shape.Bounds(), marching, nullptr, shape.SurfaceSeeds());
   spdlog::debug("{}: full mesh {:.3f} s, {} faces", parameters.id, seconds_since(started), body.mesh.num_faces());
   if (options.collapse_fraction > 0) {

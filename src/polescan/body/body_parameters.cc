@@ -79,6 +79,65 @@ const std::vector<std::string>& DriverKeys() {
   return keys;
 }
 
+const char* DriverName(Driver driver) {
+  switch (driver) {
+    case Driver::kUpperArmLength: return "upper_arm_length";
+    case Driver::kForearmLength: return "forearm_length";
+    case Driver::kChestHeight: return "chest_height";
+    case Driver::kWaistHeight: return "waist_height";
+    case Driver::kButtockHeight: return "buttock_height";
+    case Driver::kAcromionHeight: return "acromion_height";
+    case Driver::kCervicaleHeight: return "cervicale_height";
+    case Driver::kAxillaHeight: return "axilla_height";
+    case Driver::kSuprasternaleHeight: return "suprasternale_height";
+    case Driver::kTenthRibHeight: return "tenth_rib_height";
+    case Driver::kTrochanterHeight: return "trochanter_height";
+    case Driver::kKneeHeight: return "knee_height";
+    case Driver::kAnkleHeight: return "ankle_height";
+    case Driver::kChestBreadth: return "chest_breadth";
+    case Driver::kChestDepth: return "chest_depth";
+    case Driver::kWaistBreadth: return "waist_breadth";
+    case Driver::kWaistDepth: return "waist_depth";
+    case Driver::kHipBreadth: return "hip_breadth";
+    case Driver::kButtockDepth: return "buttock_depth";
+    case Driver::kBideltoidBreadth: return "bideltoid_breadth";
+    case Driver::kNeckBaseGirth: return "neck_base_girth";
+    case Driver::kHeadGirth: return "head_girth";
+    case Driver::kHeadBreadth: return "head_breadth";
+    case Driver::kHeadLength: return "head_length";
+    case Driver::kTragionTopOfHead: return "tragion_top_of_head";
+    case Driver::kMentonSellionLength: return "menton_sellion_length";
+    case Driver::kBicepsGirthFlexed: return "biceps_girth_flexed";
+    case Driver::kForearmGirthFlexed: return "forearm_girth_flexed";
+    case Driver::kWristGirth: return "wrist_girth";
+    case Driver::kLowerThighGirth: return "lower_thigh_girth";
+    case Driver::kCalfGirth: return "calf_girth";
+    case Driver::kAnkleGirth: return "ankle_girth";
+    case Driver::kHandLength: return "hand_length";
+    case Driver::kHandBreadth: return "hand_breadth";
+    case Driver::kPalmLength: return "palm_length";
+    case Driver::kFootLength: return "foot_length";
+    case Driver::kFootBreadth: return "foot_breadth";
+    case Driver::kHeelBreadth: return "heel_breadth";
+  }
+  return "?";
+}
+
+const std::vector<Driver>& AllDrivers() {
+  static const std::vector<Driver> drivers = {
+      Driver::kUpperArmLength, Driver::kForearmLength, Driver::kChestHeight, Driver::kWaistHeight,
+      Driver::kButtockHeight, Driver::kAcromionHeight, Driver::kCervicaleHeight, Driver::kAxillaHeight,
+      Driver::kSuprasternaleHeight, Driver::kTenthRibHeight, Driver::kTrochanterHeight, Driver::kKneeHeight,
+      Driver::kAnkleHeight, Driver::kChestBreadth, Driver::kChestDepth, Driver::kWaistBreadth, Driver::kWaistDepth,
+      Driver::kHipBreadth, Driver::kButtockDepth, Driver::kBideltoidBreadth, Driver::kNeckBaseGirth,
+      Driver::kHeadGirth, Driver::kHeadBreadth, Driver::kHeadLength, Driver::kTragionTopOfHead,
+      Driver::kMentonSellionLength, Driver::kBicepsGirthFlexed, Driver::kForearmGirthFlexed, Driver::kWristGirth,
+      Driver::kLowerThighGirth, Driver::kCalfGirth, Driver::kAnkleGirth, Driver::kHandLength, Driver::kHandBreadth,
+      Driver::kPalmLength, Driver::kFootLength, Driver::kFootBreadth, Driver::kHeelBreadth,
+  };
+  return drivers;
+}
+
 bool IsTargetKey(const std::string& key) {
   const auto& keys = TargetKeys();
   return std::find(keys.begin(), keys.end(), key) != keys.end();

@@ -31,6 +31,22 @@
 
 namespace polescan {
 
+// The shape drivers as typed keys, in DriverKeys() order (a test checks that
+// the two agree), so that the generator names a dimension by an identifier
+// the compiler checks instead of by a string.
+enum class Driver {
+  kUpperArmLength, kForearmLength, kChestHeight, kWaistHeight, kButtockHeight, kAcromionHeight, kCervicaleHeight,
+  kAxillaHeight, kSuprasternaleHeight, kTenthRibHeight, kTrochanterHeight, kKneeHeight, kAnkleHeight,
+  kChestBreadth, kChestDepth, kWaistBreadth, kWaistDepth, kHipBreadth, kButtockDepth, kBideltoidBreadth,
+  kNeckBaseGirth, kHeadGirth, kHeadBreadth, kHeadLength, kTragionTopOfHead, kMentonSellionLength,
+  kBicepsGirthFlexed, kForearmGirthFlexed, kWristGirth, kLowerThighGirth, kCalfGirth, kAnkleGirth, kHandLength,
+  kHandBreadth, kPalmLength, kFootLength, kFootBreadth, kHeelBreadth,
+};
+// The driver's key in dimensions_mm ("waist_depth").
+const char* DriverName(Driver driver);
+// Every driver, in DriverKeys() order.
+const std::vector<Driver>& AllDrivers();
+
 struct BodyParameters {
   Sex sex = Sex::kMale;
   std::string id = "body";
@@ -46,6 +62,7 @@ struct BodyParameters {
   double leg_spread_deg = 8;
 
   double at(const std::string& key) const;  // InputError naming the key when absent
+  double at(Driver driver) const { return at(DriverName(driver)); }
   std::map<std::string, double> Targets() const;  // the TargetKeys() entries
   // Every dimension present and within range, angles within range; InputError
   // "<id>: dimensions_mm.<key>: ..." otherwise.

@@ -56,6 +56,16 @@ TEST(BodyDistribution, ConditionalMeanFollowsTheCorrelations) {
   EXPECT_THROW(d.ConditionalMean({{kArmLength, 650}, {"upper_arm_length", 350}, {"forearm_length", 280}}), InputError);
 }
 
+TEST(BodyParameters, TypedDriverKeysAreTheDriverKeys) {
+  // The generator looks drivers up by Driver; every one must name a driver
+  // of the survey table, all of them, in the table's order.
+  std::vector<std::string> names;
+  for (const Driver driver : AllDrivers()) names.push_back(DriverName(driver));
+  EXPECT_EQ(names, DriverKeys());
+  const BodyParameters median = MedianBody(Sex::kFemale);
+  EXPECT_EQ(median.at(Driver::kWaistDepth), median.at("waist_depth"));
+}
+
 TEST(BodyParameters, MedianBodiesUseTheSurveyMedians) {
   for (Sex sex : {Sex::kMale, Sex::kFemale}) {
     const BodyParameters p = MedianBody(sex);

@@ -24,9 +24,6 @@ constexpr double kDegToRad = M_PI / 180.0;
 
 double Lerp(double a, double b, double t) { return a + t * (b - a); }
 
-// The mirror image of a left-side point or vector on the side `side` (+1 left, -1 right).
-Eigen::Vector3d Side(const Eigen::Vector3d& v, int side) { return Eigen::Vector3d(v.x(), side * v.y(), v.z()); }
-
 // A trunk cross-section: half-width a along y, front and back depths from the
 // centre line, superellipse exponent n.
 struct Section {
@@ -117,23 +114,24 @@ constexpr double kMargin = 100;
 BodyShape::BodyShape(const BodyParameters& parameters, const ShapeControls& controls)
     : parameters_(parameters), controls_(controls) {
   bounds_.setEmpty();
-  arm_angle_ = parameters.arm_abduction_deg * kDegToRad;
-  leg_angle_ = parameters.leg_spread_deg * kDegToRad;
+  anatomy_.arm_angle = parameters.arm_abduction_deg * kDegToRad;
+  anatomy_.leg_angle = parameters.leg_spread_deg * kDegToRad;
   const double stature = controls.head_top_z;
   // Landmark levels, kept in anatomical order even for unusual combinations.
   const double z_crotch = controls.crotch_z;
-  z_buttock_ = std::max(D("buttock_height"), z_crotch + 25);
-  z_waist_ = std::max(D("waist_height"), z_buttock_ + 60);
-  z_rib_ = std::max(D("tenth_rib_height"), z_waist_ + 25);
-  z_chest_ = std::max(D("chest_height"), z_rib_ + 50);
-  z_axilla_ = std::max(D("axilla_height"), z_chest_ + 25);
-  z_suprasternale_ = std::max(D("suprasternale_height"), z_axilla_ + 40);
-  z_cervicale_ = std::max({D("cervicale_height"), z_suprasternale_ + 40, D("acromion_height") + 30});
-  z_tragion_ = stature - D("tragion_top_of_head");
-  z_menton_ = std::min(z_tragion_ + 20 - D("menton_sellion_length"), stature - 190);
+  anatomy_.z_buttock = std::max(Dimension(Driver::kButtockHeight), z_crotch + 25);
+  anatomy_.z_waist = std::max(Dimension(Driver::kWaistHeight), anatomy_.z_buttock + 60);
+  anatomy_.z_rib = std::max(Dimension(Driver::kTenthRibHeight), anatomy_.z_waist + 25);
+  anatomy_.z_chest = std::max(Dimension(Driver::kChestHeight), anatomy_.z_rib + 50);
+  anatomy_.z_axilla = std::max(Dimension(Driver::kAxillaHeight), anatomy_.z_chest + 25);
+  anatomy_.z_suprasternale = std::max(Dimension(Driver::kSuprasternaleHeight), anatomy_.z_axilla + 40);
+  anatomy_.z_cervicale = std::max(
+      {Dimension(Driver::kCervicaleHeight), anatomy_.z_suprasternale + 40, Dimension(Driver::kAcromionHeight) + 30});
+  anatomy_.z_tragion = stature - Dimension(Driver::kTragionTopOfHead);
+  anatomy_.z_menton = std::min(anatomy_.z_tragion + 20 - Dimension(Driver::kMentonSellionLength), stature - 190);
   // The thigh is measured this far below the crotch, where the thighs stand
   // clear of each other and of the seam with the trunk.
-  furrow_drop_ = 0.015 * stature;
+  anatomy_.furrow_drop = 0.015 * stature;
   SetUpNeck();
   SetUpLegs();
   BuildTrunk();
@@ -163,28 +161,30 @@ void BodyShape::BuildTrunk() {
   // Sections at the three girth levels, from ANSUR breadths and depths. The
   // hips are at least as wide as the thighs below them, so that the outline of
   // the hip runs on down the thigh instead of stepping out to it.
-  const Section hip =
-      FitSection(std::max(0.5 * D("hip_breadth"), thigh_outer_at_furrow_ + 4), 0.42 * D("buttock_depth"),
-                 0.58 * D("buttock_depth"), 0.97 * D(kHipGirth), 2.0, 2.8)
-          .Scaled(c.hip_scale);
-  const Section waist = FitSection(0.5 * D("waist_breadth"), 0.55 * D("waist_depth"), 0.45 * D("waist_depth"),
-                                   D(kWaistGirth), 2.0, 2.7)
+  const Section hip = FitSection(std::max(0.5 * Dimension(Driver::kHipBreadth), anatomy_.thigh_outer_at_furrow + 4),
+                                 0.42 * Dimension(Driver::kButtockDepth), 0.58 * Dimension(Driver::kButtockDepth),
+                                 0.97 * Target(kHipGirth), 2.0, 2.8)
+                          .Scaled(c.hip_scale);
+  const Section waist = FitSection(0.5 * Dimension(Driver::kWaistBreadth), 0.55 * Dimension(Driver::kWaistDepth),
+                                   0.45 * Dimension(Driver::kWaistDepth), Target(kWaistGirth), 2.0, 2.7)
                             .Scaled(c.waist_scale);
   // Women: the trunk under the bust; the breasts below make up the rest.
-  const double chest_depth = D("chest_depth");
-  const Section chest = female ? FitSection(0.48 * D("chest_breadth"), 0.40 * chest_depth, 0.40 * chest_depth,
-                                            0.86 * D(kChestGirth), 2.0, 2.6)
+  const double chest_depth = Dimension(Driver::kChestDepth);
+  const Section chest = female ? FitSection(0.48 * Dimension(Driver::kChestBreadth), 0.40 * chest_depth,
+                                            0.40 * chest_depth, 0.86 * Target(kChestGirth), 2.0, 2.6)
                                      .Scaled(c.chest_scale)
-                               : FitSection(0.5 * D("chest_breadth"), 0.5 * chest_depth, 0.5 * chest_depth,
-                                            D(kChestGirth), 2.0, 2.7)
+                               : FitSection(0.5 * Dimension(Driver::kChestBreadth), 0.5 * chest_depth,
+                                            0.5 * chest_depth, Target(kChestGirth), 2.0, 2.7)
                                      .Scaled(c.chest_scale);
 
   const double y_shoulder = c.acromion_half_breadth - 12;
   const double x_shoulder = -0.04 * chest_depth;
-  trunk_bottom_centre_x_ = 0;
+  anatomy_.trunk_bottom_centre_x = 0;
 
-  const double neck_side = neck_side_, neck_depth = neck_depth_;
-  auto neck_axis_x = [&](double z) { return neck_top_.x() - (neck_top_.z() - z) * neck_axis_.x() / neck_axis_.z(); };
+  const double neck_side = anatomy_.neck_side, neck_depth = anatomy_.neck_depth;
+  auto neck_axis_x = [&](double z) {
+    return anatomy_.neck_top.x() - (anatomy_.neck_top.z() - z) * anatomy_.neck_axis.x() / anatomy_.neck_axis.z();
+  };
 
   std::vector<LoftLevel> levels;
   auto add = [&](double z, const Section& s, double centre_x) {
@@ -196,41 +196,41 @@ void BodyShape::BuildTrunk() {
   // the thighs' outsides carry the outline of the hips on down.
   const Section bottom{hip.a * 0.36, hip.front * 0.74, hip.back * 0.78, 2.2};
   add(z_crotch, bottom, 0);
-  add(z_crotch + 0.55 * (z_buttock_ - z_crotch), {hip.a * 0.97, hip.front * 0.92, hip.back * 0.95, hip.n}, 0);
-  add(z_buttock_, hip, 0);
-  hip_half_width_ = hip.a;
+  add(z_crotch + 0.55 * (anatomy_.z_buttock - z_crotch), {hip.a * 0.97, hip.front * 0.92, hip.back * 0.95, hip.n}, 0);
+  add(anatomy_.z_buttock, hip, 0);
+  anatomy_.hip_half_width = hip.a;
   const double w_upper_hip = female ? 0.35 : 0.45;
-  add(z_buttock_ + 0.45 * (z_waist_ - z_buttock_),
+  add(anatomy_.z_buttock + 0.45 * (anatomy_.z_waist - anatomy_.z_buttock),
       {Lerp(hip.a, waist.a, w_upper_hip), Lerp(hip.front, waist.front, 0.5), Lerp(hip.back, waist.back, 0.6),
        Lerp(hip.n, waist.n, 0.5)},
       0);
-  add(z_waist_, waist, (female ? 0.05 : 0.03) * D("waist_depth"));
+  add(anatomy_.z_waist, waist, (female ? 0.05 : 0.03) * Dimension(Driver::kWaistDepth));
   const double w_rib = female ? 0.30 : 0.45;
-  add(z_rib_,
+  add(anatomy_.z_rib,
       {Lerp(waist.a, chest.a, w_rib), Lerp(waist.front, chest.front, 0.5), Lerp(waist.back, chest.back, 0.55),
        Lerp(waist.n, chest.n, 0.5)},
-      0.01 * D("waist_depth"));
-  add(z_chest_, chest, 0);
+      0.01 * Dimension(Driver::kWaistDepth));
+  add(anatomy_.z_chest, chest, 0);
   // The latissimus makes the trunk widest just under the armpits.
-  add(z_axilla_, {(female ? 1.0 : 1.03) * chest.a, chest.front * 0.95, chest.back * 1.0, chest.n}, -5);
-  trunk_half_width_at_axilla_ = (female ? 1.0 : 1.03) * chest.a;
+  add(anatomy_.z_axilla, {(female ? 1.0 : 1.03) * chest.a, chest.front * 0.95, chest.back * 1.0, chest.n}, -5);
+  anatomy_.trunk_half_width_at_axilla = (female ? 1.0 : 1.03) * chest.a;
   // Above the armpits the thorax narrows and its front curves back to the
   // sternal notch; trapezius and deltoids (below) make the shoulders.
-  const double z_shoulder = std::min(D("acromion_height"), z_suprasternale_) - 25;
+  const double z_shoulder = std::min(Dimension(Driver::kAcromionHeight), anatomy_.z_suprasternale) - 25;
   add(z_shoulder, {0.86 * chest.a, chest.front * 0.78, chest.back * 0.93, 2.3}, x_shoulder - 3);
   {
-    const double z = z_suprasternale_ + 5;
+    const double z = anatomy_.z_suprasternale + 5;
     add(z, {0.62 * chest.a, chest.front * 0.60, chest.back * 0.80, 2.2}, x_shoulder - 5);
   }
   // The top of the trunk stays under the cervicale, so that the back of the
   // neck is free above it; the neck and the trapezius blend it in.
   {
-    const double z = z_cervicale_ - 22;
+    const double z = anatomy_.z_cervicale - 22;
     const double cx = neck_axis_x(z);
     add(z, {1.25 * neck_side, 0.9 * neck_depth, 1.12 * neck_depth, 2.1}, cx);
   }
   {
-    const double z = z_cervicale_ - 4;
+    const double z = anatomy_.z_cervicale - 4;
     const double cx = neck_axis_x(z);
     add(z, {1.0 * neck_side, 0.5 * neck_depth, 0.95 * neck_depth, 2.0}, cx);
   }
@@ -247,48 +247,48 @@ void BodyShape::BuildTrunk() {
   // Buttocks: two ellipsoids behind the hip section give the cleft and, at
   // their lower edge, the gluteal fold.
   {
-    const double hb = D("hip_breadth") * c.hip_scale;
-    const double rz = std::clamp(0.75 * (z_buttock_ - z_crotch) + 25, 45.0, 85.0);
+    const double hb = Dimension(Driver::kHipBreadth) * c.hip_scale;
+    const double rz = std::clamp(0.75 * (anatomy_.z_buttock - z_crotch) + 25, 45.0, 85.0);
     const double ry = 0.25 * hb, rx = 0.55 * ry;
-    buttock_point_y_ = -0.2 * hb;
-    const Eigen::Vector3d centre(-hip.back + rx - 6, 0.2 * hb, z_buttock_ - 0.2 * rz);
+    anatomy_.buttock_point_y = -0.2 * hb;
+    const Eigen::Vector3d centre(-hip.back + rx - 6, 0.2 * hb, anatomy_.z_buttock - 0.2 * rz);
     const int left = AddEllipsoid(Ellipsoid(centre, {rx, ry, rz}), kPartTorso, kMargin);
-    const int right = AddEllipsoid(Ellipsoid(Side(centre, -1), {rx, ry, rz}), kPartTorso, kMargin);
+    const int right = AddEllipsoid(Ellipsoid(MirrorToSide(centre, -1), {rx, ry, rz}), kPartTorso, kMargin);
     AddStep(AddChain({left}, {0}), AddChain({right}, {0}), 10, 45);
   }
   // Bust (women): two teardrops on the chest reaching the measured chest depth.
   if (female) {
     const double s = c.chest_scale;
-    const double breadth = D("chest_breadth") * s;
+    const double breadth = Dimension(Driver::kChestBreadth) * s;
     const double r = 0.26 * breadth;
     const double bust_x = chest_depth * s - chest.back;
-    chest_point_y_ = 0.34 * breadth;
+    anatomy_.chest_point_y = 0.34 * breadth;
     // A teardrop: from high on the chest wall, inside it, down and forwards to
     // a round lower pole whose front is the bust point.
-    const Eigen::Vector3d top(chest.front * 0.50, 0.85 * chest_point_y_, z_chest_ + 1.0 * r);
-    const Eigen::Vector3d pole(bust_x - 0.62 * r, 1.04 * chest_point_y_, z_chest_ - 0.05 * r);
+    const Eigen::Vector3d top(chest.front * 0.50, 0.85 * anatomy_.chest_point_y, anatomy_.z_chest + 1.0 * r);
+    const Eigen::Vector3d pole(bust_x - 0.62 * r, 1.04 * anatomy_.chest_point_y, anatomy_.z_chest - 0.05 * r);
     // r1 across (e1 ~ y), r2 front-back.
     const std::vector<SegmentKnot> knots = {{0, 0.45 * r, 0.20 * r}, {0.6, 0.88 * r, 0.50 * r}, {1, 1.0 * r, 0.62 * r}};
     const int left = AddSegment(TaperedSegment(top, pole, Eigen::Vector3d::UnitY(), knots), kPartTorso, kMargin);
-    const int right =
-        AddSegment(TaperedSegment(Side(top, -1), Side(pole, -1), -Eigen::Vector3d::UnitY(), Mirrored(knots, -1)),
-                   kPartTorso, kMargin);
+    const int right = AddSegment(
+        TaperedSegment(MirrorToSide(top, -1), MirrorToSide(pole, -1), -Eigen::Vector3d::UnitY(), Mirrored(knots, -1)),
+        kPartTorso, kMargin);
     AddStep(AddChain({left}, {0}), AddChain({right}, {0}), 15, 40);
   } else {
-    chest_point_y_ = 0.33 * D("chest_breadth") * c.chest_scale;
+    anatomy_.chest_point_y = 0.33 * Dimension(Driver::kChestBreadth) * c.chest_scale;
   }
   // Trapezius: from the side of the neck down and out to the acromion; its top
   // is the shoulder line.
   {
-    const double z_acromion = D("acromion_height");
+    const double z_acromion = Dimension(Driver::kAcromionHeight);
     // It starts low on the side of the neck, so the neck's tape plane clears it.
-    const Eigen::Vector3d from(neck_axis_x(z_cervicale_) - 10, 0.55 * neck_side, z_cervicale_ - 45);
+    const Eigen::Vector3d from(neck_axis_x(anatomy_.z_cervicale) - 10, 0.55 * neck_side, anatomy_.z_cervicale - 45);
     const Eigen::Vector3d to(x_shoulder - 5, y_shoulder - 22, z_acromion - 24);
     const std::vector<SegmentKnot> knots = {{0, 48, 32}, {0.5, 50, 30}, {1, 46, 28}};
     int ids[2];
     for (int side : {+1, -1}) {
-      ids[side > 0 ? 0 : 1] = AddSegment(TaperedSegment(Side(from, side), Side(to, side), Eigen::Vector3d::UnitX(),
-                                                        Mirrored(knots, side)),
+      ids[side > 0 ? 0 : 1] = AddSegment(TaperedSegment(MirrorToSide(from, side), MirrorToSide(to, side),
+                                                        Eigen::Vector3d::UnitX(), Mirrored(knots, side)),
                                          kPartTorso, kMargin);
     }
     AddStep(AddChain({ids[0]}, {0}), AddChain({ids[1]}, {0}), 0, 30);
@@ -300,39 +300,42 @@ void BodyShape::SetUpNeck() {
   // pass under the chin in front and above the top of the trunk (the
   // cervicale) behind: over the neck's depth it rises 2 b tan(tilt), so the
   // lean grows with the height the cervicale has over the chin.
-  const double neck_girth = D(kNeckGirth) * controls_.neck_scale;
-  neck_side_ = neck_girth / EllipsePerimeter(1.0, 0.92);
-  neck_depth_ = 0.92 * neck_side_;
+  const double neck_girth = Target(kNeckGirth) * controls_.neck_scale;
+  anatomy_.neck_side = neck_girth / EllipsePerimeter(1.0, 0.92);
+  anatomy_.neck_depth = 0.92 * anatomy_.neck_side;
   // The lean and the tape's place follow the target, not the fitting control,
   // so that fitting the girth does not move the plane it is measured in.
-  const double b = 0.92 * D(kNeckGirth) / EllipsePerimeter(1.0, 0.92);
-  const double rise = (z_cervicale_ + 15) - (z_menton_ - 15) + 6;
+  const double b = 0.92 * Target(kNeckGirth) / EllipsePerimeter(1.0, 0.92);
+  const double rise = (anatomy_.z_cervicale + 15) - (anatomy_.z_menton - 15) + 6;
   const double tilt = std::clamp(std::atan2(rise, 2 * b), 12 * kDegToRad, 30 * kDegToRad);
-  neck_axis_ = Eigen::Vector3d(std::sin(tilt), 0, std::cos(tilt));
-  head_length_ = D("head_length");
-  head_centre_x_ = -0.04 * D("chest_depth") + 14;
-  neck_top_ = Eigen::Vector3d(head_centre_x_ - 0.13 * head_length_, 0, z_menton_ + 8);
+  anatomy_.neck_axis = Eigen::Vector3d(std::sin(tilt), 0, std::cos(tilt));
+  anatomy_.head_length = Dimension(Driver::kHeadLength);
+  anatomy_.head_centre_x = -0.04 * Dimension(Driver::kChestDepth) + 14;
+  anatomy_.neck_top = Eigen::Vector3d(anatomy_.head_centre_x - 0.13 * anatomy_.head_length, 0, anatomy_.z_menton + 8);
   // Just below the laryngeal prominence, about half way up the front of the
   // neck, within that window.
-  const double lo = std::max(z_suprasternale_ + 25, z_cervicale_ + 15 - 2 * b * std::tan(tilt));
-  const double hi = z_menton_ - 15;
-  const double tape_front_z = lo <= hi ? std::clamp(z_suprasternale_ + 0.55 * (z_menton_ - z_suprasternale_), lo, hi) : hi;
+  const double lo = std::max(anatomy_.z_suprasternale + 25, anatomy_.z_cervicale + 15 - 2 * b * std::tan(tilt));
+  const double hi = anatomy_.z_menton - 15;
+  const double tape_front_z =
+      lo <= hi ? std::clamp(anatomy_.z_suprasternale + 0.55 * (anatomy_.z_menton - anatomy_.z_suprasternale), lo, hi)
+               : hi;
   const double tape_axis_z = tape_front_z + b * std::sin(tilt);
-  neck_tape_centre_ = neck_top_ - (neck_top_.z() - tape_axis_z) / std::cos(tilt) * neck_axis_;
+  anatomy_.neck_tape_centre =
+      anatomy_.neck_top - (anatomy_.neck_top.z() - tape_axis_z) / std::cos(tilt) * anatomy_.neck_axis;
 }
 
 void BodyShape::BuildHeadAndNeck() {
   const ShapeControls& c = controls_;
   const double stature = c.head_top_z;
-  const double neck_side = neck_side_, neck_depth = neck_depth_;
-  const double L = head_length_, B = D("head_breadth");
-  const Eigen::Vector3d neck_top = neck_top_;
-  const double tilt = std::atan2(neck_axis_.x(), neck_axis_.z());
+  const double neck_side = anatomy_.neck_side, neck_depth = anatomy_.neck_depth;
+  const double L = anatomy_.head_length, B = Dimension(Driver::kHeadBreadth);
+  const Eigen::Vector3d neck_top = anatomy_.neck_top;
+  const double tilt = std::atan2(anatomy_.neck_axis.x(), anatomy_.neck_axis.z());
   const Eigen::Vector3d front(std::cos(tilt), 0, -std::sin(tilt));  // perpendicular to the axis, forwards
-  const double bottom_z = z_suprasternale_ - 25;
-  const Eigen::Vector3d neck_bottom = neck_top - (neck_top.z() - bottom_z) / std::cos(tilt) * neck_axis_;
+  const double bottom_z = anatomy_.z_suprasternale - 25;
+  const Eigen::Vector3d neck_bottom = neck_top - (neck_top.z() - bottom_z) / std::cos(tilt) * anatomy_.neck_axis;
   const double length = (neck_top - neck_bottom).norm();
-  const double t_tape = (neck_tape_centre_ - neck_bottom).norm() / length;
+  const double t_tape = (anatomy_.neck_tape_centre - neck_bottom).norm() / length;
   // Flared at its base (inside the trunk), even around the tape, slimmer under the head.
   std::vector<SegmentKnot> knots;
   for (const SegmentKnot& k : std::vector<SegmentKnot>{{0, 1.12 * neck_depth, 1.15 * neck_side},
@@ -350,10 +353,10 @@ void BodyShape::BuildHeadAndNeck() {
   AddStep(AddChain({neck}, {0}), -1, 0, 15);
 
   // Head: cranium sized to the head girth, face, chin, jaw, nose, ears.
-  const double girth_scale = D("head_girth") / EllipsePerimeter(0.5 * L, 0.5 * B);
+  const double girth_scale = Dimension(Driver::kHeadGirth) / EllipsePerimeter(0.5 * L, 0.5 * B);
   const double ax = 0.5 * L * girth_scale, ay = 0.5 * B * girth_scale;
-  const double z_centre = z_tragion_ + 0.30 * (stature - z_tragion_);
-  const double x0 = head_centre_x_;
+  const double z_centre = anatomy_.z_tragion + 0.30 * (stature - anatomy_.z_tragion);
+  const double x0 = anatomy_.head_centre_x;
   std::vector<int> members;
   std::vector<double> blends;
   auto member = [&](int id, double blend) {
@@ -361,8 +364,8 @@ void BodyShape::BuildHeadAndNeck() {
     blends.push_back(blend);
   };
   member(AddEllipsoid(Ellipsoid({x0, 0, z_centre}, {ax, ay, stature - z_centre}), kPartHead, kMargin), 0);
-  const double z_sellion = z_tragion_ + 20;
-  const double face_height = z_sellion - z_menton_;
+  const double z_sellion = anatomy_.z_tragion + 20;
+  const double face_height = z_sellion - anatomy_.z_menton;
   // The face: one vertical tapered solid from the brow to the chin, wide at the
   // cheekbones (bizygomatic breadth ~ 0.92 head breadth), narrowing over the
   // jaw (bigonial ~ 0.75) to a round chin, its front set forwards (r1 front-back
@@ -371,8 +374,8 @@ void BodyShape::BuildHeadAndNeck() {
     const double chin_round = 0.09 * L;
     // Leaning forwards a little, so the jaw line rises from the chin to the ear.
     const Eigen::Vector3d from(x0 - 0.04 * L, 0, z_sellion + 0.12 * face_height);
-    const Eigen::Vector3d to(x0 + 0.10 * L, 0, z_menton_ + chin_round);
-    lower_face_centre_ = Eigen::Vector3d(x0 + 0.22 * L, 0, z_menton_ + 0.30 * face_height);
+    const Eigen::Vector3d to(x0 + 0.10 * L, 0, anatomy_.z_menton + chin_round);
+    anatomy_.lower_face_centre = Eigen::Vector3d(x0 + 0.22 * L, 0, anatomy_.z_menton + 0.30 * face_height);
     member(AddSegment(TaperedSegment(from, to, Eigen::Vector3d::UnitX(),
                                      {{0, 0.31 * L, 0.45 * B, 0.21 * L},
                                       {0.35, 0.31 * L, 0.46 * B, 0.17 * L},
@@ -382,47 +385,51 @@ void BodyShape::BuildHeadAndNeck() {
                       kPartHead, kMargin),
            26);
   }
-  member(AddSegment(TaperedSegment({x0 + 0.49 * L, 0, z_sellion - 2}, {x0 + 0.49 * L + 14, 0, z_sellion - 0.40 * face_height},
-                                   Eigen::Vector3d::UnitY(), {{0, 5, 5}, {0.75, 10, 8}, {1, 10, 7}}),
-                    kPartHead, kMargin),
+  member(AddSegment(
+             TaperedSegment({x0 + 0.49 * L, 0, z_sellion - 2}, {x0 + 0.49 * L + 14, 0, z_sellion - 0.40 * face_height},
+                            Eigen::Vector3d::UnitY(), {{0, 5, 5}, {0.75, 10, 8}, {1, 10, 7}}),
+             kPartHead, kMargin),
          7);
   for (int side : {+1, -1}) {
     const Eigen::Matrix3d tip = Eigen::AngleAxisd(-15 * kDegToRad, Eigen::Vector3d::UnitY()).toRotationMatrix();
-    member(AddEllipsoid(Ellipsoid(Side({x0 - 0.06 * L, ay - 6, z_tragion_ + 8}, side), {13, 8, 29}, tip), kPartHead,
-                        kMargin),
-           6);
+    member(
+        AddEllipsoid(Ellipsoid(MirrorToSide({x0 - 0.06 * L, ay - 6, anatomy_.z_tragion + 8}, side), {13, 8, 29}, tip),
+                     kPartHead, kMargin),
+        6);
   }
   AddStep(AddChain(members, blends), -1, 0, 14);
 }
 
 void BodyShape::BuildArm(int side) {
   const ShapeControls& c = controls_;
-  const double s = std::sin(arm_angle_), co = std::cos(arm_angle_);
+  const double s = std::sin(anatomy_.arm_angle), co = std::cos(anatomy_.arm_angle);
   const Eigen::Vector3d d(0, s, -co);  // left arm, shoulder to wrist
   const double y_joint = c.acromion_half_breadth - 12;
-  const double deltoid = std::clamp(0.5 * D("bideltoid_breadth") - y_joint, 40.0, 68.0);
+  const double deltoid = std::clamp(0.5 * Dimension(Driver::kBideltoidBreadth) - y_joint, 40.0, 68.0);
   // The humeral head sits about 40 mm under the acromion; the deltoid caps it
   // (its top cap is flattened to about level with the acromion).
-  const Eigen::Vector3d shoulder(-0.04 * D("chest_depth"), y_joint, D("acromion_height") - 40);
-  const double upper = c.arm_scale * D("upper_arm_length"), fore = c.arm_scale * D("forearm_length");
+  const Eigen::Vector3d shoulder(-0.04 * Dimension(Driver::kChestDepth), y_joint,
+                                 Dimension(Driver::kAcromionHeight) - 40);
+  const double upper = c.arm_scale * Dimension(Driver::kUpperArmLength),
+               fore = c.arm_scale * Dimension(Driver::kForearmLength);
   const Eigen::Vector3d elbow = shoulder + upper * d, wrist = elbow + fore * d;
   if (side > 0) {
-    shoulder_joint_left_ = shoulder;
-    elbow_left_ = elbow;
-    wrist_left_ = wrist;
-    arm_direction_left_ = d;
+    anatomy_.shoulder_joint_left = shoulder;
+    anatomy_.elbow_left = elbow;
+    anatomy_.wrist_left = wrist;
+    anatomy_.arm_direction_left = d;
   }
-  const double biceps = 0.90 * D("biceps_girth_flexed") / (2 * M_PI);  // relaxed
-  const double forearm = 0.93 * D("forearm_girth_flexed") / (2 * M_PI);
+  const double biceps = 0.90 * Dimension(Driver::kBicepsGirthFlexed) / (2 * M_PI);  // relaxed
+  const double forearm = 0.93 * Dimension(Driver::kForearmGirthFlexed) / (2 * M_PI);
   const double elbow_r = 0.88 * forearm;
-  const double wrist_r = D("wrist_girth") / (2 * M_PI);
+  const double wrist_r = Dimension(Driver::kWristGirth) / (2 * M_PI);
   // The deltoid bulges outwards; on the inner side the arm must leave the side
   // of the trunk above the chest's measuring level, so that the armpit opens
   // there: its inner half-thickness m at the top satisfies
   //   y_joint + (z_joint - z_clear) tan a - m / cos a >= trunk half-width + gap.
-  const double z_clear = std::max(z_axilla_, z_chest_ + 30);
-  const double inner = std::clamp(co * (y_joint - trunk_half_width_at_axilla_ - 12 + (shoulder.z() - z_clear) * s / co),
-                                  25.0, deltoid);
+  const double z_clear = std::max(anatomy_.z_axilla, anatomy_.z_chest + 30);
+  const double inner = std::clamp(
+      co * (y_joint - anatomy_.trunk_half_width_at_axilla - 12 + (shoulder.z() - z_clear) * s / co), 25.0, deltoid);
   const double r_top = 0.5 * (deltoid + inner), o_top = 0.5 * (deltoid - inner);
   const double inner_mid = std::min(0.92 * deltoid, std::max(inner, 0.9 * biceps));
   // r1 front-back, r2 across (in the frontal plane); e2 = d x e1 points inwards
@@ -437,7 +444,7 @@ void BodyShape::BuildArm(int side) {
                                                {0.25, 1.08 * forearm, 0.92 * forearm},
                                                {0.62, 0.9 * forearm, 0.76 * forearm},
                                                {1, 1.15 * wrist_r, 0.85 * wrist_r}};
-  const double hand_length = D("hand_length"), hand_breadth = D("hand_breadth");
+  const double hand_length = Dimension(Driver::kHandLength), hand_breadth = Dimension(Driver::kHandBreadth);
   const double tip = 8.5;
   // Hand: r1 across the palm (along x, thumb forwards), r2 its thickness (the
   // palm faces the body); o2 curls the fingers a little towards the palm.
@@ -449,21 +456,23 @@ void BodyShape::BuildArm(int side) {
                                                {1, 0.28 * hand_breadth, tip, 0, 6}};
   const Eigen::Vector3d hand_end = wrist + (hand_length - 2 * tip) * d;
   const Eigen::Vector3d x = Eigen::Vector3d::UnitX();
-  const int upper_id = AddSegment(TaperedSegment(Side(shoulder, side), Side(elbow, side), x, Mirrored(upper_knots, side), 0.7, 1.0),
-                                  side > 0 ? kPartUpperArmLeft : kPartUpperArmRight, kMargin);
-  const int fore_id = AddSegment(TaperedSegment(Side(elbow, side), Side(wrist, side), x, fore_knots),
+  const int upper_id = AddSegment(
+      TaperedSegment(MirrorToSide(shoulder, side), MirrorToSide(elbow, side), x, Mirrored(upper_knots, side), 0.7, 1.0),
+      side > 0 ? kPartUpperArmLeft : kPartUpperArmRight, kMargin);
+  const int fore_id = AddSegment(TaperedSegment(MirrorToSide(elbow, side), MirrorToSide(wrist, side), x, fore_knots),
                                  side > 0 ? kPartForearmLeft : kPartForearmRight, kMargin);
   // The fingertips round off over twice the fingers' half-thickness.
-  const int hand_id = AddSegment(TaperedSegment(Side(wrist, side), Side(hand_end, side), x, Mirrored(hand_knots, side),
-                                                1.0, 2.0),
-                                 side > 0 ? kPartHandLeft : kPartHandRight, kMargin);
+  const int hand_id = AddSegment(
+      TaperedSegment(MirrorToSide(wrist, side), MirrorToSide(hand_end, side), x, Mirrored(hand_knots, side), 1.0, 2.0),
+      side > 0 ? kPartHandLeft : kPartHandRight, kMargin);
   // Thumb: from the front edge of the palm near the wrist, forwards and down.
   const Eigen::Vector3d palm_normal = d.cross(x);  // towards the body for the left hand
   const Eigen::Vector3d base = wrist + 0.12 * hand_length * d + 0.25 * hand_breadth * x + 6 * palm_normal;
   const Eigen::Vector3d direction = (0.82 * d + 0.45 * x + 0.30 * palm_normal).normalized();
-  const int thumb_id = AddSegment(TaperedSegment(Side(base, side), Side(base + 0.30 * hand_length * direction, side),
-                                                 Side(palm_normal, side), {{0, 12, 11}, {0.6, 10.5, 9.5}, {1, 9, 8.5}}),
-                                  side > 0 ? kPartHandLeft : kPartHandRight, kMargin);
+  const int thumb_id =
+      AddSegment(TaperedSegment(MirrorToSide(base, side), MirrorToSide(base + 0.30 * hand_length * direction, side),
+                                MirrorToSide(palm_normal, side), {{0, 12, 11}, {0.6, 10.5, 9.5}, {1, 9, 8.5}}),
+                 side > 0 ? kPartHandLeft : kPartHandRight, kMargin);
   const int chain = AddChain({upper_id, fore_id, hand_id, thumb_id}, {0, 22, 14, 10});
   if (side > 0) {
     AddStep(chain, -1, 0, 24);
@@ -476,47 +485,48 @@ void BodyShape::BuildArm(int side) {
 void BodyShape::SetUpLegs() {
   const ShapeControls& c = controls_;
   const double z_crotch = c.crotch_z;
-  z_hip_ = z_crotch + std::max(D("trochanter_height") - D(kCrotchHeight), 30.0) - 10;
-  const double thigh = D(kThighGirth) * c.thigh_scale;
+  anatomy_.z_hip = z_crotch + std::max(Dimension(Driver::kTrochanterHeight) - Target(kCrotchHeight), 30.0) - 10;
+  const double thigh = Target(kThighGirth) * c.thigh_scale;
   // High on the thigh the section is deeper than wide (the thighs press together).
-  thigh_side_ = thigh / EllipsePerimeter(1.0, 1.25);
-  thigh_depth_ = 1.25 * thigh_side_;
-  const double z_furrow = z_crotch - furrow_drop_;
-  const double tan_leg = std::tan(leg_angle_);
+  anatomy_.thigh_side = thigh / EllipsePerimeter(1.0, 1.25);
+  anatomy_.thigh_depth = 1.25 * anatomy_.thigh_side;
+  const double z_furrow = z_crotch - anatomy_.furrow_drop;
+  const double tan_leg = std::tan(anatomy_.leg_angle);
   // Hip joints a quarter of the hip breadth from the midline, or further when
   // needed for the thighs to clear each other by 10 mm at the gluteal furrow
   // (a tape must pass between them).
-  y_hip_ = std::max(0.25 * D("hip_breadth") + 2, thigh_side_ + 5 - (z_hip_ - z_furrow) * tan_leg);
-  thigh_outer_at_furrow_ = y_hip_ + (z_hip_ - z_furrow) * tan_leg + thigh_side_;
+  anatomy_.y_hip = std::max(0.25 * Dimension(Driver::kHipBreadth) + 2,
+                            anatomy_.thigh_side + 5 - (anatomy_.z_hip - z_furrow) * tan_leg);
+  anatomy_.thigh_outer_at_furrow = anatomy_.y_hip + (anatomy_.z_hip - z_furrow) * tan_leg + anatomy_.thigh_side;
 }
 
 void BodyShape::BuildLeg(int side) {
   const ShapeControls& c = controls_;
   const double z_crotch = c.crotch_z;
-  const double z_hip = z_hip_;
-  const double z_knee = D("knee_height") - 5, z_ankle = D("ankle_height") + 5;
-  const double thigh_side = thigh_side_, thigh_depth = thigh_depth_;
-  const double z_furrow = z_crotch - furrow_drop_;
-  const double y_hip = y_hip_;
-  const Eigen::Vector3d d(0, std::sin(leg_angle_), -std::cos(leg_angle_));
+  const double z_hip = anatomy_.z_hip;
+  const double z_knee = Dimension(Driver::kKneeHeight) - 5, z_ankle = Dimension(Driver::kAnkleHeight) + 5;
+  const double thigh_side = anatomy_.thigh_side, thigh_depth = anatomy_.thigh_depth;
+  const double z_furrow = z_crotch - anatomy_.furrow_drop;
+  const double y_hip = anatomy_.y_hip;
+  const Eigen::Vector3d d(0, std::sin(anatomy_.leg_angle), -std::cos(anatomy_.leg_angle));
   const Eigen::Vector3d hip(0, y_hip, z_hip);
-  const Eigen::Vector3d knee = hip + (z_hip - z_knee) / std::cos(leg_angle_) * d;
-  const Eigen::Vector3d ankle = hip + (z_hip - z_ankle) / std::cos(leg_angle_) * d;
+  const Eigen::Vector3d knee = hip + (z_hip - z_knee) / std::cos(anatomy_.leg_angle) * d;
+  const Eigen::Vector3d ankle = hip + (z_hip - z_ankle) / std::cos(anatomy_.leg_angle) * d;
   if (side > 0) {
-    hip_joint_left_ = hip;
-    knee_left_ = knee;
-    ankle_left_ = ankle;
-    leg_direction_left_ = d;
+    anatomy_.hip_joint_left = hip;
+    anatomy_.knee_left = knee;
+    anatomy_.ankle_left = ankle;
+    anatomy_.leg_direction_left = d;
   }
   const double t_furrow = std::clamp((z_hip - z_furrow) / (z_hip - z_knee), 0.05, 0.4);
-  const double lower_thigh = D("lower_thigh_girth") / (2 * M_PI);
+  const double lower_thigh = Dimension(Driver::kLowerThighGirth) / (2 * M_PI);
   const double furrow_r = 0.5 * (thigh_side + thigh_depth);
   const double mid = 0.52 * furrow_r + 0.48 * lower_thigh;
   // r1 front-back, r2 across.
   // At the hip joint the thigh is still inside the pelvis: slimmer and set
   // back, so that at the buttock level the hips, not the thighs, are outermost.
   // On the outside, though, it already reaches the line of the hip above.
-  const double outer_top = std::clamp(hip_half_width_ - y_hip - 2, 0.8 * thigh_side, 1.25 * thigh_side);
+  const double outer_top = std::clamp(anatomy_.hip_half_width - y_hip - 2, 0.8 * thigh_side, 1.25 * thigh_side);
   const double inner_top = 0.75 * thigh_side;
   const std::vector<SegmentKnot> thigh_knots = {{0, 0.82 * thigh_depth, 0.5 * (outer_top + inner_top),
                                                  -0.12 * thigh_depth, -0.5 * (outer_top - inner_top)},
@@ -524,7 +534,7 @@ void BodyShape::BuildLeg(int side) {
                                                 {0.55, 1.06 * mid, 0.96 * mid},
                                                 {0.88, 1.02 * lower_thigh, 0.98 * lower_thigh},
                                                 {1, 0.98 * lower_thigh, 0.86 * lower_thigh}};
-  const double calf = D("calf_girth") / (2 * M_PI), ankle_r = D("ankle_girth") / (2 * M_PI);
+  const double calf = Dimension(Driver::kCalfGirth) / (2 * M_PI), ankle_r = Dimension(Driver::kAnkleGirth) / (2 * M_PI);
   // The knee is narrow across and deep; the calf bulges backwards.
   const std::vector<SegmentKnot> shank_knots = {{0, 0.98 * lower_thigh, 0.86 * lower_thigh},
                                                 {0.30, 1.08 * calf, 0.92 * calf, -0.12 * calf},
@@ -533,7 +543,8 @@ void BodyShape::BuildLeg(int side) {
                                                 {1, 1.10 * ankle_r, 1.05 * ankle_r}};
   // Foot along its axis, toes out by 7 degrees: r1 half height, r2 half width,
   // o1 height of the section's centre; cut flat by the floor.
-  const double foot_length = D("foot_length"), foot_breadth = D("foot_breadth"), heel = D("heel_breadth");
+  const double foot_length = Dimension(Driver::kFootLength), foot_breadth = Dimension(Driver::kFootBreadth),
+               heel = Dimension(Driver::kHeelBreadth);
   const double toe_out = 7 * kDegToRad;
   const Eigen::Vector3d f(std::cos(toe_out), std::sin(toe_out), 0);
   const Eigen::Vector3d ankle_floor(ankle.x(), ankle.y(), 0);
@@ -547,12 +558,13 @@ void BodyShape::BuildLeg(int side) {
                                                {0.88, 15, 0.47 * foot_breadth, 10},
                                                {1, toe_cap, 0.36 * foot_breadth, 7}};
   const Eigen::Vector3d x = Eigen::Vector3d::UnitX();
-  const int thigh_id =
-      AddSegment(TaperedSegment(Side(hip, side), Side(knee, side), x, Mirrored(thigh_knots, side), 0.6, 1.0),
-                 side > 0 ? kPartThighLeft : kPartThighRight, kMargin);
-  const int shank_id = AddSegment(TaperedSegment(Side(knee, side), Side(ankle, side), x, shank_knots),
+  const int thigh_id = AddSegment(
+      TaperedSegment(MirrorToSide(hip, side), MirrorToSide(knee, side), x, Mirrored(thigh_knots, side), 0.6, 1.0),
+      side > 0 ? kPartThighLeft : kPartThighRight, kMargin);
+  const int shank_id = AddSegment(TaperedSegment(MirrorToSide(knee, side), MirrorToSide(ankle, side), x, shank_knots),
                                   side > 0 ? kPartShankLeft : kPartShankRight, kMargin);
-  TaperedSegment foot(Side(heel_end, side), Side(toe_end, side), Eigen::Vector3d::UnitZ(), Mirrored(foot_knots, side));
+  TaperedSegment foot(MirrorToSide(heel_end, side), MirrorToSide(toe_end, side), Eigen::Vector3d::UnitZ(),
+                      Mirrored(foot_knots, side));
   foot.SetFloor(0, 5);
   const int foot_id = AddSegment(foot, side > 0 ? kPartFootLeft : kPartFootRight, kMargin);
   const int chain = AddChain({thigh_id, shank_id, foot_id}, {0, 26, 20});
@@ -657,92 +669,6 @@ std::vector<Eigen::Vector3d> BodyShape::SurfaceSeeds() const {
     if (const auto hit = CastRay(inside, direction, 2000)) seeds.push_back(*hit);
   }
   return seeds;
-}
-
-Landmarks BodyShape::ComputeLandmarks() const {
-  Landmarks out;
-  auto put = [&](const std::string& name, const Eigen::Vector3d& start, const Eigen::Vector3d& direction,
-                 double max_distance = 400) {
-    const auto hit = CastRay(start, direction.normalized(), max_distance);
-    if (!hit) throw InternalError("body generator: landmark " + name + " not found on the surface");
-    out[name] = *hit;
-    return *hit;
-  };
-  const double top = controls_.head_top_z;
-  put("vertex", {head_centre_x_, 0, top + 50}, -Eigen::Vector3d::UnitZ());
-  const Eigen::Vector3d x = Eigen::Vector3d::UnitX();
-  for (int side : {+1, -1}) {
-    const std::string suffix = side > 0 ? "_left" : "_right";
-    put("acromion" + suffix, {shoulder_joint_left_.x(), side * controls_.acromion_half_breadth, top},
-        -Eigen::Vector3d::UnitZ(), 1000);
-    const Eigen::Vector3d d = arm_direction_left_;
-    const Eigen::Vector3d lateral(0, d.z() * -1, d.y());  // perpendicular to the arm, outwards and up
-    put("radiale" + suffix, Side(elbow_left_ + 0.02 * (wrist_left_ - elbow_left_), side), Side(lateral, side));
-    put("stylion" + suffix, Side(wrist_left_, side), x);
-    put("chest_point" + suffix, {0, side * chest_point_y_, z_chest_}, x);
-    // The armpit's apex: the highest point of the gap between the arm and the
-    // side of the trunk, where rays cast up from below it stop highest (where
-    // the arm touches the trunk, the top of the gap is the bottom of the contact).
-    {
-      const double x0 = shoulder_joint_left_.x(), z0 = z_chest_ - 250;
-      std::optional<Eigen::Vector3d> apex;
-      auto probe = [&](double y) {
-        const Eigen::Vector3d start(x0, side * y, z0);
-        if (Evaluate(start) < 0) return;  // inside the trunk or the arm
-        const auto hit = CastRay(start, Eigen::Vector3d::UnitZ(), 800);
-        if (hit && hit->z() < shoulder_joint_left_.z() && (!apex || hit->z() > apex->z())) apex = *hit;
-      };
-      for (double y = trunk_half_width_at_axilla_ - 40; y <= shoulder_joint_left_.y() + 20; y += 3) probe(y);
-      if (apex) {
-        const double y_best = std::abs(apex->y());
-        for (double y = y_best - 3; y <= y_best + 3; y += 0.5) probe(y);
-      } else {
-        // No gap under the shoulder at all: along the bisector of arm and trunk side.
-        const double half = 0.5 * arm_angle_;
-        apex = CastRay(Side(shoulder_joint_left_, side), {0, side * std::sin(half), -std::cos(half)}, 400);
-      }
-      if (!apex) throw InternalError("body generator: landmark axilla" + suffix + " not found on the surface");
-      out["axilla" + suffix] = *apex;
-    }
-    put("knee" + suffix, Side(knee_left_, side), x);
-    put("lateral_malleolus" + suffix, Side(ankle_left_, side), Side(Eigen::Vector3d::UnitY(), side));
-  }
-  put("omphalion", {0, 0, z_waist_}, x);
-  put("buttock_point", {0, buttock_point_y_, z_buttock_}, -x);
-  put("neck_front", neck_tape_centre_, Eigen::Vector3d(neck_axis_.z(), 0, -neck_axis_.x()));
-  put("neck_back", neck_tape_centre_, Eigen::Vector3d(-neck_axis_.z(), 0, neck_axis_.x()));
-  const double neck_x_at = neck_tape_centre_.x() - (neck_tape_centre_.z() - z_cervicale_) * neck_axis_.x() / neck_axis_.z();
-  put("cervicale", {neck_x_at, 0, z_cervicale_}, -x);
-  put("suprasternale", {neck_x_at, 0, z_suprasternale_}, x);
-  put("submental", lower_face_centre_, {0.35, 0, -1});
-
-  // Crotch: the lowest point of the trunk's underside between the legs (where an
-  // anthropometer pushed up between the thighs stops), by a search along x.
-  auto crotch_at = [&](double cx) {
-    const auto hit = CastRay({cx, 0, 1}, Eigen::Vector3d::UnitZ(), 2000);
-    return hit ? *hit : Eigen::Vector3d(cx, 0, kFar);
-  };
-  Eigen::Vector3d crotch = crotch_at(trunk_bottom_centre_x_);
-  for (double cx = trunk_bottom_centre_x_ - 60; cx <= trunk_bottom_centre_x_ + 60; cx += 6) {
-    const Eigen::Vector3d c = crotch_at(cx);
-    if (c.z() < crotch.z()) crotch = c;
-  }
-  for (double cx = crotch.x() - 5; cx <= crotch.x() + 5; cx += 1) {
-    const Eigen::Vector3d c = crotch_at(cx);
-    if (c.z() < crotch.z()) crotch = c;
-  }
-  if (crotch.z() >= kFar) throw InternalError("body generator: no crotch between the legs");
-  out[kLandmarkCrotch] = crotch;
-  // Gluteal furrow: the back of the right thigh, furrow_drop below the crotch.
-  const double z_furrow = crotch.z() - furrow_drop_;
-  const Eigen::Vector3d hip = Side(hip_joint_left_, -1), leg = Side(leg_direction_left_, -1);
-  const Eigen::Vector3d on_axis = hip + (hip.z() - z_furrow) / -leg.z() * leg;
-  put(kLandmarkGlutealFurrowRight, on_axis, -x);
-  {
-    const Eigen::Vector3d left_axis = hip_joint_left_ + (hip_joint_left_.z() - z_furrow) / -leg_direction_left_.z() * leg_direction_left_;
-    put("gluteal_furrow_left", left_axis, -x);
-  }
-  return out;
 }
 
 }  // namespace polescan

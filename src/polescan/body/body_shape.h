@@ -54,6 +54,32 @@ struct ShapeControls {
   double acromion_half_breadth = 0;  // lateral position of the acromia (shoulder breadth), mm
 };
 
+// Where the builders put the body's parts, as the landmarks (body_landmarks.h)
+// find them again: mm and radians, world frame; left-side points and
+// directions, mirrored (MirrorToSide) for the right side.
+struct BodyAnatomy {
+  double arm_angle = 0, leg_angle = 0;
+  double z_buttock = 0, z_waist = 0, z_rib = 0, z_chest = 0, z_axilla = 0, z_cervicale = 0;
+  double z_suprasternale = 0, z_menton = 0, z_tragion = 0;
+  double furrow_drop = 0;
+  double chest_point_y = 0, buttock_point_y = 0;
+  double trunk_bottom_centre_x = 0;
+  double head_centre_x = 0, head_length = 0;
+  Eigen::Vector3d shoulder_joint_left, hip_joint_left;  // mirrored for the right side
+  Eigen::Vector3d elbow_left, wrist_left, knee_left, ankle_left;
+  Eigen::Vector3d arm_direction_left, leg_direction_left;
+  Eigen::Vector3d neck_tape_centre, neck_axis, neck_top;
+  double neck_side = 0, neck_depth = 0;
+  double trunk_half_width_at_axilla = 0, hip_half_width = 0;
+  double z_hip = 0, y_hip = 0, thigh_side = 0, thigh_depth = 0, thigh_outer_at_furrow = 0;
+  Eigen::Vector3d lower_face_centre = Eigen::Vector3d::Zero();
+};
+
+// The mirror image of a left-side point or vector on the side `side` (+1 left, -1 right).
+inline Eigen::Vector3d MirrorToSide(const Eigen::Vector3d& v, int side) {
+  return Eigen::Vector3d(v.x(), side * v.y(), v.z());
+}
+
 class BodyShape {
  public:
   BodyShape(const BodyParameters& parameters, const ShapeControls& controls);
@@ -73,9 +99,8 @@ class BodyShape {
   // finds the whole surface.
   std::vector<Eigen::Vector3d> SurfaceSeeds() const;
 
-  // Surface landmarks (measure/body_measurements.h names plus more), found on
-  // the implicit surface by rays cast from known inner points.
-  Landmarks ComputeLandmarks() const;
+  const ShapeControls& controls() const { return controls_; }
+  const BodyAnatomy& anatomy() const { return anatomy_; }
 
   // The first point where the ray from `start` along unit `direction` changes
   // side of the surface (leaves the body when it starts inside, enters it
@@ -122,7 +147,10 @@ class BodyShape {
 
   BodyParameters parameters_;
   ShapeControls controls_;
-  double D(const char* key) const { return parameters_.at(key); }
+  // A shape driver's dimension, and a target's by its measure/body_measurements.h
+  // constant (kHipGirth), mm.
+  double Dimension(Driver driver) const { return parameters_.at(driver); }
+  double Target(const char* target_key) const { return parameters_.at(target_key); }
 
   std::vector<body_shapes::TaperedSegment> segments_;
   std::vector<body_shapes::Ellipsoid> ellipsoids_;
@@ -131,23 +159,7 @@ class BodyShape {
   std::vector<Chain> chains_;
   std::vector<Step> steps_;
   Eigen::AlignedBox3d bounds_;
-
-  // Geometry shared between the builders and the landmarks (mm, world frame).
-  double arm_angle_ = 0, leg_angle_ = 0;
-  double z_buttock_ = 0, z_waist_ = 0, z_rib_ = 0, z_chest_ = 0, z_axilla_ = 0, z_cervicale_ = 0;
-  double z_suprasternale_ = 0, z_menton_ = 0, z_tragion_ = 0;
-  double furrow_drop_ = 0;
-  double chest_point_y_ = 0, buttock_point_y_ = 0;
-  double trunk_bottom_centre_x_ = 0;
-  double head_centre_x_ = 0, head_length_ = 0;
-  Eigen::Vector3d shoulder_joint_left_, hip_joint_left_;  // mirrored for the right side
-  Eigen::Vector3d elbow_left_, wrist_left_, knee_left_, ankle_left_;
-  Eigen::Vector3d arm_direction_left_, leg_direction_left_;
-  Eigen::Vector3d neck_tape_centre_, neck_axis_, neck_top_;
-  double neck_side_ = 0, neck_depth_ = 0;
-  double trunk_half_width_at_axilla_ = 0, hip_half_width_ = 0;
-  double z_hip_ = 0, y_hip_ = 0, thigh_side_ = 0, thigh_depth_ = 0, thigh_outer_at_furrow_ = 0;
-  Eigen::Vector3d lower_face_centre_ = Eigen::Vector3d::Zero();
+  BodyAnatomy anatomy_;
 };
 
 }  // namespace polescan
