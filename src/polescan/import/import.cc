@@ -114,20 +114,11 @@ void RefuseOverwritingInput(const std::string& out, const std::vector<std::strin
   }
 }
 
-}  // namespace
-
-ImportSummary RunImport(const ImportOptions& options) {
-  const auto start = std::chrono::steady_clock::now();
-  std::string why;
-  if (!options.Check(&why)) throw InputError("import: " + why);
+// The frame files in frame order: the description's list, or the folder's
+// image files (matching --pattern); as many as the sequence has frames.
+std::vector<std::string> FrameFileNames(const ImportOptions& options, const ImportSequence& described) {
   const std::string& dir = options.image_dir;
-
-  // ---- what was projected ----
-  const ImportSequence described = LoadImportSequence(options.sequence_path);
-  const PatternSequence& sequence = described.sequence;
-  const int num_frames = sequence.num_frames();
-
-  // ---- which files, in which order ----
+  const int num_frames = described.sequence.num_frames();
   std::vector<std::string> names;
   if (!described.images.empty()) {
     if (!options.pattern.empty()) {
@@ -151,9 +142,20 @@ ImportSummary RunImport(const ImportOptions& options) {
                                                 options.sequence_path, num_frames));
     }
   }
+  return names;
+}
 
-  // ---- headers first: sizes and sample types agree before any pixel is read ----
+// The frames' headers, which must agree in size and sample type before any
+// pixel is read, and the bit depth the bundle records.
+struct FrameHeaders {
   std::vector<ImageHeader> headers;
+  int bit_depth = 0;
+};
+
+FrameHeaders ReadFrameHeaders(const ImportOptions& options, const std::vector<std::string>& names) {
+  const std::string& dir = options.image_dir;
+  FrameHeaders out;
+  std::vector<ImageHeader>& headers = out.headers;
   for (const std::string& name : names) headers.push_back(ReadImageHeader(Join(dir, name)));
   const ImageHeader& first = headers.front();
   for (std::size_t i = 1; i < headers.size(); ++i) {
@@ -182,20 +184,30 @@ ImportSummary RunImport(const ImportOptions& options) {
     }
     bit_depth = options.bit_depth;
   }
+  out.bit_depth = bit_depth;
+  return out;
+}
 
-  // ---- the calibration ----
-  ProcamCalibration calibration = LoadProcamCalibration(options.calibration_path, options.calibration);
-  calibration.camera.width = first.width;
-  calibration.camera.height = first.height;
-  calibration.projector.width = described.projector_width;
-  calibration.projector.height = described.projector_height;
+// Where the texture comes from: a frame as is, the maximum of a plain and
+// inverse pair, or a file.
+struct TextureChoice {
+  int frame = -1;          // a frame used as is
+  int pair[2] = {-1, -1};  // or the maximum of a plain / inverse pair
+  std::string file;
+  std::string source;
+  int channels = 1;
+};
 
-  // ---- the texture ----
-  int texture_frame = -1;          // a frame used as is
-  int texture_pair[2] = {-1, -1};  // or the maximum of a plain / inverse pair
-  std::string texture_file;
-  std::string texture_source;
-  int texture_channels = 1;
+TextureChoice ChooseTexture(const ImportOptions& options, const PatternSequence& sequence,
+                            const std::vector<std::string>& names, const std::vector<ImageHeader>& headers) {
+  const int num_frames = sequence.num_frames();
+  const ImageHeader& first = headers.front();
+  TextureChoice texture;
+  int& texture_frame = texture.frame;
+  int* texture_pair = texture.pair;
+  std::string& texture_file = texture.file;
+  std::string& texture_source = texture.source;
+  int& texture_channels = texture.channels;
   if (options.texture.empty()) {
     texture_frame = sequence.FindRole(FrameRole::kWhite);
     if (texture_frame >= 0) {
@@ -233,14 +245,17 @@ ImportSummary RunImport(const ImportOptions& options) {
     texture_source = "file " + texture_file;
   }
   if (texture_frame >= 0) texture_channels = headers[std::size_t(texture_frame)].channels >= 3 ? 3 : 1;
+  return texture;
+}
 
-  // ---- provenance and metadata ----
+Provenance ImportProvenance(const ImportOptions& options, const std::vector<std::string>& names,
+                            const std::string& texture_file, const std::string& subject_id) {
+  const std::string& dir = options.image_dir;
   Provenance provenance = Provenance::ForTool("polescan-import");
   provenance.AddInput("sequence", options.sequence_path);
   provenance.AddInput("calibration", options.calibration_path);
   for (const std::string& name : names) provenance.AddInput("image", Join(dir, name));
   if (!texture_file.empty()) provenance.AddInput("texture", texture_file);
-  const std::string subject_id = options.subject_id.empty() ? fs::path(options.out_path).stem().string() : options.subject_id;
   const CalibrationKeys& keys = options.calibration.keys;
   provenance.options = {
       {"image_dir", dir},
@@ -266,7 +281,16 @@ ImportSummary RunImport(const ImportOptions& options) {
       {"rt_direction", options.calibration.rt_direction},
       {"deflate", options.writer.deflate_level},
       {"shuffle", options.writer.shuffle}};
+  return provenance;
+}
 
+// The bundle's metadata: one pole with one rangefinder, the frames at the
+// frame period, exposed mid-frame.
+CaptureMetadata ImportMetadata(const ImportOptions& options, const ImportSequence& described,
+                               const ProcamCalibration& calibration, const Provenance& provenance,
+                               const std::string& subject_id, int bit_depth, int texture_channels) {
+  const PatternSequence& sequence = described.sequence;
+  const int num_frames = sequence.num_frames();
   CaptureMetadata metadata;
   metadata.header.created_utc = options.created_utc;
   metadata.header.writer = provenance.tool + " " + provenance.version + " (" + provenance.git_revision + ")";
@@ -299,15 +323,21 @@ ImportSummary RunImport(const ImportOptions& options) {
   }
   rf.texture_channels = texture_channels;
   metadata.rangefinders = {rf};
-  RefuseOverwritingInput(options.out_path, [&] {
-    std::vector<std::string> inputs = {options.sequence_path, options.calibration_path};
-    for (const std::string& name : names) inputs.push_back(Join(dir, name));
-    if (!texture_file.empty()) inputs.push_back(texture_file);
-    return inputs;
-  }());
+  return metadata;
+}
 
-  // ---- pixels: read in parallel, written in frame order ----
-  CaptureWriter writer(options.out_path, metadata, options.writer);
+// Reads the frames in parallel and writes them in frame order, then the
+// texture; the texture from frames is assembled as they pass. Returns the
+// seconds spent reading and writing frames.
+double WriteFramesAndTexture(const ImportOptions& options, const std::vector<std::string>& names,
+                             const ImageHeader& first, int bit_depth, const TextureChoice& texture,
+                             CaptureWriter& writer) {
+  const std::string& dir = options.image_dir;
+  const int num_frames = int(names.size());
+  const int texture_frame = texture.frame;
+  const int* texture_pair = texture.pair;
+  const std::string& texture_file = texture.file;
+  const int texture_channels = texture.channels;
   const auto read_start = std::chrono::steady_clock::now();
   const bool eight_bit = first.sample_bits == 8;
   LoadedImage texture_image;
@@ -369,11 +399,49 @@ ImportSummary RunImport(const ImportOptions& options) {
   }
   if (eight_bit) writer.WriteTexture(0, texture_channels == 3 ? texture_image.rgb8 : texture_image.grey8);
   else writer.WriteTexture(0, texture_channels == 3 ? texture_image.rgb16 : texture_image.grey16);
+  return read_seconds;
+}
+
+}  // namespace
+
+ImportSummary RunImport(const ImportOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
+  std::string why;
+  if (!options.Check(&why)) throw InputError("import: " + why);
+  const std::string& dir = options.image_dir;
+
+  const ImportSequence described = LoadImportSequence(options.sequence_path);  // what was projected
+  const std::vector<std::string> names = FrameFileNames(options, described);
+  const FrameHeaders frame_headers = ReadFrameHeaders(options, names);
+  const ImageHeader& first = frame_headers.headers.front();
+  const int bit_depth = frame_headers.bit_depth;
+
+  ProcamCalibration calibration = LoadProcamCalibration(options.calibration_path, options.calibration);
+  calibration.camera.width = first.width;
+  calibration.camera.height = first.height;
+  calibration.projector.width = described.projector_width;
+  calibration.projector.height = described.projector_height;
+  const TextureChoice texture = ChooseTexture(options, described.sequence, names, frame_headers.headers);
+
+  const std::string subject_id = options.subject_id.empty() ? fs::path(options.out_path).stem().string() : options.subject_id;
+  const Provenance provenance = ImportProvenance(options, names, texture.file, subject_id);
+  const CaptureMetadata metadata =
+      ImportMetadata(options, described, calibration, provenance, subject_id, bit_depth, texture.channels);
+  const RangefinderCapture& rf = metadata.rangefinders.front();
+  RefuseOverwritingInput(options.out_path, [&] {
+    std::vector<std::string> inputs = {options.sequence_path, options.calibration_path};
+    for (const std::string& name : names) inputs.push_back(Join(dir, name));
+    if (!texture.file.empty()) inputs.push_back(texture.file);
+    return inputs;
+  }());
+
+  CaptureWriter writer(options.out_path, metadata, options.writer);
+  const double read_seconds = WriteFramesAndTexture(options, names, first, bit_depth, texture, writer);
   writer.Commit();
 
   ImportSummary summary;
   summary.out_path = options.out_path;
-  summary.num_frames = num_frames;
+  summary.num_frames = described.sequence.num_frames();
   summary.width = first.width;
   summary.height = first.height;
   summary.bit_depth = bit_depth;
@@ -385,8 +453,8 @@ ImportSummary RunImport(const ImportOptions& options) {
   summary.projector_width = described.projector_width;
   summary.projector_height = described.projector_height;
   summary.coded_axes = ToString(rf.projector.coded_axes);
-  summary.texture_source = texture_source;
-  summary.texture_channels = texture_channels;
+  summary.texture_source = texture.source;
+  summary.texture_channels = texture.channels;
   summary.rotation_key = calibration.rotation_key;
   summary.baseline_mm = calibration.camera_from_projector.translation.norm();
   summary.created_utc = options.created_utc;
