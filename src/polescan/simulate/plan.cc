@@ -110,16 +110,18 @@ std::vector<int> BestSchedule(const std::vector<std::vector<double>>& pair, int 
   return best;
 }
 
-}  // namespace
+// What every device sees of every sample: sees[s * num_devices + d] for
+// camera r at d = 2r and its projector at 2r + 1, and each camera's pixel
+// density at the samples it measures.
+struct SampleVisibility {
+  int num_rangefinders = 0;
+  std::size_t num_devices = 0;
+  std::vector<std::uint8_t> sees;
+  std::vector<float> pixels_per_area;  // [sample * num_rangefinders + r], pixels per mm^2
+};
 
-PlanReport PlanRig(const Rig& rig, const std::vector<Rigid3d>& world_from_camera, const TriangleMesh& body,
-                   const std::vector<std::uint8_t>& vertex_zones, const std::vector<ZoneName>& zones,
-                   const PlanOptions& options, const std::vector<std::string>& part_names) {
-  std::string why;
-  if (!options.Check(&why)) throw InputError(why);
-  if (world_from_camera.size() != rig.rangefinders.size()) throw InternalError("PlanRig: one pose per rangefinder");
-  const RayScene scene(body);
-  const AreaSamples samples = SampleSurface(body, options.sample_spacing_mm);
+SampleVisibility SeeSamples(const Rig& rig, const std::vector<Rigid3d>& world_from_camera, const RayScene& scene,
+                            const AreaSamples& samples, const PlanOptions& options) {
   const int n = int(rig.rangefinders.size());
   std::vector<Device> devices;  // camera r at 2r, projector r at 2r + 1
   for (int r = 0; r < n; ++r) {
@@ -132,8 +134,13 @@ PlanReport PlanRig(const Rig& rig, const std::vector<Rigid3d>& world_from_camera
   const std::size_t num_samples = samples.points.size(), num_devices = devices.size();
   const double cos_view = std::cos(options.max_view_angle_deg * M_PI / 180);
   const double cos_incidence = std::cos(options.max_incidence_deg * M_PI / 180);
-  std::vector<std::uint8_t> sees(num_samples * num_devices, 0);
-  std::vector<float> pixels_per_area(num_samples * std::size_t(n), 0.0f);  // camera pixel density at a sample
+  SampleVisibility visibility;
+  visibility.num_rangefinders = n;
+  visibility.num_devices = num_devices;
+  std::vector<std::uint8_t>& sees = visibility.sees;
+  std::vector<float>& pixels_per_area = visibility.pixels_per_area;  // camera pixel density at a sample
+  sees.assign(num_samples * num_devices, 0);
+  pixels_per_area.assign(num_samples * std::size_t(n), 0.0f);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, num_samples, 256), [&](const tbb::blocked_range<std::size_t>& range) {
     for (std::size_t s = range.begin(); s != range.end(); ++s) {
       const Eigen::Vector3d& p = samples.points[s];
@@ -159,8 +166,17 @@ PlanReport PlanRig(const Rig& rig, const std::vector<Rigid3d>& world_from_camera
       }
     }
   });
+  return visibility;
+}
 
-  PlanReport report;
+// Per sample how many rangefinders measure it (camera and own projector),
+// with the report's measured areas, expected points and overlaps.
+std::vector<int> CountMeasurements(const AreaSamples& samples, const SampleVisibility& visibility, PlanReport* out) {
+  PlanReport& report = *out;
+  const int n = visibility.num_rangefinders;
+  const std::size_t num_samples = samples.points.size(), num_devices = visibility.num_devices;
+  const std::vector<std::uint8_t>& sees = visibility.sees;
+  const std::vector<float>& pixels_per_area = visibility.pixels_per_area;
   report.measured_area_mm2.assign(std::size_t(n), 0);
   report.expected_points.assign(std::size_t(n), 0);
   report.overlap_mm2.assign(std::size_t(n), std::vector<double>(std::size_t(n), 0));
@@ -177,37 +193,50 @@ PlanReport PlanRig(const Rig& rig, const std::vector<Rigid3d>& world_from_camera
       }
     }
   }
-  for (double points : report.expected_points) report.total_expected_points += points;
-  // Per face: the count of most of its sampled area; faces without a sample
-  // (smaller than a sample's share) take their neighbours' count.
-  report.face_coverage.assign(std::size_t(body.num_faces()), -1);
-  {
-    std::vector<double> face_area(std::size_t(body.num_faces()), 0), face_sum(std::size_t(body.num_faces()), 0);
-    for (std::size_t s = 0; s < num_samples; ++s) {
-      face_area[std::size_t(samples.faces[s])] += samples.areas[s];
-      face_sum[std::size_t(samples.faces[s])] += samples.areas[s] * sample_count[s];
-    }
-    for (int f = 0; f < body.num_faces(); ++f) {
-      if (face_area[std::size_t(f)] > 0) report.face_coverage[std::size_t(f)] = int(std::lround(face_sum[std::size_t(f)] / face_area[std::size_t(f)]));
-    }
-    std::vector<int> vertex_value(body.vertices.size(), -1);
-    for (int pass = 0; pass < 64; ++pass) {
-      for (int f = 0; f < body.num_faces(); ++f) {
-        if (report.face_coverage[std::size_t(f)] < 0) continue;
-        for (int k = 0; k < 3; ++k) vertex_value[std::size_t(body.faces[std::size_t(f)][k])] = report.face_coverage[std::size_t(f)];
-      }
-      bool missing = false;
-      for (int f = 0; f < body.num_faces(); ++f) {
-        int& value = report.face_coverage[std::size_t(f)];
-        if (value >= 0) continue;
-        for (int k = 0; k < 3 && value < 0; ++k) value = vertex_value[std::size_t(body.faces[std::size_t(f)][k])];
-        missing |= value < 0;
-      }
-      if (!missing) break;
-    }
-    for (int& value : report.face_coverage) value = std::max(value, 0);
+  return sample_count;
+}
+
+// Per face: the count of most of its sampled area; faces without a sample
+// (smaller than a sample's share) take their neighbours' count.
+std::vector<int> FaceCoverage(const TriangleMesh& body, const AreaSamples& samples, const std::vector<int>& sample_count) {
+  const std::size_t num_samples = samples.points.size();
+  std::vector<int> coverage(std::size_t(body.num_faces()), -1);
+  std::vector<double> face_area(std::size_t(body.num_faces()), 0), face_sum(std::size_t(body.num_faces()), 0);
+  for (std::size_t s = 0; s < num_samples; ++s) {
+    face_area[std::size_t(samples.faces[s])] += samples.areas[s];
+    face_sum[std::size_t(samples.faces[s])] += samples.areas[s] * sample_count[s];
   }
-  // Coverage rows: the whole body, then each zone (a face belongs to a zone when two of its vertices do).
+  for (int f = 0; f < body.num_faces(); ++f) {
+    if (face_area[std::size_t(f)] > 0) coverage[std::size_t(f)] = int(std::lround(face_sum[std::size_t(f)] / face_area[std::size_t(f)]));
+  }
+  std::vector<int> vertex_value(body.vertices.size(), -1);
+  for (int pass = 0; pass < 64; ++pass) {
+    for (int f = 0; f < body.num_faces(); ++f) {
+      if (coverage[std::size_t(f)] < 0) continue;
+      for (int k = 0; k < 3; ++k) vertex_value[std::size_t(body.faces[std::size_t(f)][k])] = coverage[std::size_t(f)];
+    }
+    bool missing = false;
+    for (int f = 0; f < body.num_faces(); ++f) {
+      int& value = coverage[std::size_t(f)];
+      if (value >= 0) continue;
+      for (int k = 0; k < 3 && value < 0; ++k) value = vertex_value[std::size_t(body.faces[std::size_t(f)][k])];
+      missing |= value < 0;
+    }
+    if (!missing) break;
+  }
+  for (int& value : coverage) value = std::max(value, 0);
+  return coverage;
+}
+
+// The report's coverage rows (the whole body, each zone, each body part) and
+// the floor contact left out of them.
+void CoverageRows(const TriangleMesh& body, const std::vector<std::uint8_t>& vertex_zones,
+                  const std::vector<ZoneName>& zones, const std::vector<std::string>& part_names,
+                  const AreaSamples& samples, const std::vector<int>& sample_count, const PlanOptions& options,
+                  PlanReport* out) {
+  PlanReport& report = *out;
+  const std::size_t num_samples = samples.points.size();
+  // The whole body, then each zone (a face belongs to a zone when two of its vertices do).
   auto face_in_zone = [&](int f, std::uint8_t bit) {
     if (vertex_zones.empty()) return false;
     const auto& face = body.faces[std::size_t(f)];
@@ -260,8 +289,16 @@ PlanReport PlanRig(const Rig& rig, const std::vector<Rigid3d>& world_from_camera
     }
     report.parts = parts;
   }
+}
 
-  // Time slots: the conflict graph's fewest colours, then the least interference with fewer.
+// Time slots: the conflict graph's fewest colours, then the least interference
+// with fewer; and the interference of the rig's own schedule.
+void PlanTimeSlots(const Rig& rig, const AreaSamples& samples, const SampleVisibility& visibility,
+                   const std::vector<int>& sample_count, const PlanOptions& options, PlanReport* out) {
+  PlanReport& report = *out;
+  const int n = visibility.num_rangefinders;
+  const std::size_t num_samples = samples.points.size(), num_devices = visibility.num_devices;
+  const std::vector<std::uint8_t>& sees = visibility.sees;
   std::vector<std::vector<double>> pair(std::size_t(n), std::vector<double>(std::size_t(n), 0));
   std::vector<std::vector<double>> conflict(std::size_t(n), std::vector<double>(std::size_t(n), 0));
   for (int i = 0; i < n; ++i) {
@@ -331,6 +368,26 @@ PlanReport PlanRig(const Rig& rig, const std::vector<Rigid3d>& world_from_camera
   std::vector<int> own;
   for (const Rangefinder& rf : rig.rangefinders) own.push_back(rf.time_slot);
   report.rig_schedule = make_schedule(own);
+}
+
+}  // namespace
+
+PlanReport PlanRig(const Rig& rig, const std::vector<Rigid3d>& world_from_camera, const TriangleMesh& body,
+                   const std::vector<std::uint8_t>& vertex_zones, const std::vector<ZoneName>& zones,
+                   const PlanOptions& options, const std::vector<std::string>& part_names) {
+  std::string why;
+  if (!options.Check(&why)) throw InputError(why);
+  if (world_from_camera.size() != rig.rangefinders.size()) throw InternalError("PlanRig: one pose per rangefinder");
+  const RayScene scene(body);
+  const AreaSamples samples = SampleSurface(body, options.sample_spacing_mm);
+  const SampleVisibility visibility = SeeSamples(rig, world_from_camera, scene, samples, options);
+
+  PlanReport report;
+  const std::vector<int> sample_count = CountMeasurements(samples, visibility, &report);
+  for (double points : report.expected_points) report.total_expected_points += points;
+  report.face_coverage = FaceCoverage(body, samples, sample_count);
+  CoverageRows(body, vertex_zones, zones, part_names, samples, sample_count, options, &report);
+  PlanTimeSlots(rig, samples, visibility, sample_count, options, &report);
   return report;
 }
 
