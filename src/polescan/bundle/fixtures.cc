@@ -119,19 +119,19 @@ void FlipByteInChunk(const std::string& path, const std::string& dataset_path, i
   f.write(&byte, 1);
 }
 
-std::vector<FixtureRecord> WriteFormatFixtures(const std::string& rig_path, const std::string& folder) {
-  const Rig rig = LoadRig(rig_path);
-  fs::create_directories(fs::path(folder) / "valid");
-  fs::create_directories(fs::path(folder) / "invalid");
-  std::vector<FixtureRecord> records;
-  const CaptureMetadata base = FixtureMetadata(rig);
-  auto target = [&](const std::string& name) {
-    const fs::path p = fs::path(folder) / name;
-    fs::remove(p);
-    return p.string();
-  };
+namespace {
 
-  // ---- valid ----
+// folder/name with any earlier file of that name removed.
+std::string FreshFixturePath(const std::string& folder, const std::string& name) {
+  const fs::path p = fs::path(folder) / name;
+  fs::remove(p);
+  return p.string();
+}
+
+// The valid fixtures: both sample types, both projector axes, a later minor version.
+void WriteValidFixtures(const CaptureMetadata& base, const std::string& folder, std::vector<FixtureRecord>* out) {
+  std::vector<FixtureRecord>& records = *out;
+  auto target = [&](const std::string& name) { return FreshFixturePath(folder, name); };
   {
     const std::string name = "valid/tiny2-uint8.h5";
     WriteTestCardBundle(target(name), base);
@@ -166,9 +166,13 @@ std::vector<FixtureRecord> WriteFormatFixtures(const std::string& rig_path, cons
     h5::Id extra = h5::CreateGroup(e.file(), "calibration_hints");
     records.push_back({name, true, "", "", "a later minor version with an unknown attribute and group: readers of 1.x accept it"});
   }
+}
 
-  // ---- invalid: one violation each ----
-  struct Case {
+// The invalid fixtures with one violation each, made by editing a valid file.
+void WriteInvalidFixtures(const CaptureMetadata& base, const std::string& folder, std::vector<FixtureRecord>* out) {
+  std::vector<FixtureRecord>& records = *out;
+  auto target = [&](const std::string& name) { return FreshFixturePath(folder, name); };
+  struct InvalidCase {
     std::string name, path, message, description;
     std::function<void(const FixtureEditor&)> edit;
   };
@@ -176,7 +180,7 @@ std::vector<FixtureRecord> WriteFormatFixtures(const std::string& rig_path, cons
   const hsize_t frames = hsize_t(base.rangefinders[0].num_frames());
   const hsize_t h = hsize_t(base.rangefinders[0].camera.height), w = hsize_t(base.rangefinders[0].camera.width);
   auto checksum_only = [](hid_t dcpl) { H5Pset_fletcher32(dcpl); };
-  const std::vector<Case> cases = {
+  const std::vector<InvalidCase> cases = {
       {"unknown-major-version", "/", "unsupported major version 2", "format_version 2.0.0",
        [](const FixtureEditor& e) { e.SetString("/", "format_version", "2.0.0"); }},
       {"wrong-format-name", "/", "format_name \"some-other-format\", expected \"polescan-capture\"",
@@ -286,7 +290,7 @@ std::vector<FixtureRecord> WriteFormatFixtures(const std::string& rig_path, cons
          e.ReplaceFrames(a1 + "/frames", H5T_STD_U8LE, {frames, h, w}, [](hid_t dcpl) { H5Pset_deflate(dcpl, 1); });
        }},
   };
-  for (const Case& c : cases) {
+  for (const InvalidCase& c : cases) {
     const std::string name = "invalid/" + c.name + ".h5";
     const std::string path = target(name);
     WriteTestCardBundle(path, base);
@@ -296,6 +300,13 @@ std::vector<FixtureRecord> WriteFormatFixtures(const std::string& rig_path, cons
     }
     records.push_back({name, false, c.path, c.message, c.description});
   }
+}
+
+// Files damaged below HDF5's structure: a flipped byte, a truncation, not HDF5 at all.
+void WriteDamagedFixtures(const CaptureMetadata& base, const std::string& folder, std::vector<FixtureRecord>* out) {
+  std::vector<FixtureRecord>& records = *out;
+  const std::string a1 = "/rangefinders/A1";
+  auto target = [&](const std::string& name) { return FreshFixturePath(folder, name); };
   {
     const std::string name = "invalid/checksum-failure.h5";
     const std::string path = target(name);
@@ -316,6 +327,19 @@ std::vector<FixtureRecord> WriteFormatFixtures(const std::string& rig_path, cons
     WriteFileAtomically(target(name), "polescan capture? no: this is a text file.\n");
     records.push_back({name, false, "/", "not a readable HDF5 file", "a text file with the .h5 extension"});
   }
+}
+
+}  // namespace
+
+std::vector<FixtureRecord> WriteFormatFixtures(const std::string& rig_path, const std::string& folder) {
+  const Rig rig = LoadRig(rig_path);
+  fs::create_directories(fs::path(folder) / "valid");
+  fs::create_directories(fs::path(folder) / "invalid");
+  std::vector<FixtureRecord> records;
+  const CaptureMetadata base = FixtureMetadata(rig);
+  WriteValidFixtures(base, folder, &records);
+  WriteInvalidFixtures(base, folder, &records);
+  WriteDamagedFixtures(base, folder, &records);
 
   nlohmann::json manifest = nlohmann::json::array();
   for (const FixtureRecord& r : records) {
