@@ -7,91 +7,51 @@
 
 namespace polescan {
 
-namespace {
-
-nlohmann::json RowJson(const DisagreementRow& r) {
-  nlohmann::json j = {{"points", r.points}, {"mean_mm", r.mean_mm}, {"sd_mm", r.sd_mm}, {"max_mm", r.max_mm}};
-  if (!r.a.empty()) j["rangefinders"] = {r.a, r.b};
-  return j;
-}
-
-nlohmann::json TableJson(const DisagreementTable& t) {
-  nlohmann::json pairs = nlohmann::json::array();
-  for (const DisagreementRow& r : t.pairs) pairs.push_back(RowJson(r));
-  nlohmann::json j = RowJson(t.total);
-  j["pairs"] = pairs;
-  return j;
-}
-
-}  // namespace
-
-nlohmann::json CalibrationJson(const RigCalibration& c, const RangeBundle& range, const Provenance& provenance,
-                               const std::vector<PoseError>* truth) {
-  nlohmann::json rangefinders = nlohmann::json::array();
+CalibrationRecord MakeCalibrationRecord(const RigCalibration& c, const RangeBundle& range,
+                                        const Provenance& provenance, const std::vector<PoseError>* truth) {
+  CalibrationRecord record;
+  record.rig_id = c.rig_id;
+  record.session_id = c.session_id;
+  record.source_range = c.source_range;
+  record.source_range_sha256 = c.source_range_sha256;
+  record.target = {c.target.target_id, c.target.diameter_mm, c.target.height_mm, c.target.dictionary,
+                   c.target.columns,   c.target.rows,        c.target.marker_fraction};
   for (std::size_t k = 0; k < c.rangefinders.size(); ++k) {
     const RangefinderCalibration& r = c.rangefinders[k];
     const RangeImage& image = range.rangefinders[k];
-    nlohmann::json corners = nlohmann::json::array();
+    CalibrationRangefinderRecord out;
+    out.id = r.id;
+    out.world_from_camera = r.world_from_camera;
+    out.least_squares_world_from_camera = r.least_squares_world_from_camera;
+    out.nominal_world_from_camera = r.nominal_world_from_camera;
+    out.camera = image.camera;
+    out.projector = image.projector;
+    out.camera_from_projector = image.camera_from_projector;
+    out.detection = {r.markers_found,          r.markers_rejected,
+                     r.corners_from_markers,   r.corners_detected,
+                     r.corners_rejected_pattern, r.corners_rejected_disagreement,
+                     r.corners_rejected_identity, r.corners_measured,
+                     r.corners_inlier,         r.corners_used,
+                     r.surface_points};
+    out.residuals = {r.least_squares_rms_mm, r.reprojection_rms_px, r.point_rms_mm, r.surface_rms_mm};
     for (const CornerMeasurement& m : r.corners) {
-      nlohmann::json j = {{"id", m.corner.id}, {"pixel", {m.corner.pixel.x(), m.corner.pixel.y()}},
-                          {"markers", m.corner.markers}, {"used", m.used},
-                          {"reprojected", m.reprojected}};
-      if (m.measured) j["in_camera_mm"] = {m.in_camera.x(), m.in_camera.y(), m.in_camera.z()};
-      corners.push_back(j);
+      out.corners.push_back(
+          {m.corner.id, m.corner.pixel, m.corner.markers, m.used, m.reprojected, m.measured, m.in_camera});
     }
-    rangefinders.push_back({
-        {"id", r.id},
-        {"world_from_camera", MatrixRowsJson(r.world_from_camera)},
-        {"least_squares_world_from_camera", MatrixRowsJson(r.least_squares_world_from_camera)},
-        {"nominal_world_from_camera", MatrixRowsJson(r.nominal_world_from_camera)},
-        {"camera", CameraModelJson(image.camera)},
-        {"projector", {{"kind", ToString(image.projector.kind)}, {"coded_axes", ToString(image.projector.coded_axes)},
-                       {"lens", CameraModelJson(image.projector.lens)}}},
-        {"camera_from_projector", MatrixRowsJson(image.camera_from_projector)},
-        {"intrinsics_refined", false},
-        {"detection", {{"markers_found", r.markers_found}, {"markers_rejected", r.markers_rejected},
-                       {"corners_from_markers", r.corners_from_markers}, {"corners_detected", r.corners_detected},
-                       {"corners_rejected_pattern", r.corners_rejected_pattern},
-                       {"corners_rejected_disagreement", r.corners_rejected_disagreement},
-                       {"corners_rejected_identity", r.corners_rejected_identity},
-                       {"corners_measured", r.corners_measured}, {"corners_inlier", r.corners_inlier},
-                       {"corners_used", r.corners_used}, {"surface_points", r.surface_points}}},
-        {"residuals", {{"least_squares_rms_mm", r.least_squares_rms_mm}, {"reprojection_rms_px", r.reprojection_rms_px},
-                       {"point_rms_mm", r.point_rms_mm}, {"surface_rms_mm", r.surface_rms_mm}}},
-        {"corners", corners},
-    });
+    record.rangefinders.push_back(std::move(out));
   }
-  nlohmann::json j = {
-      {"format_name", kCalibrationFormatName},
-      {"format_version", kCalibrationFormatVersion},
-      {"rig_id", c.rig_id},
-      {"session_id", c.session_id},
-      {"source_range", c.source_range},
-      {"source_range_sha256", c.source_range_sha256},
-      {"target", {{"target_id", c.target.target_id}, {"kind", "cylinder"}, {"diameter_mm", c.target.diameter_mm},
-                  {"height_mm", c.target.height_mm},
-                  {"chart", {{"dictionary", c.target.dictionary}, {"columns", c.target.columns},
-                             {"rows", c.target.rows}, {"marker_fraction", c.target.marker_fraction}}}}},
-      {"world_frame", "the target's: +Z up the cylinder's axis from the floor, +X through the chart's column 0"},
-      {"rangefinders", rangefinders},
-      {"table1", {{"least_squares", TableJson(c.least_squares_table)},
-                  {"bundle_adjusted", TableJson(c.bundle_adjusted_table)}}},
-      {"solver", {{"run", c.solver.run}, {"solves", c.solver.solves}, {"iterations", c.solver.iterations},
-                  {"residual_blocks", c.solver.residual_blocks}, {"dropped_observations", c.solver.dropped_observations},
-                  {"initial_cost", c.solver.initial_cost}, {"final_cost", c.solver.final_cost},
-                  {"termination", c.solver.termination}}},
-      {"provenance", provenance.ToJson()},
-  };
-  if (truth != nullptr) {
-    nlohmann::json errors = nlohmann::json::array();
-    for (const PoseError& e : *truth) {
-      errors.push_back({{"id", e.id},
-                        {"least_squares", {{"rotation_deg", e.least_squares_deg}, {"position_mm", e.least_squares_mm}}},
-                        {"bundle_adjusted", {{"rotation_deg", e.bundle_adjusted_deg}, {"position_mm", e.bundle_adjusted_mm}}}});
-    }
-    j["pose_error_against_truth"] = errors;
-  }
-  return j;
+  record.least_squares_table = c.least_squares_table;
+  record.bundle_adjusted_table = c.bundle_adjusted_table;
+  record.solver = c.solver;
+  record.provenance = provenance;
+  record.has_pose_errors = truth != nullptr;
+  if (truth != nullptr) record.pose_errors = *truth;
+  return record;
+}
+
+nlohmann::json CalibrationJson(const RigCalibration& c, const RangeBundle& range, const Provenance& provenance,
+                               const std::vector<PoseError>* truth) {
+  return CalibrationRecordJson(MakeCalibrationRecord(c, range, provenance, truth));
 }
 
 nlohmann::json IntrinsicsJson(const BoardProcamCalibration& c, const RangeImage& factory,

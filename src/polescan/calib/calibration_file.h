@@ -1,6 +1,6 @@
-// Calibration files (format/calibration.md): what polescan-calibrate writes
-// (JSON, the same bytes for the same inputs). The reader lives in
-// rig/calibration.h, where the later stages find it.
+// Calibration files (format/calibration.md) from a calibration: the record
+// rig/calibration.h writes (and reads back), filled from a RigCalibration and
+// its range bundle; the JSON is the same bytes for the same inputs.
 //
 //   WriteFileAtomically("calibration/S1.json", CalibrationJson(c, range, provenance, nullptr).dump(2) + "\n");
 //   const CalibrationFile f = ReadCalibration("calibration/S1.json");
@@ -27,6 +27,9 @@ namespace polescan {
 // before and after bundle adjustment, the solver summary, the pose errors
 // when `truth` is given, provenance. No timings (they would break
 // byte-identical re-runs): tools print those.
+CalibrationRecord MakeCalibrationRecord(const RigCalibration& calibration, const RangeBundle& range,
+                                        const Provenance& provenance, const std::vector<PoseError>* truth);
+// CalibrationRecordJson of that record.
 nlohmann::json CalibrationJson(const RigCalibration& calibration, const RangeBundle& range,
                                const Provenance& provenance, const std::vector<PoseError>* truth);
 

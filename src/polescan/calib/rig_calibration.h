@@ -37,6 +37,7 @@
 #include "polescan/calib/surface_point.h"
 #include "polescan/calib/target_corners.h"
 #include "polescan/geometry/rigid3.h"
+#include "polescan/rig/calibration.h"  // DisagreementTable, SolverReport, PoseError
 
 namespace polescan {
 
@@ -89,28 +90,6 @@ struct RangefinderCalibration {
   std::vector<CornerMeasurement> corners;
 };
 
-struct DisagreementRow {
-  std::string a, b;   // rangefinder ids ("" for the total row)
-  int points = 0;     // corners measured by both
-  double mean_mm = 0, sd_mm = 0, max_mm = 0;
-};
-
-// The paper's Table 1: per pair of rangefinders sharing corners, and all together.
-struct DisagreementTable {
-  DisagreementRow total;
-  std::vector<DisagreementRow> pairs;
-};
-
-struct SolverReport {
-  bool run = false;
-  int solves = 0;
-  int iterations = 0;
-  int residual_blocks = 0;
-  int dropped_observations = 0;
-  double initial_cost = 0, final_cost = 0;
-  std::string termination;  // Ceres's, of the last solve
-};
-
 struct RigCalibration {
   std::string rig_id, session_id, source_range, source_range_sha256;
   CylinderTarget target;
@@ -128,12 +107,6 @@ RigCalibration CalibrateRig(const RangeBundle& range, const std::string& range_n
 // Table 1 for given poses (world_from_camera per rangefinder, in the calibration's order).
 DisagreementTable Disagreement(const RigCalibration& c, const std::vector<Rigid3d>& world_from_camera);
 
-struct PoseError {
-  std::string id;
-  double least_squares_deg = 0, least_squares_mm = 0;   // rotation angle and camera-centre distance
-  double bundle_adjusted_deg = 0, bundle_adjusted_mm = 0;
-};
-// Against the true target_from_camera per rangefinder id (a simulated capture's truth).
 std::vector<PoseError> PoseErrors(const RigCalibration& c, const std::map<std::string, Rigid3d>& true_world_from_camera);
 
 }  // namespace polescan

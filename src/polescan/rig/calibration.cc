@@ -5,6 +5,93 @@
 
 namespace polescan {
 
+namespace {
+
+nlohmann::json RowJson(const DisagreementRow& r) {
+  nlohmann::json j = {{"points", r.points}, {"mean_mm", r.mean_mm}, {"sd_mm", r.sd_mm}, {"max_mm", r.max_mm}};
+  if (!r.a.empty()) j["rangefinders"] = {r.a, r.b};
+  return j;
+}
+
+nlohmann::json TableJson(const DisagreementTable& t) {
+  nlohmann::json pairs = nlohmann::json::array();
+  for (const DisagreementRow& r : t.pairs) pairs.push_back(RowJson(r));
+  nlohmann::json j = RowJson(t.total);
+  j["pairs"] = pairs;
+  return j;
+}
+
+}  // namespace
+
+nlohmann::json CalibrationRecordJson(const CalibrationRecord& c) {
+  nlohmann::json rangefinders = nlohmann::json::array();
+  for (std::size_t k = 0; k < c.rangefinders.size(); ++k) {
+    const CalibrationRangefinderRecord& r = c.rangefinders[k];
+    const CalibrationDetectionRecord& d = r.detection;
+    const CalibrationResidualsRecord& e = r.residuals;
+    nlohmann::json corners = nlohmann::json::array();
+    for (const CalibrationCornerRecord& m : r.corners) {
+      nlohmann::json j = {{"id", m.id}, {"pixel", {m.pixel.x(), m.pixel.y()}},
+                          {"markers", m.markers}, {"used", m.used},
+                          {"reprojected", m.reprojected}};
+      if (m.measured) j["in_camera_mm"] = {m.in_camera_mm.x(), m.in_camera_mm.y(), m.in_camera_mm.z()};
+      corners.push_back(j);
+    }
+    rangefinders.push_back({
+        {"id", r.id},
+        {"world_from_camera", MatrixRowsJson(r.world_from_camera)},
+        {"least_squares_world_from_camera", MatrixRowsJson(r.least_squares_world_from_camera)},
+        {"nominal_world_from_camera", MatrixRowsJson(r.nominal_world_from_camera)},
+        {"camera", CameraModelJson(r.camera)},
+        {"projector", {{"kind", ToString(r.projector.kind)}, {"coded_axes", ToString(r.projector.coded_axes)},
+                       {"lens", CameraModelJson(r.projector.lens)}}},
+        {"camera_from_projector", MatrixRowsJson(r.camera_from_projector)},
+        {"intrinsics_refined", false},
+        {"detection", {{"markers_found", d.markers_found}, {"markers_rejected", d.markers_rejected},
+                       {"corners_from_markers", d.corners_from_markers}, {"corners_detected", d.corners_detected},
+                       {"corners_rejected_pattern", d.corners_rejected_pattern},
+                       {"corners_rejected_disagreement", d.corners_rejected_disagreement},
+                       {"corners_rejected_identity", d.corners_rejected_identity},
+                       {"corners_measured", d.corners_measured}, {"corners_inlier", d.corners_inlier},
+                       {"corners_used", d.corners_used}, {"surface_points", d.surface_points}}},
+        {"residuals", {{"least_squares_rms_mm", e.least_squares_rms_mm}, {"reprojection_rms_px", e.reprojection_rms_px},
+                       {"point_rms_mm", e.point_rms_mm}, {"surface_rms_mm", e.surface_rms_mm}}},
+        {"corners", corners},
+    });
+  }
+  nlohmann::json j = {
+      {"format_name", kCalibrationFormatName},
+      {"format_version", kCalibrationFormatVersion},
+      {"rig_id", c.rig_id},
+      {"session_id", c.session_id},
+      {"source_range", c.source_range},
+      {"source_range_sha256", c.source_range_sha256},
+      {"target", {{"target_id", c.target.target_id}, {"kind", "cylinder"}, {"diameter_mm", c.target.diameter_mm},
+                  {"height_mm", c.target.height_mm},
+                  {"chart", {{"dictionary", c.target.dictionary}, {"columns", c.target.columns},
+                             {"rows", c.target.rows}, {"marker_fraction", c.target.marker_fraction}}}}},
+      {"world_frame", "the target's: +Z up the cylinder's axis from the floor, +X through the chart's column 0"},
+      {"rangefinders", rangefinders},
+      {"table1", {{"least_squares", TableJson(c.least_squares_table)},
+                  {"bundle_adjusted", TableJson(c.bundle_adjusted_table)}}},
+      {"solver", {{"run", c.solver.run}, {"solves", c.solver.solves}, {"iterations", c.solver.iterations},
+                  {"residual_blocks", c.solver.residual_blocks}, {"dropped_observations", c.solver.dropped_observations},
+                  {"initial_cost", c.solver.initial_cost}, {"final_cost", c.solver.final_cost},
+                  {"termination", c.solver.termination}}},
+      {"provenance", c.provenance.ToJson()},
+  };
+  if (c.has_pose_errors) {
+    nlohmann::json errors = nlohmann::json::array();
+    for (const PoseError& e : c.pose_errors) {
+      errors.push_back({{"id", e.id},
+                        {"least_squares", {{"rotation_deg", e.least_squares_deg}, {"position_mm", e.least_squares_mm}}},
+                        {"bundle_adjusted", {{"rotation_deg", e.bundle_adjusted_deg}, {"position_mm", e.bundle_adjusted_mm}}}});
+    }
+    j["pose_error_against_truth"] = errors;
+  }
+  return j;
+}
+
 int CalibrationFile::Find(const std::string& id) const {
   for (std::size_t k = 0; k < rangefinders.size(); ++k) {
     if (rangefinders[k].id == id) return int(k);
