@@ -57,14 +57,25 @@ CaptureMetadata MakeCaptureMetadata(const Rig& rig, const CaptureHeader& header,
 
 std::string RangefinderPath(const std::string& id) { return std::string(kRangefindersGroup) + "/" + id; }
 
-namespace {
-
 bool IsRigid(const Rigid3d& t) {
   Rigid3d out;
   return Rigid3d::FromMatrix(t.ToMatrix(), &out, nullptr);
 }
 
-}  // namespace
+void CheckRangefinderCount(std::size_t count, ViolationSink& sink) {
+  if (count == 0) sink.Fail(kRangefindersGroup, "a bundle needs at least one rangefinder");
+  if (count > std::size_t(kMaxRangefinders)) {
+    sink.Fail(kRangefindersGroup, "more than " + std::to_string(kMaxRangefinders) + " rangefinders");
+  }
+}
+
+bool CheckRangefinderId(const std::string& id, std::set<std::string>* ids, ViolationSink& sink) {
+  if (id.empty() || id.find('/') != std::string::npos || id == "." || !ids->insert(id).second) {
+    sink.Fail(kRangefindersGroup, "rangefinder id \"" + id + "\" is empty, repeated or contains '/'");
+    return false;
+  }
+  return true;
+}
 
 void CheckMetadataSemantics(const CaptureMetadata& m, ViolationSink& sink) {
   const CaptureHeader& h = m.header;
@@ -88,16 +99,10 @@ void CheckMetadataSemantics(const CaptureMetadata& m, ViolationSink& sink) {
     if (!p.position_mm.allFinite() || !std::isfinite(p.heading_rad)) sink.Fail(path, "position and heading must be finite");
     if (!(p.width_mm > 0 && p.depth_mm > 0 && p.height_mm > 0)) sink.Fail(path, "pole dimensions must be positive");
   }
-  if (m.rangefinders.empty()) sink.Fail(kRangefindersGroup, "a bundle needs at least one rangefinder");
-  if (m.rangefinders.size() > std::size_t(kMaxRangefinders)) {
-    sink.Fail(kRangefindersGroup, "more than " + std::to_string(kMaxRangefinders) + " rangefinders");
-  }
+  CheckRangefinderCount(m.rangefinders.size(), sink);
   std::set<std::string> ids;
   for (const RangefinderCapture& rf : m.rangefinders) {
-    if (rf.id.empty() || rf.id.find('/') != std::string::npos || rf.id == "." || !ids.insert(rf.id).second) {
-      sink.Fail(kRangefindersGroup, "rangefinder id \"" + rf.id + "\" is empty, repeated or contains '/'");
-      continue;
-    }
+    if (!CheckRangefinderId(rf.id, &ids, sink)) continue;
     const std::string path = RangefinderPath(rf.id);
     if (!pole_ids.count(rf.pole)) sink.Fail(path, "pole \"" + rf.pole + "\" is not in " + kPolesGroup);
     if (rf.time_slot < 0 || rf.time_slot >= m.num_time_slots) {

@@ -2,6 +2,7 @@
 // metadata shared by the writer and the reader.
 #pragma once
 
+#include <set>
 #include <string>
 #include <vector>
 
@@ -36,6 +37,14 @@ class ViolationSink {
   bool strict_;
   std::vector<Violation> violations_;
 };
+
+// Rules both bundles share. /rangefinders holds 1 .. kMaxRangefinders of them:
+void CheckRangefinderCount(std::size_t count, ViolationSink& sink);
+// a rangefinder id is non-empty, without '/', not "." and not in `ids` (it
+// is added); false, reported, otherwise.
+bool CheckRangefinderId(const std::string& id, std::set<std::string>* ids, ViolationSink& sink);
+// a transform is rigid (Rigid3d::FromMatrix accepts it).
+bool IsRigid(const Rigid3d& transform);
 
 // Semantic checks of parsed or to-be-written metadata (ids, ranges, the
 // sequence, timestamps, rigid transforms, limits).

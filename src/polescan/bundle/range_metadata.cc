@@ -159,11 +159,6 @@ bool IsLowerHex64(const std::string& text) {
   return true;
 }
 
-bool IsRigid(const Rigid3d& t) {
-  Rigid3d out;
-  return Rigid3d::FromMatrix(t.ToMatrix(), &out, nullptr);
-}
-
 bool CodedAxesAgree(const std::vector<PatternAxis>& axes, CodedAxes coded) {
   std::set<PatternAxis> set(axes.begin(), axes.end());
   const std::set<PatternAxis> expected = coded == CodedAxes::kU   ? std::set<PatternAxis>{PatternAxis::kU}
@@ -210,16 +205,10 @@ void CheckRangeHeader(const RangeBundle& b, ViolationSink& sink) {
   if (!IsLowerHex64(b.source_capture_sha256)) {
     sink.Fail("/", "source_capture_sha256 \"" + b.source_capture_sha256 + "\" is not 64 lowercase hex digits");
   }
-  if (b.rangefinders.empty()) sink.Fail(kRangefindersGroup, "a bundle needs at least one rangefinder");
-  if (b.rangefinders.size() > std::size_t(kMaxRangefinders)) {
-    sink.Fail(kRangefindersGroup, "more than " + std::to_string(kMaxRangefinders) + " rangefinders");
-  }
+  CheckRangefinderCount(b.rangefinders.size(), sink);
   std::set<std::string> ids;
   for (const RangeImage& r : b.rangefinders) {
-    if (r.id.empty() || r.id.find('/') != std::string::npos || r.id == "." || !ids.insert(r.id).second) {
-      sink.Fail(kRangefindersGroup, "rangefinder id \"" + r.id + "\" is empty, repeated or contains '/'");
-      continue;
-    }
+    if (!CheckRangefinderId(r.id, &ids, sink)) continue;
     const std::string path = RangefinderPath(r.id);
     if (r.pole.empty()) sink.Fail(path, "pole is empty");
     if (r.time_slot < 0 || r.time_slot > 255) sink.Fail(path, "time_slot " + std::to_string(r.time_slot) + " outside 0..255");
