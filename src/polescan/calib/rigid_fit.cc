@@ -11,6 +11,12 @@ namespace polescan {
 
 namespace {
 
+// Written out rather than Eigen::umeyama(src, dst, false), which solves the
+// same problem with other rounding (its covariance divided by the count, the
+// rotation built from the transposed decomposition): through it, 416 numbers
+// of the demo's calibration file move in their last bits (by up to 2.5e-10), and
+// archived calibrations must re-run to the same bytes. umeyama also does not
+// report collinear points, which the caller needs refused.
 bool FitSubset(const std::vector<Eigen::Vector3d>& p, const std::vector<Eigen::Vector3d>& q,
                const std::vector<std::size_t>& use, Rigid3d* out) {
   if (use.size() < 3) return false;
