@@ -68,7 +68,7 @@ int main(int argc, char** argv) {
         const std::string sex = get("--body", "male");
         const GeneratedBody body = GenerateBody(MedianBody(SexFromString(sex, "--body")));
         truth = body.mesh;
-        cloud = SampleOrientedCloud(truth, sampling, args.count("--no-holes") ? std::vector<char>() : UnseenBodyFaces(body));
+        cloud = SampleOrientedCloud(truth, sampling, args.count("--no-holes") ? std::vector<char>() : UnseenBodyFaces(body.mesh, body.zones));
       }
       WriteCloudPly(out, cloud, "surface_data test cloud");
       const std::string truth_path = get("--truth", "");

@@ -1,10 +1,7 @@
 polescan_add_module(NAME body
-  SOURCES ansur2_statistics.cc body_generator.cc body_parameters.cc body_shape.cc edge_collapse.cc implicit_shapes.cc
-          marching_tetrahedra.cc
+  SOURCES ansur2_statistics.cc body_generator.cc body_parameters.cc body_shape.cc implicit_shapes.cc
   DEPS polescan::measure polescan::mesh polescan::geometry polescan::util TBB::tbb)
 
-polescan_add_test(MODULE body NAME marching_tetrahedra SOURCES marching_tetrahedra_test.cc DEPS polescan::body)
 polescan_add_test(MODULE body NAME implicit_shapes SOURCES implicit_shapes_test.cc DEPS polescan::body)
 polescan_add_test(MODULE body NAME body_parameters SOURCES body_parameters_test.cc DEPS polescan::body)
 polescan_add_test(MODULE body NAME body_generator SOURCES body_generator_test.cc DEPS polescan::body)
-polescan_add_test(MODULE body NAME edge_collapse SOURCES edge_collapse_test.cc DEPS polescan::body)

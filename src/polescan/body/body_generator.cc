@@ -9,8 +9,8 @@
 #include <tbb/parallel_for.h>
 
 #include "polescan/body/body_shape.h"
-#include "polescan/body/edge_collapse.h"
-#include "polescan/body/marching_tetrahedra.h"
+#include "polescan/mesh/edge_collapse.h"
+#include "polescan/mesh/marching_tetrahedra.h"
 #include "polescan/measure/landmarks.h"
 #include "polescan/util/error.h"
 #include "polescan/util/logging.h"

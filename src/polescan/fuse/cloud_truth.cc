@@ -34,13 +34,6 @@ double Percentile(std::vector<double> v, double q) {
   return v[k];
 }
 
-// The cloud's points on a grid of `cell` mm.
-PointGrid GridOf(const PointCloud& cloud, double cell) {
-  PointGrid grid(cell);
-  for (std::size_t i = 0; i < cloud.size(); ++i) grid.Add(cloud.positions[i], int(i));
-  return grid;
-}
-
 }  // namespace
 
 CloudTruthReport CompareCloudWithTruth(const PointCloud& cloud, const TriangleMesh& surface, const CloudTruthOptions& o) {
@@ -75,7 +68,7 @@ CloudTruthReport CompareCloudWithTruth(const PointCloud& cloud, const TriangleMe
     r.p99_mm = Percentile(d, 0.99);
   }
   // Coverage of the true surface by deterministic area-weighted samples.
-  const PointGrid points = GridOf(cloud, o.coverage_mm);
+  const PointGrid points(cloud.positions, o.coverage_mm);
   Random random(SeedFrom("cloud-truth-coverage"));
   const bool labelled = int(surface.vertex_labels.size()) == surface.num_vertices() && surface.num_vertices() > 0;
   std::vector<std::int64_t> part_samples(kNumBodyParts, 0), part_covered(kNumBodyParts, 0);
@@ -141,7 +134,7 @@ CloudTruthReport CompareCloudWithTruth(const PointCloud& cloud, const TriangleMe
   }
   // Seams: offsets along the normal to the nearest point of another view.
   if (!cloud.normals.empty() && !cloud.views.empty()) {
-    const PointGrid seam = GridOf(cloud, o.seam_radius_mm);
+    const PointGrid seam(cloud.positions, o.seam_radius_mm);
     std::vector<double> offsets;
     const double s2 = o.seam_radius_mm * o.seam_radius_mm;
     for (std::size_t i = 0; i < cloud.size(); i += 4) {

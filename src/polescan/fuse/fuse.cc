@@ -243,8 +243,7 @@ PointCloud FuseRangeImages(const RangeBundle& range, const std::string& range_na
   std::vector<bool> keep(positions.size(), true);
   // Small fragments no other rangefinder confirms.
   if (o.fragment_max_px > 0) {
-    PointGrid grid(o.fragment_support_mm);
-    for (std::size_t i = 0; i < positions.size(); ++i) grid.Add(positions[i], int(i));
+    const PointGrid grid(positions, o.fragment_support_mm);
     const double r2 = o.fragment_support_mm * o.fragment_support_mm;
     std::size_t first = 0;
     for (std::size_t k = 0; k < n; ++k) {

@@ -76,14 +76,12 @@ SlotAlignment AlignTimeSlots(const std::vector<Eigen::Vector3f>& positions, cons
   // each slot's measured frame instead of the grids following the corrections.
   // Coarse cells (the first pairing distance) for the first iterations, fine
   // ones (a few points each) once the distance has shrunk.
+  std::vector<std::vector<int>> points_of_slot(static_cast<std::size_t>(num_slots));
+  for (std::size_t i = 0; i < positions.size(); ++i) points_of_slot[std::size_t(slot_of_point[i])].push_back(int(i));
   std::vector<PointGrid> coarse, fine;
   for (int s = 0; s < num_slots; ++s) {
-    coarse.emplace_back(o.max_distance_mm);
-    fine.emplace_back(2.0);
-  }
-  for (std::size_t i = 0; i < positions.size(); ++i) {
-    coarse[std::size_t(slot_of_point[i])].Add(positions[i], int(i));
-    fine[std::size_t(slot_of_point[i])].Add(positions[i], int(i));
+    coarse.emplace_back(positions, points_of_slot[std::size_t(s)], o.max_distance_mm);
+    fine.emplace_back(positions, points_of_slot[std::size_t(s)], 2.0);
   }
   double limit = o.max_distance_mm;  // shrinks to 3 x the RMS: pairs across an overlap's edge drop out
   const int total = o.rounds * o.iterations;

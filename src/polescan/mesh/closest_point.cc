@@ -1,9 +1,9 @@
 #include "polescan/mesh/closest_point.h"
 
-#include "polescan/mesh/point_grid.h"
-
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <utility>
 
 namespace polescan {
 
@@ -31,37 +31,62 @@ Eigen::Vector3d ClosestPointOnTriangle(const Eigen::Vector3d& p, const Eigen::Ve
   return a + ab * v + ac * w;
 }
 
+namespace {
+
+Eigen::Vector3i CellOf(const Eigen::Vector3d& p, double cell) { return (p / cell).array().floor().cast<int>(); }
+
+}  // namespace
+
 ClosestPointGrid::ClosestPointGrid(const TriangleMesh& mesh, double cell_mm) : mesh_(mesh), cell_(cell_mm) {
+  // (cell, face) pairs sorted: faces grouped by cell, ascending within a cell.
+  std::vector<std::pair<std::uint64_t, std::int32_t>> keyed;
+  keyed.reserve(std::size_t(mesh.num_faces()) * 2);
   for (int f = 0; f < mesh.num_faces(); ++f) {
-    Eigen::Vector3d lo = mesh.vertices[std::size_t(mesh.faces[std::size_t(f)][0])], hi = lo;
+    const std::array<int, 3>& face = mesh.faces[std::size_t(f)];
+    Eigen::Vector3d lo = mesh.vertices[std::size_t(face[0])], hi = lo;
     for (int k = 1; k < 3; ++k) {
-      lo = lo.cwiseMin(mesh.vertices[std::size_t(mesh.faces[std::size_t(f)][std::size_t(k)])]);
-      hi = hi.cwiseMax(mesh.vertices[std::size_t(mesh.faces[std::size_t(f)][std::size_t(k)])]);
+      lo = lo.cwiseMin(mesh.vertices[std::size_t(face[std::size_t(k)])]);
+      hi = hi.cwiseMax(mesh.vertices[std::size_t(face[std::size_t(k)])]);
     }
-    const Eigen::Vector3i a = (lo / cell_).array().floor().cast<int>(), b = (hi / cell_).array().floor().cast<int>();
+    const Eigen::Vector3i a = CellOf(lo, cell_), b = CellOf(hi, cell_);
     for (int z = a.z(); z <= b.z(); ++z) {
       for (int y = a.y(); y <= b.y(); ++y) {
-        for (int x = a.x(); x <= b.x(); ++x) cells_[GridCellKey(Eigen::Vector3i(x, y, z))].push_back(f);
+        for (int x = a.x(); x <= b.x(); ++x) keyed.push_back({PackCell(x, y, z), f});
       }
     }
   }
+  std::sort(keyed.begin(), keyed.end());
+  cells_ = CellMap(keyed.size() / 2 + 16);
+  faces_.reserve(keyed.size());
+  for (std::size_t n = 0; n < keyed.size(); ++n) {
+    if (n == 0 || keyed[n].first != keyed[n - 1].first) {
+      cells_.Insert(keyed[n].first, std::int32_t(begin_.size()));
+      begin_.push_back(std::int32_t(n));
+    }
+    faces_.push_back(keyed[n].second);
+  }
+  begin_.push_back(std::int32_t(keyed.size()));
 }
 
 bool ClosestPointGrid::Closest(const Eigen::Vector3d& p, double max_distance, MeshPoint* out) const {
-  const Eigen::Vector3i c = (p / cell_).array().floor().cast<int>();
+  const Eigen::Vector3i c = CellOf(p, cell_);
+  // Distance from p to the nearest face of its own cell: everything outside
+  // the cube of rings 0..r lies at least r * cell + inside away.
+  const Eigen::Vector3d lo = c.cast<double>() * cell_;
+  const double inside = std::min({p.x() - lo.x(), p.y() - lo.y(), p.z() - lo.z(), lo.x() + cell_ - p.x(),
+                                  lo.y() + cell_ - p.y(), lo.z() + cell_ - p.z()});
   double best = max_distance;
   bool found = false;
   const int max_ring = int(std::ceil(max_distance / cell_));
   for (int ring = 0; ring <= max_ring; ++ring) {
-    // Every triangle within `best` lies in a cell of ring <= best / cell + 1.
-    if (ring > 0 && (ring - 1) * cell_ > best) break;
     for (int z = -ring; z <= ring; ++z) {
       for (int y = -ring; y <= ring; ++y) {
         for (int x = -ring; x <= ring; ++x) {
           if (std::max({std::abs(x), std::abs(y), std::abs(z)}) != ring) continue;  // the shell only
-          const auto it = cells_.find(GridCellKey(Eigen::Vector3i(c.x() + x, c.y() + y, c.z() + z)));
-          if (it == cells_.end()) continue;
-          for (int f : it->second) {
+          const std::int32_t cell = cells_.Find(PackCell(c.x() + x, c.y() + y, c.z() + z));
+          if (cell < 0) continue;
+          for (std::int32_t n = begin_[std::size_t(cell)]; n < begin_[std::size_t(cell) + 1]; ++n) {
+            const int f = faces_[std::size_t(n)];
             const std::array<int, 3>& t = mesh_.faces[std::size_t(f)];
             const Eigen::Vector3d q = ClosestPointOnTriangle(p, mesh_.vertices[std::size_t(t[0])],
                                                              mesh_.vertices[std::size_t(t[1])],
@@ -78,8 +103,16 @@ bool ClosestPointGrid::Closest(const Eigen::Vector3d& p, double max_distance, Me
         }
       }
     }
+    // Strictly closer than anything unvisited: an equally close face of a
+    // lower index cannot be left out.
+    if (found && best < double(ring) * cell_ + inside) break;
   }
   return found;
+}
+
+double ClosestPointGrid::Distance(const Eigen::Vector3d& p, double max_distance) const {
+  MeshPoint m;
+  return Closest(p, max_distance, &m) ? m.distance : max_distance;
 }
 
 }  // namespace polescan

@@ -1,19 +1,22 @@
 // Closest points on a triangle mesh: a uniform grid of triangles (each in
 // every cell its bounding box touches), searched in growing shells of cells.
 // Exact (the closest point of every candidate triangle, Ericson's regions),
-// for distances up to the query's limit. Thread-safe after construction.
+// for distances up to the query's limit; of equally close triangles the
+// lowest face index wins. The one closest-point structure of the project
+// (cloud truth, surface accuracy). Thread-safe after construction.
 //
 //   const ClosestPointGrid grid(truth_mesh, 10.0);
 //   MeshPoint m;
 //   if (grid.Closest(p, 20.0, &m)) distance = m.distance;
+//   const double capped = grid.Distance(p, 20.0);   // mm, 20 when farther
 #pragma once
 
 #include <cstdint>
-#include <unordered_map>
 #include <vector>
 
 #include <Eigen/Core>
 
+#include "polescan/mesh/cell_map.h"
 #include "polescan/mesh/triangle_mesh.h"
 
 namespace polescan {
@@ -34,11 +37,15 @@ class ClosestPointGrid {
   ClosestPointGrid(const TriangleMesh& mesh, double cell_mm);
   // False when no triangle lies within max_distance of p.
   bool Closest(const Eigen::Vector3d& p, double max_distance, MeshPoint* out) const;
+  // Distance from p to the mesh surface, or max_distance when it is farther.
+  double Distance(const Eigen::Vector3d& p, double max_distance) const;
 
  private:
   const TriangleMesh& mesh_;
   double cell_;
-  std::unordered_map<std::int64_t, std::vector<int>> cells_;
+  CellMap cells_;                     // cell key -> occupied cell number
+  std::vector<std::int32_t> begin_;   // per occupied cell: first entry of faces_ (and a final end)
+  std::vector<std::int32_t> faces_;   // face indices grouped by cell, ascending within a cell
 };
 
 }  // namespace polescan

@@ -1,55 +1,68 @@
 // Points hashed on a uniform grid: the neighbours of a position within a
-// radius, without a tree. Deterministic: cells are visited in z, y, x order
-// and a cell's points in the order they were added.
+// radius, and the distance to the nearest point, without a tree. The one point
+// grid of the project (fusion, cloud truth, sway, Poisson trimming, surface
+// accuracy). Deterministic: ForEachNear visits cells in z, y, x order and a
+// cell's points in ascending index. Thread-safe after construction.
 //
-//   PointGrid grid(2.0);
-//   for (std::size_t i = 0; i < points.size(); ++i) grid.Add(points[i], int(i));
-//   grid.ForEachNear(q, 2.0, [&](int i) { ... });
+//   const PointGrid grid(cloud.positions, 2.0);
+//   grid.ForEachNear(q, 2.0, [&](int i) { ... });        // f tests the distance itself
+//   const double d = grid.NearestDistance(v, 4.0);       // +infinity beyond 4 mm
 #pragma once
 
 #include <cmath>
 #include <cstdint>
-#include <unordered_map>
 #include <vector>
 
 #include <Eigen/Core>
 
-namespace polescan {
+#include "polescan/mesh/cell_map.h"
 
-// A 64-bit key of a grid cell (21 bits per axis: +-10^6 cells).
-inline std::int64_t GridCellKey(const Eigen::Vector3i& c) {
-  return (std::int64_t(c.x() + (1 << 20)) << 42) | (std::int64_t(c.y() + (1 << 20)) << 21) | std::int64_t(c.z() + (1 << 20));
-}
+namespace polescan {
 
 class PointGrid {
  public:
-  explicit PointGrid(double cell_mm) : inverse_(1.0 / cell_mm) {}
-  Eigen::Vector3i Cell(const Eigen::Vector3f& p) const {
+  // A grid over every point; a point's index is its position in `points`.
+  PointGrid(const std::vector<Eigen::Vector3f>& points, double cell_mm);
+  // A grid over the points `indices` names (indices into `points`).
+  PointGrid(const std::vector<Eigen::Vector3f>& points, const std::vector<int>& indices, double cell_mm);
+
+  // The cell of p: floor(p / cell) per axis, computed as p * (1 / cell).
+  Eigen::Vector3i Cell(const Eigen::Vector3d& p) const {
     return Eigen::Vector3i(int(std::floor(p.x() * inverse_)), int(std::floor(p.y() * inverse_)),
                            int(std::floor(p.z() * inverse_)));
   }
-  void Add(const Eigen::Vector3f& p, int index) { cells_[GridCellKey(Cell(p))].push_back(index); }
+
   // Calls f(index) for every point in the cells that can hold points within
-  // `radius` of p (the cube of ceil(radius / cell) cells around p's cell);
-  // f tests the distance itself.
+  // `radius` of p (the cube of ceil(radius / cell) cells around p's cell).
   template <typename F>
   void ForEachNear(const Eigen::Vector3f& p, double radius, F f) const {
-    const Eigen::Vector3i c = Cell(p);
+    const Eigen::Vector3i c = Cell(p.cast<double>());
     const int reach = int(std::ceil(radius * inverse_));
     for (int dz = -reach; dz <= reach; ++dz) {
       for (int dy = -reach; dy <= reach; ++dy) {
         for (int dx = -reach; dx <= reach; ++dx) {
-          const auto it = cells_.find(GridCellKey(c + Eigen::Vector3i(dx, dy, dz)));
-          if (it == cells_.end()) continue;
-          for (int i : it->second) f(i);
+          const std::int32_t cell = cells_.Find(PackCell(c.x() + dx, c.y() + dy, c.z() + dz));
+          if (cell < 0) continue;
+          for (std::int32_t n = begin_[std::size_t(cell)]; n < begin_[std::size_t(cell) + 1]; ++n) {
+            f(int(index_[std::size_t(n)]));
+          }
         }
       }
     }
   }
 
+  // Distance to the nearest point (computed in float), searching the cells
+  // within max(1, ceil(reach_mm / cell)); +infinity when none is within reach_mm.
+  double NearestDistance(const Eigen::Vector3d& query, double reach_mm) const;
+
  private:
-  double inverse_;
-  std::unordered_map<std::int64_t, std::vector<int>> cells_;
+  void Build(const std::vector<Eigen::Vector3f>& points, const std::vector<int>& indices);
+
+  double cell_, inverse_;
+  CellMap cells_;                          // cell key -> occupied cell number
+  std::vector<std::int32_t> begin_;        // per occupied cell: first entry (and a final end)
+  std::vector<std::int32_t> index_;        // point indices grouped by cell, ascending within a cell
+  std::vector<Eigen::Vector3f> position_;  // the points in the same order
 };
 
 }  // namespace polescan

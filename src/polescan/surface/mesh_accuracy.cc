@@ -5,8 +5,9 @@
 
 #include <tbb/parallel_for.h>
 
+#include "polescan/mesh/closest_point.h"
+#include "polescan/mesh/point_grid.h"
 #include "polescan/surface/sample_cloud.h"
-#include "polescan/surface/spatial_grid.h"
 #include "polescan/util/error.h"
 
 namespace polescan {
@@ -14,11 +15,11 @@ namespace {
 
 // Distances from the captured points to `target`.
 DistanceStatistics Distances(const std::vector<Eigen::Vector3d>& points, const TriangleMesh& target,
-                             const NearestPointGrid& cloud, const AccuracyOptions& options) {
-  const TriangleGrid grid(target, 4.0);
+                             const PointGrid& cloud, const AccuracyOptions& options) {
+  const ClosestPointGrid grid(target, 4.0);
   std::vector<double> distance(points.size(), -1.0);
   tbb::parallel_for(std::size_t(0), points.size(), [&](std::size_t n) {
-    if (cloud.Nearest(points[n], options.captured_mm) <= options.captured_mm) {
+    if (cloud.NearestDistance(points[n], options.captured_mm) <= options.captured_mm) {
       distance[n] = grid.Distance(points[n], options.max_distance_mm);
     }
   });
@@ -42,7 +43,7 @@ SurfaceAccuracy CompareWithTruth(const TriangleMesh& mesh, const TriangleMesh& t
           "accuracy: captured_mm, max_distance_mm and truth_samples must be > 0");
   Require(!mesh.faces.empty() && !truth.faces.empty() && !cloud.empty(),
           "accuracy: the mesh, the truth and the cloud must not be empty");
-  const NearestPointGrid near(cloud.positions, options.captured_mm);
+  const PointGrid near(cloud.positions, options.captured_mm);
   SurfaceAccuracy a;
   a.mesh_to_truth = Distances(mesh.vertices, truth, near, options);
   CloudSampling sampling;

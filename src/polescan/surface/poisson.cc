@@ -9,9 +9,10 @@
 
 #include <tbb/parallel_for.h>
 
-#include "polescan/body/edge_collapse.h"
-#include "polescan/body/marching_tetrahedra.h"
-#include "polescan/surface/spatial_grid.h"
+#include "polescan/mesh/cell_map.h"
+#include "polescan/mesh/edge_collapse.h"
+#include "polescan/mesh/marching_tetrahedra.h"
+#include "polescan/mesh/point_grid.h"
 #include "polescan/util/error.h"
 
 namespace polescan {
@@ -453,7 +454,7 @@ class Solver {
       for (int k = 0; k < 8; ++k) {
         const std::uint64_t key = PackCell(std::int64_t(lo.x()) + (k & 1), std::int64_t(lo.y()) + ((k >> 1) & 1),
                                            std::int64_t(lo.z()) + ((k >> 2) & 1));
-        (*ids)[std::size_t(k)] = insert ? index.Insert(key, std::int32_t(counts.size())) : index.Find(key);
+        (*ids)[std::size_t(k)] = insert ? index.Insert(key, std::int32_t(counts.size())).first : index.Find(key);
         if (insert && (*ids)[std::size_t(k)] == std::int32_t(counts.size())) counts.push_back(0.0);
         (*w)[std::size_t(k)] = (k & 1 ? t.x() : 1 - t.x()) * (k & 2 ? t.y() : 1 - t.y()) * (k & 4 ? t.z() : 1 - t.z());
       }
@@ -776,10 +777,10 @@ class Solver {
 
 // Per vertex: within distance_mm of some sample.
 std::vector<char> NearSamples(const TriangleMesh& mesh, const PointCloud& cloud, double distance_mm) {
-  const NearestPointGrid grid(cloud.positions, distance_mm);
+  const PointGrid grid(cloud.positions, distance_mm);
   std::vector<char> near(mesh.vertices.size());
   ParallelBlocks(near.size(), [&](std::size_t begin, std::size_t end) {
-    for (std::size_t v = begin; v < end; ++v) near[v] = grid.Nearest(mesh.vertices[v], distance_mm) <= distance_mm;
+    for (std::size_t v = begin; v < end; ++v) near[v] = grid.NearestDistance(mesh.vertices[v], distance_mm) <= distance_mm;
   });
   return near;
 }

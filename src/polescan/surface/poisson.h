@@ -27,7 +27,7 @@
 // rim (Dirichlet), starts from it inside and runs conjugate gradients
 // (Jacobi-preconditioned). The surface f = iso (iso: the area-weighted mean of
 // f at the samples) is extracted by marching tetrahedra on the finest lattice
-// (body/marching_tetrahedra.h), grown from the samples, so every piece that is
+// (mesh/marching_tetrahedra.h), grown from the samples, so every piece that is
 // delivered passes by the data and is closed; pieces the data never touches
 // (Poisson's far-away bubbles) are not delivered. Short edges are collapsed
 // and every vertex is moved onto the trilinear f = iso by Newton steps.
@@ -93,7 +93,7 @@ struct SurfaceOptions {
   // (report.far_area_fraction, TrimFarSurface), mm. 0: three finest cells.
   double far_distance_mm = 0;
   // Edges shorter than this fraction of a finest cell are collapsed after
-  // extraction (body/edge_collapse.h): marching tetrahedra's slivers go with
+  // extraction (mesh/edge_collapse.h): marching tetrahedra's slivers go with
   // about half the vertices, at a cost of hundredths of a millimetre. 0 keeps them.
   double collapse_fraction = 0.45;
   // Newton steps move every vertex onto the trilinear f = iso (marching

@@ -72,7 +72,7 @@ TEST(Surface, BodyWithHolesIsClosedAndMeetsTheIssueTargets) {
   CloudSampling sampling;
   sampling.points = 150000;
   sampling.noise_mm = kNoiseMm;
-  const std::vector<char> unseen = UnseenBodyFaces(body);
+  const std::vector<char> unseen = UnseenBodyFaces(body.mesh, body.zones);
   const PointCloud cloud = SampleOrientedCloud(body.mesh, sampling, unseen);
   SurfaceOptions options;
   options.depth = 8;  // 7.5 mm cells
@@ -143,7 +143,7 @@ TEST(Surface, BodyIsCutAtTheFloorAndClosedByAFlatCap) {
   CloudSampling sampling;
   sampling.points = 300000;
   sampling.noise_mm = kNoiseMm;
-  const PointCloud cloud = SampleOrientedCloud(body.mesh, sampling, UnseenBodyFaces(body));  // no soles, no armpits
+  const PointCloud cloud = SampleOrientedCloud(body.mesh, sampling, UnseenBodyFaces(body.mesh, body.zones));  // no soles, no armpits
   SurfaceOptions options;  // depth 10, floor at z = 0
   SurfaceReport report;
   const TriangleMesh mesh = ReconstructSurface(cloud, options, &report);
@@ -177,7 +177,7 @@ TEST(Surface, BodyIsCutAtTheFloorAndClosedByAFlatCap) {
 // mesh at any thread count, closed, its cap on that floor.
 TEST(Surface, FloorCutIsTheSameAtAnyThreadCountAndAnyFloorHeight) {
   GeneratedBody body = GenerateBody(MedianBody(Sex::kMale));
-  const std::vector<char> unseen = UnseenBodyFaces(body);
+  const std::vector<char> unseen = UnseenBodyFaces(body.mesh, body.zones);
   for (Eigen::Vector3d& v : body.mesh.vertices) v.z() += 123.4;
   CloudSampling sampling;
   sampling.points = 100000;

@@ -40,15 +40,14 @@ PointCloud SampleOrientedCloud(const TriangleMesh& surface, const CloudSampling&
   return cloud;
 }
 
-std::vector<char> UnseenBodyFaces(const GeneratedBody& body) {
-  const TriangleMesh& mesh = body.mesh;
+std::vector<char> UnseenBodyFaces(const TriangleMesh& mesh, const std::vector<std::uint8_t>& zones) {
   std::vector<char> unseen(mesh.faces.size(), 0);
   for (int f = 0; f < mesh.num_faces(); ++f) {
     const auto& face = mesh.faces[std::size_t(f)];
     bool low = true, axillary = false;
     for (int k = 0; k < 3; ++k) {
       low = low && mesh.vertices[std::size_t(face[std::size_t(k)])].z() < 30.0;
-      if (!body.zones.empty()) axillary = axillary || (body.zones[std::size_t(face[std::size_t(k)])] & kZoneAxillary);
+      if (!zones.empty()) axillary = axillary || (zones[std::size_t(face[std::size_t(k)])] & kZoneAxillary);
     }
     unseen[std::size_t(f)] = axillary || (low && mesh.FaceNormal(f).z() < -0.5);
   }

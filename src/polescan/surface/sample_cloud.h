@@ -6,13 +6,13 @@
 //   const GeneratedBody body = GenerateBody(MedianBody(Sex::kMale));
 //   CloudSampling sampling;                        // 0.25 mm noise, seed 1
 //   sampling.points = 1500000;                     // the paper's count
-//   const PointCloud cloud = SampleOrientedCloud(body.mesh, sampling, UnseenBodyFaces(body));
+//   const PointCloud cloud = SampleOrientedCloud(body.mesh, sampling, UnseenBodyFaces(body.mesh, body.zones));
 #pragma once
 
 #include <cstdint>
 #include <vector>
 
-#include "polescan/body/body_generator.h"
+#include "polescan/body/body_parts.h"
 #include "polescan/mesh/point_cloud.h"
 #include "polescan/mesh/triangle_mesh.h"
 
@@ -30,9 +30,12 @@ struct CloudSampling {
 PointCloud SampleOrientedCloud(const TriangleMesh& surface, const CloudSampling& sampling,
                                const std::vector<char>& skip_faces = {});
 
-// Per face of body.mesh: hidden from a rig around the standing body. The
-// soles (faces turned down within 30 mm of the floor) and the armpits (faces
-// with a vertex in the generator's axillary zone).
-std::vector<char> UnseenBodyFaces(const GeneratedBody& body);
+// Per face of a generated body's mesh: hidden from a rig around the standing
+// body. The soles (faces turned down within 30 mm of the floor) and the
+// armpits (faces with a vertex in the generator's axillary zone; `zones` holds
+// the generator's BodyZone bits per vertex, or is empty). Takes the mesh and
+// its zones rather than the generated body, so that the surface library does
+// not link the body generator.
+std::vector<char> UnseenBodyFaces(const TriangleMesh& mesh, const std::vector<std::uint8_t>& zones);
 
 }  // namespace polescan

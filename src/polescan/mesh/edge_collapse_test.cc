@@ -1,10 +1,10 @@
-#include "polescan/body/edge_collapse.h"
+#include "polescan/mesh/edge_collapse.h"
 
 #include <cmath>
 
 #include <gtest/gtest.h>
 
-#include "polescan/body/marching_tetrahedra.h"
+#include "polescan/mesh/marching_tetrahedra.h"
 
 namespace polescan {
 namespace {

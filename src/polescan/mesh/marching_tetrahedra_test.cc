@@ -1,10 +1,12 @@
-#include "polescan/body/marching_tetrahedra.h"
+#include "polescan/mesh/marching_tetrahedra.h"
 
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <set>
 
 #include <gtest/gtest.h>
 
-#include "polescan/measure/slice.h"
 
 namespace polescan {
 namespace {
@@ -76,9 +78,9 @@ TEST(MarchingTetrahedra, SeparatePartsAndNodesOnTheSurface) {
   EXPECT_EQ(t.components, 2);
 }
 
-TEST(MarchingTetrahedra, RegionOfInterestGivesTheSameSlice) {
+TEST(MarchingTetrahedra, RegionOfInterestGivesTheSameTrianglesAtThePlane) {
   // A slab meshed alone has exactly the triangles of the whole mesh there, so
-  // a slice through it measures the same.
+  // a slice through it is the same.
   auto capsule = [](const Eigen::Vector3d& p) {
     const double z = std::clamp(p.z(), 0.0, 400.0);
     return Eigen::Vector3d(p.x() / 1.3, p.y(), p.z() - z).norm() - 60;
@@ -91,12 +93,26 @@ TEST(MarchingTetrahedra, RegionOfInterestGivesTheSameSlice) {
   };
   const TriangleMesh slab = MarchTetrahedra(Field(capsule), bounds, MarchingOptions(), near_plane);
   EXPECT_LT(slab.num_faces(), whole.num_faces() / 10);
-  const auto a = SliceMesh(whole, Plane::Horizontal(z));
-  const auto b = SliceMesh(slab, Plane::Horizontal(z));
-  ASSERT_EQ(a.size(), 1u);
-  ASSERT_EQ(b.size(), 1u);
-  EXPECT_NEAR(a[0].Perimeter(), b[0].Perimeter(), 1e-9);
-  EXPECT_EQ(a[0].points.size(), b[0].points.size());
+  // The triangles that cross the plane, as vertex positions: the slice of
+  // each mesh is made of exactly these.
+  const auto crossing = [z](const TriangleMesh& mesh) {
+    std::set<std::array<double, 9>> faces;
+    for (const auto& face : mesh.faces) {
+      double lo = 1e30, hi = -1e30;
+      std::array<double, 9> key{};
+      for (int k = 0; k < 3; ++k) {
+        const Eigen::Vector3d& v = mesh.vertices[std::size_t(face[std::size_t(k)])];
+        lo = std::min(lo, v.z());
+        hi = std::max(hi, v.z());
+        for (int a = 0; a < 3; ++a) key[std::size_t(3 * k + a)] = v[a];
+      }
+      if (lo <= z && hi >= z) faces.insert(key);
+    }
+    return faces;
+  };
+  const auto a = crossing(whole), b = crossing(slab);
+  EXPECT_GT(a.size(), 50u);
+  EXPECT_EQ(a, b);
 }
 
 }  // namespace

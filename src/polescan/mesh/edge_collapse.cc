@@ -1,4 +1,4 @@
-#include "polescan/body/edge_collapse.h"
+#include "polescan/mesh/edge_collapse.h"
 
 #include <algorithm>
 
