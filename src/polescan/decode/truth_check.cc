@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "polescan/util/error.h"
+#include "polescan/util/statistics.h"
 
 namespace polescan {
 
@@ -75,7 +76,7 @@ std::vector<ViewError> CompareWithTruth(const RangeBundle& range, const std::vec
     std::sort(errors.begin(), errors.end());
     if (!errors.empty()) {
       e.rms_mm = std::sqrt(sum2 / double(errors.size()));
-      e.p99_mm = errors[std::size_t(0.99 * double(errors.size() - 1))];
+      e.p99_mm = PercentileOfSorted(errors, 0.99);
       e.max_mm = errors.back();
     }
     if (e.near_1m > 0) e.rms_1m_mm = std::sqrt(sum2_1m / double(e.near_1m));

@@ -14,6 +14,7 @@
 #include "polescan/util/error.h"
 #include "polescan/util/json.h"
 #include "polescan/util/random.h"
+#include "polescan/util/statistics.h"
 
 namespace polescan {
 
@@ -26,13 +27,6 @@ bool CloudTruthOptions::Check(std::string* why) const {
 }
 
 namespace {
-
-double Percentile(std::vector<double> v, double q) {
-  if (v.empty()) return 0;
-  const std::size_t k = std::min(v.size() - 1, std::size_t(q * double(v.size() - 1) + 0.5));
-  std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(k), v.end());
-  return v[k];
-}
 
 }  // namespace
 
@@ -49,11 +43,8 @@ CloudTruthReport CompareCloudWithTruth(const PointCloud& cloud, const TriangleMe
     MeshPoint m;
     d[i] = grid.Closest(cloud.positions[i].cast<double>(), o.max_distance_mm, &m) ? m.distance : o.max_distance_mm;
   }
-  double sum = 0, sum2 = 0;
   for (std::size_t i = 0; i < d.size(); ++i) {
     const double x = d[i];
-    sum += x;
-    sum2 += x * x;
     r.max_mm = std::max(r.max_mm, x);
     r.over_5mm += x > 5;
     if (x > 5 && !cloud.views.empty()) {
@@ -63,8 +54,8 @@ CloudTruthReport CompareCloudWithTruth(const PointCloud& cloud, const TriangleMe
     }
   }
   if (!d.empty()) {
-    r.mean_mm = sum / double(d.size());
-    r.rms_mm = std::sqrt(sum2 / double(d.size()));
+    r.mean_mm = Mean(d);
+    r.rms_mm = RootMeanSquare(d);
     r.p99_mm = Percentile(d, 0.99);
   }
   // Coverage of the true surface by deterministic area-weighted samples.

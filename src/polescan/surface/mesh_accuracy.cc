@@ -1,7 +1,6 @@
 #include "polescan/surface/mesh_accuracy.h"
 
 #include <algorithm>
-#include <numeric>
 
 #include <tbb/parallel_for.h>
 
@@ -9,6 +8,7 @@
 #include "polescan/mesh/point_grid.h"
 #include "polescan/surface/sample_cloud.h"
 #include "polescan/util/error.h"
+#include "polescan/util/statistics.h"
 
 namespace polescan {
 namespace {
@@ -27,10 +27,8 @@ DistanceStatistics Distances(const std::vector<Eigen::Vector3d>& points, const T
   DistanceStatistics s;
   s.count = (long long)distance.size();
   if (distance.empty()) return s;
-  s.mean_mm = std::accumulate(distance.begin(), distance.end(), 0.0) / double(distance.size());
-  const std::size_t at = std::min(distance.size() - 1, std::size_t(0.99 * double(distance.size())));
-  std::nth_element(distance.begin(), distance.begin() + std::ptrdiff_t(at), distance.end());
-  s.p99_mm = distance[at];
+  s.mean_mm = Mean(distance);
+  s.p99_mm = Percentile(distance, 0.99);
   s.max_mm = *std::max_element(distance.begin(), distance.end());
   return s;
 }

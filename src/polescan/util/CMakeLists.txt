@@ -6,7 +6,7 @@ add_custom_target(polescan_git_revision
   COMMENT "Recording the git revision")
 
 polescan_add_module(NAME util
-  SOURCES atomic_file.cc error.cc json.cc logging.cc provenance.cc random.cc sha256.cc time.cc version.cc
+  SOURCES atomic_file.cc error.cc json.cc logging.cc provenance.cc random.cc sha256.cc statistics.cc time.cc version.cc
           ${git_revision_cc}
   DEPS nlohmann_json::nlohmann_json spdlog::spdlog fmt::fmt Threads::Threads)
 add_dependencies(polescan_util polescan_git_revision)
@@ -16,3 +16,5 @@ polescan_add_test(MODULE util NAME sha256 SOURCES sha256_test.cc DEPS polescan::
 polescan_add_test(MODULE util NAME atomic_file SOURCES atomic_file_test.cc DEPS polescan::util)
 polescan_add_test(MODULE util NAME json SOURCES json_test.cc DEPS polescan::util)
 polescan_add_test(MODULE util NAME random SOURCES random_test.cc DEPS polescan::util)
+polescan_add_test(MODULE util NAME statistics SOURCES statistics_test.cc DEPS polescan::util)
+polescan_add_test(MODULE util NAME timer SOURCES timer_test.cc DEPS polescan::util)
