@@ -1,6 +1,7 @@
 # Surfaces from oriented clouds: screened Poisson reconstruction, trimming, accuracy against a true surface.
 polescan_add_module(NAME surface
-  SOURCES mesh_accuracy.cc poisson.cc sample_cloud.cc
+  SOURCES mesh_accuracy.cc poisson.cc sample_cloud.cc internal/poisson_extract.cc internal/poisson_lattice.cc
+          internal/poisson_solve.cc
   DEPS polescan::mesh polescan::util
   PRIVATE_DEPS TBB::tbb)
 
