@@ -72,4 +72,18 @@ void CellMap::Rehash(std::size_t capacity) {
   }
 }
 
+CellBuckets::CellBuckets(std::vector<std::pair<std::uint64_t, std::int32_t>> keyed) {
+  std::sort(keyed.begin(), keyed.end());
+  cells_ = CellMap(keyed.size() / 2 + 16);
+  entries_.reserve(keyed.size());
+  for (std::size_t n = 0; n < keyed.size(); ++n) {
+    if (n == 0 || keyed[n].first != keyed[n - 1].first) {
+      cells_.Insert(keyed[n].first, std::int32_t(begin_.size()));
+      begin_.push_back(std::int32_t(n));
+    }
+    entries_.push_back(keyed[n].second);
+  }
+  begin_.push_back(std::int32_t(keyed.size()));
+}
+
 }  // namespace polescan

@@ -48,4 +48,26 @@ class CellMap {
   std::size_t mask_ = 0, size_ = 0;
 };
 
+// Int32 entries (point or face indices) bucketed by cell, in one array:
+// built from (cell key, entry) pairs, sorted, so the entries of a cell sit
+// together in ascending order whatever order the pairs came in.
+class CellBuckets {
+ public:
+  CellBuckets() = default;
+  explicit CellBuckets(std::vector<std::pair<std::uint64_t, std::int32_t>> keyed);
+  // Slots [first, second) hold the entries of cell `key` (empty when absent).
+  std::pair<std::int32_t, std::int32_t> Slots(std::uint64_t key) const {
+    const std::int32_t cell = cells_.Find(key);
+    if (cell < 0) return {0, 0};
+    return {begin_[std::size_t(cell)], begin_[std::size_t(cell) + 1]};
+  }
+  std::int32_t entry(std::int32_t slot) const { return entries_[std::size_t(slot)]; }
+  std::size_t size() const { return entries_.size(); }
+
+ private:
+  CellMap cells_;                      // cell key -> occupied cell number
+  std::vector<std::int32_t> begin_;    // per occupied cell: its first slot (and a final end)
+  std::vector<std::int32_t> entries_;  // grouped by cell
+};
+
 }  // namespace polescan

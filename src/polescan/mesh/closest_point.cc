@@ -38,7 +38,6 @@ Eigen::Vector3i CellOf(const Eigen::Vector3d& p, double cell) { return (p / cell
 }  // namespace
 
 ClosestPointGrid::ClosestPointGrid(const TriangleMesh& mesh, double cell_mm) : mesh_(mesh), cell_(cell_mm) {
-  // (cell, face) pairs sorted: faces grouped by cell, ascending within a cell.
   std::vector<std::pair<std::uint64_t, std::int32_t>> keyed;
   keyed.reserve(std::size_t(mesh.num_faces()) * 2);
   for (int f = 0; f < mesh.num_faces(); ++f) {
@@ -55,17 +54,7 @@ ClosestPointGrid::ClosestPointGrid(const TriangleMesh& mesh, double cell_mm) : m
       }
     }
   }
-  std::sort(keyed.begin(), keyed.end());
-  cells_ = CellMap(keyed.size() / 2 + 16);
-  faces_.reserve(keyed.size());
-  for (std::size_t n = 0; n < keyed.size(); ++n) {
-    if (n == 0 || keyed[n].first != keyed[n - 1].first) {
-      cells_.Insert(keyed[n].first, std::int32_t(begin_.size()));
-      begin_.push_back(std::int32_t(n));
-    }
-    faces_.push_back(keyed[n].second);
-  }
-  begin_.push_back(std::int32_t(keyed.size()));
+  buckets_ = CellBuckets(std::move(keyed));
 }
 
 bool ClosestPointGrid::Closest(const Eigen::Vector3d& p, double max_distance, MeshPoint* out) const {
@@ -83,10 +72,9 @@ bool ClosestPointGrid::Closest(const Eigen::Vector3d& p, double max_distance, Me
       for (int y = -ring; y <= ring; ++y) {
         for (int x = -ring; x <= ring; ++x) {
           if (std::max({std::abs(x), std::abs(y), std::abs(z)}) != ring) continue;  // the shell only
-          const std::int32_t cell = cells_.Find(PackCell(c.x() + x, c.y() + y, c.z() + z));
-          if (cell < 0) continue;
-          for (std::int32_t n = begin_[std::size_t(cell)]; n < begin_[std::size_t(cell) + 1]; ++n) {
-            const int f = faces_[std::size_t(n)];
+          const auto [first, last] = buckets_.Slots(PackCell(c.x() + x, c.y() + y, c.z() + z));
+          for (std::int32_t slot = first; slot < last; ++slot) {
+            const int f = buckets_.entry(slot);
             const std::array<int, 3>& t = mesh_.faces[std::size_t(f)];
             const Eigen::Vector3d q = ClosestPointOnTriangle(p, mesh_.vertices[std::size_t(t[0])],
                                                              mesh_.vertices[std::size_t(t[1])],

@@ -43,9 +43,7 @@ class ClosestPointGrid {
  private:
   const TriangleMesh& mesh_;
   double cell_;
-  CellMap cells_;                     // cell key -> occupied cell number
-  std::vector<std::int32_t> begin_;   // per occupied cell: first entry of faces_ (and a final end)
-  std::vector<std::int32_t> faces_;   // face indices grouped by cell, ascending within a cell
+  CellBuckets buckets_;  // face indices by cell (a face in every cell its bounding box touches)
 };
 
 }  // namespace polescan

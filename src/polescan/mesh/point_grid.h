@@ -36,19 +36,8 @@ class PointGrid {
   // `radius` of p (the cube of ceil(radius / cell) cells around p's cell).
   template <typename F>
   void ForEachNear(const Eigen::Vector3f& p, double radius, F f) const {
-    const Eigen::Vector3i c = Cell(p.cast<double>());
-    const int reach = int(std::ceil(radius * inverse_));
-    for (int dz = -reach; dz <= reach; ++dz) {
-      for (int dy = -reach; dy <= reach; ++dy) {
-        for (int dx = -reach; dx <= reach; ++dx) {
-          const std::int32_t cell = cells_.Find(PackCell(c.x() + dx, c.y() + dy, c.z() + dz));
-          if (cell < 0) continue;
-          for (std::int32_t n = begin_[std::size_t(cell)]; n < begin_[std::size_t(cell) + 1]; ++n) {
-            f(int(index_[std::size_t(n)]));
-          }
-        }
-      }
-    }
+    ForEachSlot(Cell(p.cast<double>()), int(std::ceil(radius * inverse_)),
+                [&](std::int32_t slot) { f(int(buckets_.entry(slot))); });
   }
 
   // Distance to the nearest point (computed in float), searching the cells
@@ -57,12 +46,23 @@ class PointGrid {
 
  private:
   void Build(const std::vector<Eigen::Vector3f>& points, const std::vector<int>& indices);
+  // Calls f(slot) for the slots of the cube of cells within `reach` cells of
+  // cell c, cells in z, y, x order.
+  template <typename F>
+  void ForEachSlot(const Eigen::Vector3i& c, int reach, F f) const {
+    for (int dz = -reach; dz <= reach; ++dz) {
+      for (int dy = -reach; dy <= reach; ++dy) {
+        for (int dx = -reach; dx <= reach; ++dx) {
+          const auto [first, last] = buckets_.Slots(PackCell(c.x() + dx, c.y() + dy, c.z() + dz));
+          for (std::int32_t slot = first; slot < last; ++slot) f(slot);
+        }
+      }
+    }
+  }
 
   double cell_, inverse_;
-  CellMap cells_;                          // cell key -> occupied cell number
-  std::vector<std::int32_t> begin_;        // per occupied cell: first entry (and a final end)
-  std::vector<std::int32_t> index_;        // point indices grouped by cell, ascending within a cell
-  std::vector<Eigen::Vector3f> position_;  // the points in the same order
+  CellBuckets buckets_;                    // point indices by cell
+  std::vector<Eigen::Vector3f> position_;  // per slot: its point
 };
 
 }  // namespace polescan
