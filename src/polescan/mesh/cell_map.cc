@@ -6,57 +6,10 @@
 #include "polescan/util/error.h"
 
 namespace polescan {
-namespace {
 
-constexpr int kBits = 21;
-constexpr std::int64_t kOffset = std::int64_t(1) << (kBits - 1);
-constexpr std::uint64_t kMask = (std::uint64_t(1) << kBits) - 1;
-constexpr std::uint64_t kEmpty = ~std::uint64_t(0);
-
-}  // namespace
-
-std::uint64_t PackCell(std::int64_t i, std::int64_t j, std::int64_t k) {
-  if (std::abs(i) >= kOffset || std::abs(j) >= kOffset || std::abs(k) >= kOffset) {
-    throw InputError("cell lattice: coordinates too large for the cell size");
-  }
-  return (std::uint64_t(i + kOffset) << (2 * kBits)) | (std::uint64_t(j + kOffset) << kBits) | std::uint64_t(k + kOffset);
-}
-
-CellIndex UnpackCell(std::uint64_t key) {
-  return {std::int64_t((key >> (2 * kBits)) & kMask) - kOffset, std::int64_t((key >> kBits) & kMask) - kOffset,
-          std::int64_t(key & kMask) - kOffset};
-}
+void cell_key::ThrowOutOfRange() { throw InputError("cell lattice: coordinates too large for the cell size"); }
 
 CellMap::CellMap(std::size_t expected) { Rehash(std::max<std::size_t>(64, 2 * expected)); }
-
-std::size_t CellMap::Slot(std::uint64_t key) const {
-  std::uint64_t z = key + 0x9e3779b97f4a7c15ULL;  // SplitMix64 finaliser
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-  return std::size_t(z ^ (z >> 31)) & mask_;
-}
-
-std::pair<std::int32_t, bool> CellMap::Insert(std::uint64_t key, std::int32_t value) {
-  if (2 * (size_ + 1) > keys_.size()) Rehash(keys_.size() * 2);
-  std::size_t slot = Slot(key);
-  while (keys_[slot] != kEmpty) {
-    if (keys_[slot] == key) return {values_[slot], false};
-    slot = (slot + 1) & mask_;
-  }
-  keys_[slot] = key;
-  values_[slot] = value;
-  ++size_;
-  return {value, true};
-}
-
-std::int32_t CellMap::Find(std::uint64_t key) const {
-  std::size_t slot = Slot(key);
-  while (keys_[slot] != kEmpty) {
-    if (keys_[slot] == key) return values_[slot];
-    slot = (slot + 1) & mask_;
-  }
-  return -1;
-}
 
 void CellMap::Rehash(std::size_t capacity) {
   std::size_t n = 1;

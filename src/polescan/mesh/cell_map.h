@@ -11,6 +11,7 @@
 #pragma once
 
 #include <cstdint>
+#include <cstdlib>
 #include <utility>
 #include <vector>
 
@@ -18,16 +19,32 @@
 
 namespace polescan {
 
+namespace cell_key {
+constexpr int kBits = 21;
+constexpr std::int64_t kOffset = std::int64_t(1) << (kBits - 1);
+constexpr std::uint64_t kMask = (std::uint64_t(1) << kBits) - 1;
+[[noreturn]] void ThrowOutOfRange();
+}  // namespace cell_key
+
 // 21 bits per axis, offset so that negative cells work (|index| < 2^20, about
-// +-10^6 cells). InputError beyond that range.
-std::uint64_t PackCell(std::int64_t i, std::int64_t j, std::int64_t k);
+// +-10^6 cells). InputError beyond that range. Inline, with the map's probes:
+// marching tetrahedra and the grids call them for every cell they touch.
+inline std::uint64_t PackCell(std::int64_t i, std::int64_t j, std::int64_t k) {
+  using namespace cell_key;
+  if (std::abs(i) >= kOffset || std::abs(j) >= kOffset || std::abs(k) >= kOffset) ThrowOutOfRange();
+  return (std::uint64_t(i + kOffset) << (2 * kBits)) | (std::uint64_t(j + kOffset) << kBits) | std::uint64_t(k + kOffset);
+}
 inline std::uint64_t PackCell(const Eigen::Vector3i& cell) { return PackCell(cell.x(), cell.y(), cell.z()); }
 
 struct CellIndex {
   std::int64_t i, j, k;
 };
 // The inverse of PackCell.
-CellIndex UnpackCell(std::uint64_t key);
+inline CellIndex UnpackCell(std::uint64_t key) {
+  using namespace cell_key;
+  return {std::int64_t((key >> (2 * kBits)) & kMask) - kOffset, std::int64_t((key >> kBits) & kMask) - kOffset,
+          std::int64_t(key & kMask) - kOffset};
+}
 
 // uint64 cell key -> int32, linear probing. Where a key sits depends on the
 // order of insertion, what Find returns does not, so everything built on it is
@@ -36,12 +53,37 @@ class CellMap {
  public:
   explicit CellMap(std::size_t expected = 1024);
   // The value stored for key, inserting `value` when absent; second = inserted.
-  std::pair<std::int32_t, bool> Insert(std::uint64_t key, std::int32_t value);
-  std::int32_t Find(std::uint64_t key) const;  // -1 when absent
+  std::pair<std::int32_t, bool> Insert(std::uint64_t key, std::int32_t value) {
+    if (2 * (size_ + 1) > keys_.size()) Rehash(keys_.size() * 2);
+    std::size_t slot = Slot(key);
+    while (keys_[slot] != kEmpty) {
+      if (keys_[slot] == key) return {values_[slot], false};
+      slot = (slot + 1) & mask_;
+    }
+    keys_[slot] = key;
+    values_[slot] = value;
+    ++size_;
+    return {value, true};
+  }
+  // -1 when absent.
+  std::int32_t Find(std::uint64_t key) const {
+    std::size_t slot = Slot(key);
+    while (keys_[slot] != kEmpty) {
+      if (keys_[slot] == key) return values_[slot];
+      slot = (slot + 1) & mask_;
+    }
+    return -1;
+  }
   std::size_t size() const { return size_; }
 
  private:
-  std::size_t Slot(std::uint64_t key) const;
+  static constexpr std::uint64_t kEmpty = ~std::uint64_t(0);
+  std::size_t Slot(std::uint64_t key) const {
+    std::uint64_t z = key + 0x9e3779b97f4a7c15ULL;  // SplitMix64 finaliser
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+    return std::size_t(z ^ (z >> 31)) & mask_;
+  }
   void Rehash(std::size_t capacity);
   std::vector<std::uint64_t> keys_;
   std::vector<std::int32_t> values_;
