@@ -14,6 +14,7 @@
 #include "polescan/util/error.h"
 #include "polescan/util/json.h"
 #include "polescan/util/random.h"
+#include "polescan/util/statistics.h"
 
 namespace polescan {
 
@@ -26,20 +27,6 @@ bool CloudTruthOptions::Check(std::string* why) const {
 }
 
 namespace {
-
-double Percentile(std::vector<double> v, double q) {
-  if (v.empty()) return 0;
-  const std::size_t k = std::min(v.size() - 1, std::size_t(q * double(v.size() - 1) + 0.5));
-  std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(k), v.end());
-  return v[k];
-}
-
-// The cloud's points on a grid of `cell` mm.
-PointGrid GridOf(const PointCloud& cloud, double cell) {
-  PointGrid grid(cell);
-  for (std::size_t i = 0; i < cloud.size(); ++i) grid.Add(cloud.positions[i], int(i));
-  return grid;
-}
 
 }  // namespace
 
@@ -56,11 +43,8 @@ CloudTruthReport CompareCloudWithTruth(const PointCloud& cloud, const TriangleMe
     MeshPoint m;
     d[i] = grid.Closest(cloud.positions[i].cast<double>(), o.max_distance_mm, &m) ? m.distance : o.max_distance_mm;
   }
-  double sum = 0, sum2 = 0;
   for (std::size_t i = 0; i < d.size(); ++i) {
     const double x = d[i];
-    sum += x;
-    sum2 += x * x;
     r.max_mm = std::max(r.max_mm, x);
     r.over_5mm += x > 5;
     if (x > 5 && !cloud.views.empty()) {
@@ -70,12 +54,12 @@ CloudTruthReport CompareCloudWithTruth(const PointCloud& cloud, const TriangleMe
     }
   }
   if (!d.empty()) {
-    r.mean_mm = sum / double(d.size());
-    r.rms_mm = std::sqrt(sum2 / double(d.size()));
+    r.mean_mm = Mean(d);
+    r.rms_mm = RootMeanSquare(d);
     r.p99_mm = Percentile(d, 0.99);
   }
   // Coverage of the true surface by deterministic area-weighted samples.
-  const PointGrid points = GridOf(cloud, o.coverage_mm);
+  const PointGrid points(cloud.positions, o.coverage_mm);
   Random random(SeedFrom("cloud-truth-coverage"));
   const bool labelled = int(surface.vertex_labels.size()) == surface.num_vertices() && surface.num_vertices() > 0;
   std::vector<std::int64_t> part_samples(kNumBodyParts, 0), part_covered(kNumBodyParts, 0);
@@ -141,7 +125,7 @@ CloudTruthReport CompareCloudWithTruth(const PointCloud& cloud, const TriangleMe
   }
   // Seams: offsets along the normal to the nearest point of another view.
   if (!cloud.normals.empty() && !cloud.views.empty()) {
-    const PointGrid seam = GridOf(cloud, o.seam_radius_mm);
+    const PointGrid seam(cloud.positions, o.seam_radius_mm);
     std::vector<double> offsets;
     const double s2 = o.seam_radius_mm * o.seam_radius_mm;
     for (std::size_t i = 0; i < cloud.size(); i += 4) {
