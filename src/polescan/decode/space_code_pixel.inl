@@ -26,6 +26,26 @@ struct FallbackAxis {
   double floor_var = 0, max_chi2 = 0, max_sigma_px = 0;
 };
 
+// The fallbacks' constants of one axis of the plan.
+inline FallbackAxis FallbackAxisOf(const KernelPlan& plan, const KernelAxis& axis) {
+  FallbackAxis fallback;
+  fallback.axis = &axis;
+  fallback.w = float(axis.coding.stripe_width_px);
+  fallback.offset_px = float(axis.coding.offset_px);
+  fallback.sign = float(axis.scan.sign);
+  fallback.gray_mask = axis.gray ? -1 : 0;
+  fallback.noise_a = plan.noise_a;
+  fallback.noise_g = plan.noise_g;
+  fallback.certain_k2 = plan.certain_k2;
+  fallback.systematic_fraction = plan.systematic_fraction;
+  fallback.max_block_bits = plan.max_block_bits;
+  fallback.window = plan.fallback_window;
+  fallback.floor_var = double(plan.noise_fit_floor_var);
+  fallback.max_chi2 = double(plan.noise_fit_max_chi2);
+  fallback.max_sigma_px = double(plan.noise_fit_max_sigma) * double(fallback.w);
+  return fallback;
+}
+
 // The code fallback's reading of a pixel's bits (SpaceCodeOptions::fallback,
 // step 2): each bit's d summed over the pixel and its neighbours within
 // `radius` along the stripes (across the axis's scan direction, where the
@@ -42,9 +62,9 @@ struct AveragedCode {
   int uncertain = 0;
 };
 template <typename T>
-AveragedCode ReadAveragedCode(const FallbackAxis& f, const T* stack, int width, int height, int x, int y, int radius,
+AveragedCode ReadAveragedCode(const FallbackAxis& fallback, const T* stack, int width, int height, int x, int y, int radius,
                               int white, int black, int min_contrast, int full_scale, bool reject_saturated) {
-  const KernelAxis& axis = *f.axis;
+  const KernelAxis& axis = *fallback.axis;
   const std::size_t plane = std::size_t(width) * std::size_t(height);
   const bool has_white_black = white >= 0 && black >= 0;
   // The pixels summed: along columns for an axis scanned along rows, else along rows.
@@ -75,16 +95,16 @@ AveragedCode ReadAveragedCode(const FallbackAxis& f, const T* stack, int width, 
       if (axis.inverse[bit] >= 0) {
         const double q = double(stack[std::size_t(axis.inverse[bit]) * plane + i]);
         sum += p - q;
-        variance += 2 * f.noise_a + f.noise_g * (has_white_black ? w + b : p + q);
-        systematic += f.systematic_fraction * (has_white_black ? w - b : p + q);
+        variance += 2 * fallback.noise_a + fallback.noise_g * (has_white_black ? w + b : p + q);
+        systematic += fallback.systematic_fraction * (has_white_black ? w - b : p + q);
       } else {
         sum += p - 0.5 * (w + b);
-        variance += 1.5 * f.noise_a + 0.75 * f.noise_g * (w + b);
-        systematic += f.systematic_fraction * (w - b) + 0.5;
+        variance += 1.5 * fallback.noise_a + 0.75 * fallback.noise_g * (w + b);
+        systematic += fallback.systematic_fraction * (w - b) + 0.5;
       }
     }
     if (sum > 0) code.word |= 1u << bit;
-    if (counting && sum * sum < double(f.certain_k2) * (variance + systematic * systematic)) {
+    if (counting && sum * sum < double(fallback.certain_k2) * (variance + systematic * systematic)) {
       ++code.uncertain;
     } else {
       counting = false;
@@ -99,13 +119,13 @@ AveragedCode ReadAveragedCode(const FallbackAxis& f, const T* stack, int width, 
 // from the image axis and the sums mix codes; where the own bits are weak,
 // as in dark patches on real captures, the sums are far better).
 template <typename T>
-AveragedCode ReadPixelCode(const FallbackAxis& f, const T* stack, int width, int height, int x, int y, int radius,
+AveragedCode ReadPixelCode(const FallbackAxis& fallback, const T* stack, int width, int height, int x, int y, int radius,
                            int white, int black, int min_contrast, int full_scale, bool reject_saturated) {
   const AveragedCode own =
-      ReadAveragedCode(f, stack, width, height, x, y, 0, white, black, min_contrast, full_scale, reject_saturated);
+      ReadAveragedCode(fallback, stack, width, height, x, y, 0, white, black, min_contrast, full_scale, reject_saturated);
   if (radius == 0 || own.uncertain == 0) return own;
   const AveragedCode summed =
-      ReadAveragedCode(f, stack, width, height, x, y, radius, white, black, min_contrast, full_scale, reject_saturated);
+      ReadAveragedCode(fallback, stack, width, height, x, y, radius, white, black, min_contrast, full_scale, reject_saturated);
   return summed.uncertain < own.uncertain ? summed : own;
 }
 
@@ -138,12 +158,12 @@ inline bool InsideLitSurface(const std::uint8_t* mask, const std::int32_t* contr
 
 // The centre of the block of 2^bits stripes that the code word gives once
 // its `bits` finest bits are dropped (bits = 0: the stripe's centre).
-inline double BlockCentre(const FallbackAxis& f, std::uint32_t word, int bits) {
-  const std::uint32_t stripe = word ^ (std::uint32_t(f.gray_mask) & (PixelGrayToBinary(word) ^ word));
+inline double BlockCentre(const FallbackAxis& fallback, std::uint32_t word, int bits) {
+  const std::uint32_t stripe = word ^ (std::uint32_t(fallback.gray_mask) & (PixelGrayToBinary(word) ^ word));
   const std::uint32_t block = stripe >> bits;
   const double first = double(block << bits);
   const double centre = bits == 0 ? first + 0.5 : first + double(1u << (bits - 1));
-  return double(f.offset_px) + centre * double(f.w) - 0.5;
+  return double(fallback.offset_px) + centre * double(fallback.w) - 0.5;
 }
 
 // The noise fit of one pixel (SpaceCodeOptions::fallback, step 1): the
@@ -159,16 +179,16 @@ struct NoiseFitResult {
   bool ok = false;
   double coordinate = 0, rms_px = 0, sigma_px = 0;
 };
-inline NoiseFitResult NoiseFitPixel(const FallbackAxis& f, const float* et, const float* ec, const float* ev,
+inline NoiseFitResult NoiseFitPixel(const FallbackAxis& fallback, const float* et, const float* ec, const float* ev,
                                     std::ptrdiff_t line_step, double reference, bool line_end) {
   NoiseFitResult result;
   double u[16], dc[16], weight[16];
   int n = 0;
-  for (int j = -f.window; j < f.window; ++j) {
+  for (int j = -fallback.window; j < fallback.window; ++j) {
     const float t_raw = et[std::ptrdiff_t(j) * line_step];
     if (!(t_raw >= 0.0f || t_raw <= -2.0f)) continue;
     const double t = t_raw >= 0.0f ? double(t_raw) : -2.0 - double(t_raw);
-    const double variance = double(ev[std::ptrdiff_t(j) * line_step]) + f.floor_var;
+    const double variance = double(ev[std::ptrdiff_t(j) * line_step]) + fallback.floor_var;
     if (!(variance > 0)) continue;
     u[n] = double(j) + t;
     dc[n] = double(ec[std::ptrdiff_t(j) * line_step]) - reference;
@@ -203,7 +223,7 @@ inline NoiseFitResult NoiseFitPixel(const FallbackAxis& f, const float* et, cons
         worst = e;
       }
     }
-    if (n <= 3 || !(chi2 > f.max_chi2 * double(n - 2))) break;
+    if (n <= 3 || !(chi2 > fallback.max_chi2 * double(n - 2))) break;
     for (int e = worst; e + 1 < n; ++e) {
       u[e] = u[e + 1];
       dc[e] = dc[e + 1];
@@ -212,8 +232,8 @@ inline NoiseFitResult NoiseFitPixel(const FallbackAxis& f, const float* et, cons
     --n;
   }
   const int dof = n - 2;
-  if (dof > 0 && chi2 > f.max_chi2 * double(dof)) return result;
-  if (!(b * double(f.sign) > 0)) return result;
+  if (dof > 0 && chi2 > fallback.max_chi2 * double(dof)) return result;
+  if (!(b * double(fallback.sign) > 0)) return result;
   bool before = false, after = false;
   double nearest = 1e30;
   for (int e = 0; e < n; ++e) {
@@ -230,7 +250,7 @@ inline NoiseFitResult NoiseFitPixel(const FallbackAxis& f, const float* et, cons
   double variance_u = 1.0 / s + (at - sc / s) * (at - sc / s) / spread;
   if (dof > 0 && chi2 > double(dof)) variance_u *= chi2 / double(dof);
   result.sigma_px = __builtin_sqrt(variance_u) / __builtin_fabs(b);
-  if (!(result.sigma_px <= f.max_sigma_px)) return result;
+  if (!(result.sigma_px <= fallback.max_sigma_px)) return result;
   double sum2 = 0;
   for (int e = 0; e < n; ++e) {
     const double r = (u[e] - a - b * dc[e]) / b;
@@ -244,11 +264,11 @@ inline NoiseFitResult NoiseFitPixel(const FallbackAxis& f, const float* et, cons
 
 // Whether `coordinate` agrees with every bit the pixel decodes with
 // confidence, up to half a stripe either side (the fine fit's test).
-inline bool AgreesWithTrusted(const FallbackAxis& f, double coordinate, std::int32_t word, std::int32_t trusted) {
-  const double shifted = (coordinate + 0.5 - double(f.offset_px)) / double(f.w) + 65536.0;
+inline bool AgreesWithTrusted(const FallbackAxis& fallback, double coordinate, std::int32_t word, std::int32_t trusted) {
+  const double shifted = (coordinate + 0.5 - double(fallback.offset_px)) / double(fallback.w) + 65536.0;
   const std::int32_t s_lo = std::int32_t(shifted - 0.5) - 65536, s_hi = std::int32_t(shifted + 0.5) - 65536;
-  const std::int32_t word_lo = s_lo ^ (f.gray_mask & (s_lo >> 1));
-  const std::int32_t word_hi = s_hi ^ (f.gray_mask & (s_hi >> 1));
+  const std::int32_t word_lo = s_lo ^ (fallback.gray_mask & (s_lo >> 1));
+  const std::int32_t word_hi = s_hi ^ (fallback.gray_mask & (s_hi >> 1));
   return (trusted & (word_lo ^ word) & (word_hi ^ word)) == 0;
 }
 

@@ -2,18 +2,13 @@
 // namespace: the hottest loops of the tile kernel in intrinsics, for the
 // AVX-512 copy (x86-64-v4) and the AVX2 one (x86-64-v3). Each function does
 // the same operations on the same values as the portable loop beside its call
-// in DecodeTileImpl, which runs the pixels left over and the baseline copy,
-// so every copy gives the same bytes (decode/space_code compares them, on
-// whole stacks and on a crop whose rows end in a partial block of every
-// loop). Each returns the first pixel it left.
+// (in the passes of space_code_tile.inl), which runs the pixels left over and
+// the baseline copy, so every copy gives the same bytes (decode/space_code
+// compares them, on whole stacks and on a crop whose rows end in a partial
+// block of every loop). Each returns the first pixel it left. The argument
+// structs below serve both the intrinsics and the portable loops.
 
-#if defined(__AVX2__)
-// (GCC 12 warns of the intrinsics headers' own undefined vector operands,
-// a false positive: gcc.gnu.org/bugzilla/show_bug.cgi?id=105593.)
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
-
-// The fit's tests (pass 3's third loop). wide: the second pass, which
+// The fit's tests (pass 3, FitTestsRow). wide: the second pass, which
 // writes only the pixels the first left unreliable.
 struct TestRowArgs {
   const std::uint16_t *word, *trusted, *strong;
@@ -26,7 +21,7 @@ struct TestRowArgs {
   float *coordinate, *residual;
 };
 
-// Pass 1's 8-bit sweep of one pair of bits (see DecodeTileImpl).
+// Pass 1's 8-bit sweep of one pair of bits (SweepBytePair in space_code_tile.inl).
 struct SweepArgs {
   const std::uint8_t *pa, *qa, *pb, *qb;  // the pair's patterns and inverses at the row
   std::size_t next;                       // to the next pixel along the scan line
@@ -35,11 +30,9 @@ struct SweepArgs {
   std::uint8_t one_a, one_b, keep, keep_edge;
   bool use_b;
 };
-#endif
 
-#if defined(__AVX512F__)
-// The fit's first two loops (pass 3: each pixel's plain decode, then the
-// moments and the line; AVX-512 only).
+// The fit's first two loops (pass 3, FitMomentsRow: each pixel's plain
+// decode, then the moments and the line; in intrinsics for AVX-512 only).
 struct FitRowArgs {
   const std::uint16_t* word;  // the row's code words
   bool gray;                  // Gray code (else binary)
@@ -56,6 +49,15 @@ struct FitRowArgs {
   std::int32_t* flags;
 };
 
+#if defined(__AVX2__)
+// (GCC 12 warns of the intrinsics headers' own undefined vector operands,
+// a false positive: gcc.gnu.org/bugzilla/show_bug.cgi?id=105593.)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+
+#endif
+
+#if defined(__AVX512F__)
 // FitRowArgs's loops, 16 pixels at a time. Each edge's terms go in by masked
 // adds (the count in integer lanes, exact as the float sum of ones is, off
 // the float adders that bound this loop), the outer intervals in rolled
