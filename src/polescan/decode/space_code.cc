@@ -101,39 +101,84 @@ double EstimateCoarseSwing(const T* stack, int width, int height, const PatternS
 
 double NoiseModel::Sigma(double level) const { return std::sqrt(read_dn2 + gain_dn * std::max(0.0, level)); }
 
+namespace {
+
+// One noise sample: the level L and a second difference's square over 6,
+// whose expectation is the variance 2 a + g L of the difference it was taken
+// of (pattern - inverse at L = pattern + inverse; pattern - white or pattern
+// - black at L = their sum).
+struct NoiseSample {
+  float level, square;
+};
+
+// The noise sample of one bit at pixel i, from i and its neighbours either
+// side `step` away along the stripes, where all three swing fully the same
+// way (pattern - inverse), or are all lit or all dark (pattern - white,
+// pattern - black, without inverses). False where they do not.
 template <typename T>
-NoiseModel EstimateNoise(const T* stack, int width, int height, const PatternSequence& sequence,
-                         const std::vector<ScanGeometry>& scan, double full_scale) {
-  // Per sample: the level L and a second difference's square over 6, whose
-  // expectation is the variance 2 a + g L of the difference it was taken of
-  // (pattern - inverse at L = pattern + inverse; pattern - white or pattern
-  // - black at L = their sum).
+bool NoiseSampleAt(const T* p, const T* q, const T* wf, const T* bf, std::size_t i, std::ptrdiff_t step,
+                   NoiseSample* sample) {
+  float value[3], level = 0;
+  bool ok = true;
+  if (q) {
+    for (int k = 0; k < 3 && ok; ++k) {
+      const std::size_t j = std::size_t(std::ptrdiff_t(i) + (k - 1) * step);
+      const float pv = float(p[j]), qv = float(q[j]);
+      const float d = pv - qv;
+      const float swing = wf ? float(wf[j]) - float(bf[j]) : pv + qv;
+      ok = swing >= 4.0f && (d >= 0.5f * swing || -d >= 0.5f * swing) && (k == 0 || (d > 0) == (value[0] > 0));
+      value[k] = d;
+      level += pv + qv;
+    }
+  } else {
+    int lit = 0, dark = 0;
+    for (int k = 0; k < 3; ++k) {
+      const std::size_t j = std::size_t(std::ptrdiff_t(i) + (k - 1) * step);
+      const float contrast = float(wf[j]) - float(bf[j]), above = float(p[j]) - float(bf[j]);
+      lit += contrast >= 4.0f && above >= 0.8f * contrast;
+      dark += contrast >= 4.0f && above <= 0.2f * contrast;
+    }
+    ok = lit == 3 || dark == 3;
+    for (int k = 0; k < 3 && ok; ++k) {
+      const std::size_t j = std::size_t(std::ptrdiff_t(i) + (k - 1) * step);
+      const float reference = float(lit == 3 ? wf[j] : bf[j]);
+      value[k] = float(p[j]) - reference;
+      level += float(p[j]) + reference;
+    }
+  }
+  if (!ok) return false;
+  const float second = value[0] - 2.0f * value[1] + value[2];
+  *sample = {level / 3.0f, second * second / 6.0f};
+  return true;
+}
+
+// The noise samples of the stack: along the stripes of the four coarsest
+// bits of each axis (the fewest edges), every 2nd column of every
+// row_step-th row, in blocks of rows (in parallel, gathered in order):
+// every 8th row, or fewer where that would give more than kMaxPositions
+// samples to test (a few thousand per level bin are all the medians need; a
+// 1.3 MP stack with two axes would otherwise spend a third of its fits'
+// time here).
+template <typename T>
+std::vector<NoiseSample> NoiseSamples(const T* stack, int width, int height, const PatternSequence& sequence,
+                                      const std::vector<ScanGeometry>& scan) {
   const int white = sequence.FindRole(FrameRole::kWhite), black = sequence.FindRole(FrameRole::kBlack);
   const std::size_t plane = std::size_t(width) * std::size_t(height);
-  auto frame = [&](int f) { return stack + std::size_t(f) * plane; };
-  struct Sample {
-    float level, square;
-  };
-  // Every 2nd column of every row_step-th row through the image, in blocks
-  // of rows (in parallel, gathered in order): every 8th row, or fewer where
-  // that would give more than kMaxPositions samples to test (a few thousand
-  // per level bin are all the medians below need; a 1.3 MP stack with two
-  // axes would otherwise spend a third of its fits' time here).
+  auto frame = [&](int index) { return stack + std::size_t(index) * plane; };
   constexpr std::int64_t kMaxPositions = 131072;
   std::int64_t bits_tested = 0;
   for (const AxisCoding& coding : sequence.axes) bits_tested += std::min(4, coding.code_bits);
   const std::int64_t positions = std::int64_t(std::max(0, height - 2) / 8 + 1) * (width / 2) * bits_tested;
   const int row_step = 8 * std::max(1, int((positions + kMaxPositions - 1) / kMaxPositions));
   const int blocks = (height + 63) / 64;
-  std::vector<std::vector<Sample>> found(static_cast<std::size_t>(blocks));
+  std::vector<std::vector<NoiseSample>> found(static_cast<std::size_t>(blocks));
   tbb::parallel_for(0, blocks, [&](int block) {
-    std::vector<Sample>& out = found[std::size_t(block)];
+    std::vector<NoiseSample>& out = found[std::size_t(block)];
     for (std::size_t a = 0; a < sequence.axes.size(); ++a) {
       const AxisCoding& coding = sequence.axes[a];
       // Along the stripes: across the axis's scan direction.
       const bool vertical = scan[a].along_rows;
       const std::ptrdiff_t step = vertical ? std::ptrdiff_t(width) : 1;
-      // The four coarsest bits: the fewest edges.
       for (int bit = std::max(0, coding.code_bits - 4); bit < coding.code_bits; ++bit) {
         const int plain = sequence.FindCodeFrame(coding.axis, bit, false);
         const int inverse = sequence.FindCodeFrame(coding.axis, bit, true);
@@ -146,56 +191,30 @@ NoiseModel EstimateNoise(const T* stack, int width, int height, const PatternSeq
           if (y % row_step != 0) continue;
           for (int x = 1; x + 1 < width; x += 2) {
             const std::size_t i = std::size_t(y) * std::size_t(width) + std::size_t(x);
-            float value[3], level = 0;
-            bool ok = true;
-            if (q) {
-              // Pattern - inverse, swinging fully the same way at all three.
-              for (int k = 0; k < 3 && ok; ++k) {
-                const std::size_t j = std::size_t(std::ptrdiff_t(i) + (k - 1) * step);
-                const float pv = float(p[j]), qv = float(q[j]);
-                const float d = pv - qv;
-                const float swing = wf ? float(wf[j]) - float(bf[j]) : pv + qv;
-                ok = swing >= 4.0f && (d >= 0.5f * swing || -d >= 0.5f * swing) && (k == 0 || (d > 0) == (value[0] > 0));
-                value[k] = d;
-                level += pv + qv;
-              }
-            } else {
-              // Pattern - white where all three are lit, pattern - black where all three are dark.
-              int lit = 0, dark = 0;
-              for (int k = 0; k < 3; ++k) {
-                const std::size_t j = std::size_t(std::ptrdiff_t(i) + (k - 1) * step);
-                const float contrast = float(wf[j]) - float(bf[j]), above = float(p[j]) - float(bf[j]);
-                lit += contrast >= 4.0f && above >= 0.8f * contrast;
-                dark += contrast >= 4.0f && above <= 0.2f * contrast;
-              }
-              ok = lit == 3 || dark == 3;
-              for (int k = 0; k < 3 && ok; ++k) {
-                const std::size_t j = std::size_t(std::ptrdiff_t(i) + (k - 1) * step);
-                const float reference = float(lit == 3 ? wf[j] : bf[j]);
-                value[k] = float(p[j]) - reference;
-                level += float(p[j]) + reference;
-              }
-            }
-            if (!ok) continue;
-            const float second = value[0] - 2.0f * value[1] + value[2];
-            out.push_back({level / 3.0f, second * second / 6.0f});
+            NoiseSample sample;
+            if (NoiseSampleAt(p, q, wf, bf, i, step, &sample)) out.push_back(sample);
           }
         }
       }
     }
   });
-  std::vector<Sample> samples;
-  for (const std::vector<Sample>& f : found) samples.insert(samples.end(), f.begin(), f.end());
+  std::vector<NoiseSample> samples;
+  for (const std::vector<NoiseSample>& block : found) samples.insert(samples.end(), block.begin(), block.end());
+  return samples;
+}
+
+// The noise model through the samples: the median per level bin (robust to
+// the albedo's edges and the stripes' tilt), as a variance (the median of a
+// chi^2 of one degree is 0.4549 of its mean), then var = 2 a + g L through
+// the bins by weighted least squares.
+NoiseModel FitNoiseModel(const std::vector<NoiseSample>& samples, double full_scale) {
   NoiseModel model;
   model.read_dn2 = 1.0 / 12.0;
   model.samples = std::int64_t(samples.size());
-  // The median per level bin (robust to the albedo's edges and the stripes'
-  // tilt), as a variance (the median of a chi^2 of one degree is 0.4549 of
-  // its mean), then var = 2 a + g L through the bins by weighted least squares.
   constexpr int kBins = 32;
   std::vector<std::vector<float>> bins(kBins);
   const double top = 2.0 * full_scale;
-  for (const Sample& sample : samples) {
+  for (const NoiseSample& sample : samples) {
     const int bin = std::min(kBins - 1, std::max(0, int(double(sample.level) / top * kBins)));
     bins[std::size_t(bin)].push_back(sample.square);
   }
@@ -240,6 +259,14 @@ NoiseModel EstimateNoise(const T* stack, int width, int height, const PatternSeq
   model.gain_dn = g;
   model.read_dn2 = std::max(1.0 / 12.0, a2 / 2.0);
   return model;
+}
+
+}  // namespace
+
+template <typename T>
+NoiseModel EstimateNoise(const T* stack, int width, int height, const PatternSequence& sequence,
+                         const std::vector<ScanGeometry>& scan, double full_scale) {
+  return FitNoiseModel(NoiseSamples(stack, width, height, sequence, scan), full_scale);
 }
 
 ScanGeometry ScanGeometryFor(const CameraModel& camera, const CameraModel& projector,
@@ -752,9 +779,312 @@ bool PredictFromFits(const SpaceCodeResult& result, const KernelAxis& axis, int 
 // that the fits inward show to be wrong; elsewhere the reading with fewer
 // uncertain bits. Not at the edge of the lit surface (InsideLitSurface),
 // not where a swing falls short of the interference test's bound (with
-// slot-mates its stricter one), and only with 3 of its 8 neighbours
-// agreeing. Every decision is taken from the fits as they stand, then
+// slot-mates its stricter one), and only with support from a neighbour
+// (SupportCodes). Every decision is taken from the fits as they stand
+// (DecideCode), then applied (ApplyCodeDecisions).
+
+// One pixel's decision in the code fallback.
+struct CodeDecision {
+  std::size_t pixel;
+  RangeReason failure;  // kNone: every axis has its coordinate
+  RangeEstimate estimate;
+  double coordinates[kMaxAxes];
+  RangeEstimate axis_estimate[kMaxAxes];
+  // Per code axis, the readings not chosen (the support test may take one
+  // of them): coordinate and estimate, count.
+  double other[kMaxAxes][3];
+  RangeEstimate other_estimate[kMaxAxes][3];
+  int others[kMaxAxes];
+};
+
+// Whether the code fallback decides pixel i: it failed only for few edges or
+// an inconsistent fit (with two axes one may be either), or was taken away
+// by failed_neighbours.
+bool TakesCodeFallback(const std::uint8_t* mask, const std::uint8_t* reasons, std::size_t i) {
+  const std::uint8_t m = mask[i];
+  const RangeReason why = RangeReason(reasons[i]);
+  return m != 0 && (m & ~(kRangeUnreliableBit | kRangeInconsistent)) == 0 &&
+         (why == RangeReason::kFewEdges || why == RangeReason::kFitInconsistent ||
+          why == RangeReason::kFailedNeighbours);
+}
+
+// Whether pixel (x, y) lies at the edge of the lit surface (InsideLitSurface
+// over its 3 x 3 neighbourhood; beyond the image counts as low contrast),
+// where a code cannot tell the surfaces apart.
+bool AtLitSurfaceEdge(const SpaceCodeResult& result, const KernelPlan& plan, int x, int y) {
+  const int width = result.width, height = result.height;
+  std::uint8_t masks[9];
+  std::int32_t contrasts[9];
+  for (int dy = -1; dy <= 1; ++dy) {
+    for (int dx = -1; dx <= 1; ++dx) {
+      const int nx = x + dx, ny = y + dy, k = 3 * (dy + 1) + dx + 1;
+      const bool in = nx >= 0 && ny >= 0 && nx < width && ny < height;
+      const std::size_t j = std::size_t(ny) * std::size_t(width) + std::size_t(nx);
+      masks[k] = in ? std::uint8_t(result.mask[j] & (kRangeLowContrast | kRangeSaturated))
+                    : std::uint8_t(kRangeLowContrast);
+      contrasts[k] = in ? std::int32_t(std::lround(double(result.contrast[j]) * plan.full_scale)) : 0;
+    }
+  }
+  return !InsideLitSurface(masks + 4, contrasts + 4, 3);
+}
+
+// Whether foreign light was found within 2 pixels of (x, y): it fades out
+// over some pixels, and codes cannot tell.
+bool NearForeignLight(const SpaceCodeResult& result, int x, int y) {
+  const int width = result.width, height = result.height;
+  for (int dy = -2; dy <= 2; ++dy) {
+    for (int dx = -2; dx <= 2; ++dx) {
+      const int nx = x + dx, ny = y + dy;
+      if (nx < 0 || ny < 0 || nx >= width || ny >= height) continue;
+      if ((result.mask[std::size_t(ny) * std::size_t(width) + std::size_t(nx)] & kRangeInterfered) != 0) return true;
+    }
+  }
+  return false;
+}
+
+// The code of axis a for a pixel without a fit on it: the best of its
+// readings (see above), in decision->coordinates[a] and axis_estimate[a],
+// with the others the support test may fall back on. Returns why it has
+// none, else kNone.
+template <typename T>
+RangeReason DecideAxisCode(const T* stack, const KernelPlan& plan, const SpaceCodeOptions& options,
+                           const SpaceCodeResult& result, const PixelSamples<T>& sample, int a, int x, int y,
+                           CodeDecision* decision) {
+  const int width = result.width, height = result.height;
+  const KernelAxis& axis = plan.axes[a];
+  const FallbackAxis fallback = FallbackAxisOf(plan, axis);
+  const std::uint32_t own_word = PlainWord(sample, axis), trusted = ConfidentBits(sample, plan, axis);
+  AveragedCode readings[3];
+  int count = 0;
+  readings[count++] = ReadAveragedCode(fallback, stack, width, height, x, y, 0, plan.white, plan.black, plan.min_contrast,
+                                       int(plan.full_scale), plan.reject_saturated);
+  if (plan.stripe_average > 0 && readings[0].uncertain > 0) {
+    readings[count++] = ReadAveragedCode(fallback, stack, width, height, x, y, plan.stripe_average, plan.white, plan.black,
+                                         plan.min_contrast, int(plan.full_scale), plan.reject_saturated);
+  }
+  double predicted = 0, slack = 0;
+  const bool prediction = PredictFromFits(result, axis, a, x, y, &predicted, &slack);
+  // With slot-mates, only a code the fits around it vouch for: their light
+  // can hold codes that every other test passes.
+  if (options.foreign_projectors && !prediction) return RangeReason::kFitInconsistent;
+  int best = -1;
+  double best_score = 0;
+  bool any_weak_only = true;
+  for (int r = 0; r < count; ++r) {
+    const AveragedCode& reading = readings[r];
+    if (reading.uncertain > plan.max_block_bits) continue;
+    any_weak_only = false;
+    if (!AgreesAboveBlock(reading.word, reading.uncertain, own_word, trusted)) continue;
+    const double centre = BlockCentre(fallback, reading.word, reading.uncertain);
+    const double score = prediction ? std::abs(centre - predicted) : double(reading.uncertain);
+    if (best < 0 || score < best_score) {
+      best = r;
+      best_score = score;
+    }
+  }
+  // With fits around it, the pixel's plain code (every bit by its sign, the
+  // whole-stripe decode's) is a third reading: the fits vouch for it where
+  // it lies within a stripe of their prediction.
+  if (prediction) {
+    const AveragedCode plain{own_word, 0};
+    const double centre = BlockCentre(fallback, own_word, 0);
+    if ((best < 0 || std::abs(centre - predicted) < best_score) &&
+        std::abs(centre - predicted) <= 1.5 * axis.coding.stripe_width_px + slack) {
+      readings[count] = plain;
+      best = count++;
+      best_score = std::abs(centre - predicted);
+    }
+  }
+  if (best < 0) return any_weak_only ? RangeReason::kWeakBits : RangeReason::kFitInconsistent;
+  const AveragedCode& reading = readings[best];
+  const double centre = BlockCentre(fallback, reading.word, reading.uncertain);
+  const double half = reading.uncertain == 0 ? 0.5 : double(1u << (reading.uncertain - 1));
+  if (prediction && std::abs(centre - predicted) > (half + 1.5) * axis.coding.stripe_width_px + slack) {
+    return RangeReason::kFitInconsistent;
+  }
+  decision->coordinates[a] = centre;
+  decision->axis_estimate[a] = reading.uncertain == 0 ? RangeEstimate::kStripeCode : RangeEstimate::kBlockCode;
+  // The others, and the plain code where it is not among them, for the support test.
+  bool plain_listed = false;
+  int& others = decision->others[a];
+  for (int r = 0; r < count; ++r) {
+    plain_listed |= readings[r].uncertain == 0 && readings[r].word == own_word;
+    if (r == best || readings[r].uncertain > plan.max_block_bits ||
+        !AgreesAboveBlock(readings[r].word, readings[r].uncertain, own_word, trusted)) {
+      continue;
+    }
+    decision->other[a][others] = BlockCentre(fallback, readings[r].word, readings[r].uncertain);
+    decision->other_estimate[a][others++] =
+        readings[r].uncertain == 0 ? RangeEstimate::kStripeCode : RangeEstimate::kBlockCode;
+  }
+  if (!plain_listed && others < 3) {
+    decision->other[a][others] = BlockCentre(fallback, own_word, 0);
+    decision->other_estimate[a][others++] = RangeEstimate::kStripeCode;
+  }
+  return RangeReason::kNone;
+}
+
+// The code fallback's decision for pixel i, from the fits as they stand:
+// each axis keeps its fit or gets a code (DecideAxisCode), and the codes
+// pass the interference test the fits pass; with slot-mates at the stricter
+// bound grow_256 (interference_grow_ratio x 256): a pixel whose fits
+// failed near foreign light most likely has some.
+template <typename T>
+CodeDecision DecideCode(const T* stack, const KernelPlan& plan, const SpaceCodeOptions& options,
+                        const SpaceCodeResult& result, std::size_t i, std::int32_t grow_256) {
+  const int width = result.width;
+  const int x = int(i % std::size_t(width)), y = int(i / std::size_t(width));
+  CodeDecision decision{i, RangeReason::kNone, RangeEstimate::kStripeCode, {}, {}, {}, {}, {}};
+  if (AtLitSurfaceEdge(result, plan, x, y)) {
+    decision.failure = RangeReason::kSurfaceEdge;
+    return decision;
+  }
+  if (options.foreign_projectors && NearForeignLight(result, x, y)) {
+    decision.failure = RangeReason::kInterfered;
+    return decision;
+  }
+  const PixelSamples<T> sample{stack, plan, i};
+  for (int a = 0; a < plan.num_axes && decision.failure == RangeReason::kNone; ++a) {
+    const std::size_t axis_index = std::size_t(a);
+    if (result.axis_estimate[axis_index][i] != 0) {
+      decision.coordinates[a] = result.coordinate[axis_index][i];
+      decision.estimate = std::max(decision.estimate, RangeEstimate(result.axis_estimate[axis_index][i]));
+      continue;
+    }
+    decision.failure = DecideAxisCode(stack, plan, options, result, sample, a, x, y, &decision);
+    if (decision.failure == RangeReason::kNone) decision.estimate = std::max(decision.estimate, decision.axis_estimate[a]);
+  }
+  if (decision.failure == RangeReason::kNone && options.interference_ratio > 0) {
+    const bool slot_mates = grow_256 > 0;
+    const std::int32_t coarse_grow_256 = std::int32_t(std::lround(double(grow_256) * plan.coarse_swing));
+    if (SwingsShort(stack, plan, options, i, decision.coordinates, slot_mates ? grow_256 : plan.ratio_256,
+                    slot_mates ? coarse_grow_256 : plan.coarse_ratio_256)) {
+      decision.failure = RangeReason::kInterfered;
+    }
+  }
+  return decision;
+}
+
+// How far a point of the given estimate may lie from the truth along axis
+// a: half its block for a code, nothing for a fit.
+double HalfBlock(const KernelPlan& plan, RangeEstimate estimate, int a) {
+  const double w = plan.axes[a].coding.stripe_width_px;
+  if (estimate == RangeEstimate::kStripeCode) return 0.5 * w;
+  if (estimate == RangeEstimate::kBlockCode) return double(1 << std::max(0, plan.max_block_bits - 1)) * w;
+  return 0.0;  // a fit
+}
+
+// Whether some pixel within 2 of (x, y) holds a point (a fit, or a code
+// decided: code_estimate) that agrees with coordinate c of axis a, within
+// both their blocks and 4 stripes (what the surface's slope moves a
+// neighbour by).
+bool CodeSupported(const KernelPlan& plan, const SpaceCodeResult& result, const std::vector<std::uint8_t>& code_estimate,
+                   int x, int y, int a, double c, RangeEstimate estimate) {
+  const int width = result.width, height = result.height;
+  constexpr int kReach = 2;
+  for (int dy = -kReach; dy <= kReach; ++dy) {
+    for (int dx = -kReach; dx <= kReach; ++dx) {
+      const int nx = x + dx, ny = y + dy;
+      if ((dx == 0 && dy == 0) || nx < 0 || ny < 0 || nx >= width || ny >= height) continue;
+      const std::size_t j = std::size_t(ny) * std::size_t(width) + std::size_t(nx);
+      const bool fit = result.mask[j] == kRangeValid && result.estimate[j] <= std::uint8_t(RangeEstimate::kNoiseFit);
+      if (!fit && code_estimate[j] == 0) continue;
+      const RangeEstimate neighbour = fit ? RangeEstimate::kFineFit : RangeEstimate(code_estimate[j]);
+      const double tolerance =
+          HalfBlock(plan, estimate, a) + HalfBlock(plan, neighbour, a) + 4 * plan.axes[a].coding.stripe_width_px;
+      if (std::abs(c - double(result.coordinate[std::size_t(a)][j])) <= tolerance) return true;
+    }
+  }
+  return false;
+}
+
+// The code fallback's support test: on each axis a code needs a neighbour
+// that agrees with it (CodeSupported); where the reading chosen has none,
+// another of the pixel's readings that has one (its plain code among them)
+// is taken. On the lens's glare around a bright subject, where a background
+// without surface just passes min_contrast, every pixel reads a code of its
+// own (on the paper's rig looking at a torso-sized ellipsoid in the dark,
+// 123 such points, 19 with this test; on the kamino410 captures it takes
+// 0.1-0.4% of the pixels the whole-stripe decode gets right, most of them
+// codes far off). The codes decided wait in the result's coordinates, which
+// hold NaN at every pixel a code is decided for until the decisions are
 // applied.
+void SupportCodes(const KernelPlan& plan, std::vector<std::vector<CodeDecision>>* decided, SpaceCodeResult* result) {
+  const int width = result->width;
+  std::vector<std::uint8_t> code_estimate(result->mask.size(), 0);  // per pixel: the coarser axis's decided code
+  for (const std::vector<CodeDecision>& list : *decided) {
+    for (const CodeDecision& decision : list) {
+      if (decision.failure != RangeReason::kNone) continue;
+      code_estimate[decision.pixel] = std::uint8_t(decision.estimate);
+      for (int a = 0; a < plan.num_axes; ++a) {
+        result->coordinate[std::size_t(a)][decision.pixel] = float(decision.coordinates[a]);
+      }
+    }
+  }
+  const SpaceCodeResult& pending = *result;
+  tbb::parallel_for(0, int(decided->size()), [&](int block) {
+    for (CodeDecision& decision : (*decided)[std::size_t(block)]) {
+      if (decision.failure != RangeReason::kNone) continue;
+      const std::size_t i = decision.pixel;
+      const int x = int(i % std::size_t(width)), y = int(i / std::size_t(width));
+      decision.estimate = RangeEstimate::kStripeCode;
+      for (int a = 0; a < plan.num_axes && decision.failure == RangeReason::kNone; ++a) {
+        if (pending.axis_estimate[std::size_t(a)][i] != 0) {
+          decision.axis_estimate[a] = RangeEstimate(pending.axis_estimate[std::size_t(a)][i]);
+          decision.estimate = std::max(decision.estimate, decision.axis_estimate[a]);
+          continue;
+        }
+        if (!CodeSupported(plan, pending, code_estimate, x, y, a, decision.coordinates[a], decision.axis_estimate[a])) {
+          int found = -1;
+          for (int k = 0; k < decision.others[a] && found < 0; ++k) {
+            if (CodeSupported(plan, pending, code_estimate, x, y, a, decision.other[a][k],
+                              decision.other_estimate[a][k])) {
+              found = k;
+            }
+          }
+          if (found < 0) {
+            decision.failure = RangeReason::kFitInconsistent;
+            break;
+          }
+          decision.coordinates[a] = decision.other[a][found];
+          decision.axis_estimate[a] = decision.other_estimate[a][found];
+        }
+        decision.estimate = std::max(decision.estimate, decision.axis_estimate[a]);
+      }
+    }
+  });
+}
+
+// The code fallback's decisions applied: a failure masks the pixel for its
+// reason, a code makes it valid with the code's coordinate on each axis
+// without a fit.
+void ApplyCodeDecisions(const KernelPlan& plan, const std::vector<std::vector<CodeDecision>>& decided,
+                        SpaceCodeResult* result) {
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  for (const std::vector<CodeDecision>& list : decided) {
+    for (const CodeDecision& decision : list) {
+      const std::size_t i = decision.pixel;
+      if (decision.failure != RangeReason::kNone) {
+        SetMask(result, i, MaskBitOf(decision.failure));
+        result->reason[i] = std::uint8_t(decision.failure);
+        for (std::vector<float>& axis : result->coordinate) axis[i] = nan;
+        for (std::vector<float>& axis : result->residual_px) axis[i] = nan;
+        continue;
+      }
+      SetMask(result, i, kRangeValid);
+      result->estimate[i] = std::uint8_t(decision.estimate);
+      for (int a = 0; a < plan.num_axes; ++a) {
+        const std::size_t axis = std::size_t(a);
+        if (result->axis_estimate[axis][i] == 0) {
+          result->coordinate[axis][i] = float(decision.coordinates[a]);
+          result->residual_px[axis][i] = nan;
+          result->axis_estimate[axis][i] = std::uint8_t(decision.axis_estimate[a]);
+        }
+      }
+    }
+  }
+}
+
 template <typename T>
 void CodeFallback(const T* stack, const KernelPlan& plan, const SpaceCodeOptions& options, SpaceCodeResult* result) {
   const int width = result->width, height = result->height;
@@ -762,282 +1092,26 @@ void CodeFallback(const T* stack, const KernelPlan& plan, const SpaceCodeOptions
                                     ? std::int32_t(std::lround(std::max(options.interference_grow_ratio,
                                                                         options.interference_ratio) * 256))
                                     : 0;
-  struct Decision {
-    std::size_t pixel;
-    RangeReason failure;  // kNone: every axis has its coordinate
-    RangeEstimate estimate;
-    double coordinates[kMaxAxes];
-    RangeEstimate axis_estimate[kMaxAxes];
-    // Per code axis, the readings not chosen (the support test below may
-    // take one of them): coordinate and estimate, count.
-    double other[kMaxAxes][3];
-    RangeEstimate other_estimate[kMaxAxes][3];
-    int others[kMaxAxes];
-  };
   const std::uint8_t* const mask = result->mask.data();
   const std::uint8_t* const reasons = result->reason.data();
-  auto eligible = [mask, reasons](std::size_t i) {
-    const std::uint8_t m = mask[i];
-    const RangeReason why = RangeReason(reasons[i]);
-    // (With two axes, one may be unreliable and the other inconsistent.)
-    return m != 0 && (m & ~(kRangeUnreliableBit | kRangeInconsistent)) == 0 &&
-           (why == RangeReason::kFewEdges || why == RangeReason::kFitInconsistent ||
-            why == RangeReason::kFailedNeighbours);
-  };
   constexpr int kBlockRows = 32;
   const int blocks = (height + kBlockRows - 1) / kBlockRows;
-  std::vector<std::vector<Decision>> decided(static_cast<std::size_t>(blocks));
+  std::vector<std::vector<CodeDecision>> decided(static_cast<std::size_t>(blocks));
   tbb::parallel_for(0, blocks, [&](int block) {
     const std::size_t first = std::size_t(block) * kBlockRows * std::size_t(width);
     const std::size_t last = std::min(std::size_t(height), std::size_t(block + 1) * kBlockRows) * std::size_t(width);
     ForEachMasked(mask, first, last, kRangeUnreliableBit | kRangeInconsistent, [&](std::size_t i) {
-        if (!eligible(i)) return;
-        const int x = int(i % std::size_t(width)), y = int(i / std::size_t(width));
-        Decision d{i, RangeReason::kNone, RangeEstimate::kStripeCode, {}, {}, {}, {}, {}};
-        // At the edge of the lit surface a code cannot tell the surfaces apart.
-        std::uint8_t masks[9];
-        std::int32_t contrasts[9];
-        for (int dy = -1; dy <= 1; ++dy) {
-          for (int dx = -1; dx <= 1; ++dx) {
-            const int nx = x + dx, ny = y + dy, k = 3 * (dy + 1) + dx + 1;
-            const bool in = nx >= 0 && ny >= 0 && nx < width && ny < height;
-            const std::size_t j = std::size_t(ny) * std::size_t(width) + std::size_t(nx);
-            masks[k] = in ? std::uint8_t(result->mask[j] & (kRangeLowContrast | kRangeSaturated))
-                          : std::uint8_t(kRangeLowContrast);
-            contrasts[k] = in ? std::int32_t(std::lround(double(result->contrast[j]) * plan.full_scale)) : 0;
-          }
-        }
-        if (!InsideLitSurface(masks + 4, contrasts + 4, 3)) {
-          d.failure = RangeReason::kSurfaceEdge;
-          decided[std::size_t(block)].push_back(d);
-          return;
-        }
-        // With slot-mates, no code within 2 pixels of foreign light found
-        // (it fades out over some pixels, and codes cannot tell).
-        if (options.foreign_projectors) {
-          bool near_foreign = false;
-          for (int dy = -2; dy <= 2 && !near_foreign; ++dy) {
-            for (int dx = -2; dx <= 2; ++dx) {
-              const int nx = x + dx, ny = y + dy;
-              if (nx < 0 || ny < 0 || nx >= width || ny >= height) continue;
-              near_foreign |= (result->mask[std::size_t(ny) * std::size_t(width) + std::size_t(nx)] & kRangeInterfered) != 0;
-            }
-          }
-          if (near_foreign) {
-            d.failure = RangeReason::kInterfered;
-            decided[std::size_t(block)].push_back(d);
-            return;
-          }
-        }
-        const PixelSamples<T> sample{stack, plan, i};
-        for (int a = 0; a < plan.num_axes && d.failure == RangeReason::kNone; ++a) {
-          const std::size_t axis_index = std::size_t(a);
-          if (result->axis_estimate[axis_index][i] != 0) {
-            d.coordinates[a] = result->coordinate[axis_index][i];
-            d.estimate = std::max(d.estimate, RangeEstimate(result->axis_estimate[axis_index][i]));
-            continue;
-          }
-          const KernelAxis& axis = plan.axes[a];
-          FallbackAxis f;
-          f.axis = &axis;
-          f.w = float(axis.coding.stripe_width_px);
-          f.offset_px = float(axis.coding.offset_px);
-          f.gray_mask = axis.gray ? -1 : 0;
-          f.noise_a = plan.noise_a;
-          f.noise_g = plan.noise_g;
-          f.certain_k2 = plan.certain_k2;
-          f.systematic_fraction = plan.systematic_fraction;
-          f.max_block_bits = plan.max_block_bits;
-          const std::uint32_t own_word = PlainWord(sample, axis), trusted = ConfidentBits(sample, plan, axis);
-          AveragedCode readings[3];
-          int count = 0;
-          readings[count++] = ReadAveragedCode(f, stack, width, height, x, y, 0, plan.white, plan.black, plan.min_contrast,
-                                               int(plan.full_scale), plan.reject_saturated);
-          if (plan.stripe_average > 0 && readings[0].uncertain > 0) {
-            readings[count++] = ReadAveragedCode(f, stack, width, height, x, y, plan.stripe_average, plan.white,
-                                                 plan.black, plan.min_contrast, int(plan.full_scale),
-                                                 plan.reject_saturated);
-          }
-          double predicted = 0, slack = 0;
-          const bool prediction = PredictFromFits(*result, axis, a, x, y, &predicted, &slack);
-          // With slot-mates, only a code the fits around it vouch for: their
-          // light can hold codes that every other test passes.
-          if (options.foreign_projectors && !prediction) {
-            d.failure = RangeReason::kFitInconsistent;
-            break;
-          }
-          int best = -1;
-          double best_score = 0;
-          bool any_weak_only = true;
-          for (int r = 0; r < count; ++r) {
-            const AveragedCode& reading = readings[r];
-            if (reading.uncertain > plan.max_block_bits) continue;
-            any_weak_only = false;
-            if (!AgreesAboveBlock(reading.word, reading.uncertain, own_word, trusted)) continue;
-            const double centre = BlockCentre(f, reading.word, reading.uncertain);
-            const double score = prediction ? std::abs(centre - predicted) : double(reading.uncertain);
-            if (best < 0 || score < best_score) {
-              best = r;
-              best_score = score;
-            }
-          }
-          // With fits around it, the pixel's plain code (every bit by its
-          // sign, the whole-stripe decode's) is a third reading: the fits
-          // vouch for it where it lies within a stripe of their prediction.
-          if (prediction) {
-            const AveragedCode plain{own_word, 0};
-            const double centre = BlockCentre(f, own_word, 0);
-            if ((best < 0 || std::abs(centre - predicted) < best_score) &&
-                std::abs(centre - predicted) <= 1.5 * axis.coding.stripe_width_px + slack) {
-              readings[count] = plain;
-              best = count++;
-              best_score = std::abs(centre - predicted);
-            }
-          }
-          if (best < 0) {
-            d.failure = any_weak_only ? RangeReason::kWeakBits : RangeReason::kFitInconsistent;
-            break;
-          }
-          const AveragedCode& reading = readings[best];
-          const double centre = BlockCentre(f, reading.word, reading.uncertain);
-          const double half = reading.uncertain == 0 ? 0.5 : double(1u << (reading.uncertain - 1));
-          if (prediction && std::abs(centre - predicted) > (half + 1.5) * axis.coding.stripe_width_px + slack) {
-            d.failure = RangeReason::kFitInconsistent;
-            break;
-          }
-          d.coordinates[a] = centre;
-          d.axis_estimate[a] = reading.uncertain == 0 ? RangeEstimate::kStripeCode : RangeEstimate::kBlockCode;
-          d.estimate = std::max(d.estimate, d.axis_estimate[a]);
-          // The others, and the plain code where it is not among them, for the support test.
-          bool plain_listed = false;
-          for (int r = 0; r < count; ++r) {
-            plain_listed |= readings[r].uncertain == 0 && readings[r].word == own_word;
-            if (r == best || readings[r].uncertain > plan.max_block_bits ||
-                !AgreesAboveBlock(readings[r].word, readings[r].uncertain, own_word, trusted)) {
-              continue;
-            }
-            d.other[a][d.others[a]] = BlockCentre(f, readings[r].word, readings[r].uncertain);
-            d.other_estimate[a][d.others[a]++] =
-                readings[r].uncertain == 0 ? RangeEstimate::kStripeCode : RangeEstimate::kBlockCode;
-          }
-          if (!plain_listed && d.others[a] < 3) {
-            d.other[a][d.others[a]] = BlockCentre(f, own_word, 0);
-            d.other_estimate[a][d.others[a]++] = RangeEstimate::kStripeCode;
-          }
-        }
-        // A code passes the interference test the fits pass; with slot-mates
-        // at the stricter bound the mark spreads by (interference_grow_ratio):
-        // a pixel whose fits failed near foreign light most likely has some.
-        if (d.failure == RangeReason::kNone && options.interference_ratio > 0) {
-          const bool slot_mates = grow_256 > 0;
-          const std::int32_t coarse_grow_256 = std::int32_t(std::lround(double(grow_256) * plan.coarse_swing));
-          if (SwingsShort(stack, plan, options, i, d.coordinates, slot_mates ? grow_256 : plan.ratio_256,
-                          slot_mates ? coarse_grow_256 : plan.coarse_ratio_256)) {
-            d.failure = RangeReason::kInterfered;
-          }
-        }
-        decided[std::size_t(block)].push_back(d);
+      if (TakesCodeFallback(mask, reasons, i)) {
+        decided[std::size_t(block)].push_back(DecideCode(stack, plan, options, *result, i, grow_256));
+      }
     });
   });
-  // Support: on each axis a code needs one of the 24 pixels within 2 of it
-  // to hold a point (a fit, or a code decided above) that agrees with it,
-  // within both their blocks and 4 stripes (what the surface's slope moves
-  // a neighbour by); where the reading chosen has none, another of the
-  // pixel's readings that has one (its plain code among them) is taken. On
-  // the lens's glare around a bright subject, where a background without
-  // surface just passes min_contrast, every pixel reads a code of its own
-  // (on the paper's rig looking at a torso-sized ellipsoid in the dark, 123
-  // such points, 19 with this test; on the kamino410 captures it takes
-  // 0.1-0.4% of the pixels the whole-stripe decode gets right, most of them
-  // codes far off).
-  // (The codes decided wait in the result's coordinates, which hold NaN at
-  // every pixel a code is decided for until the decisions are applied below.)
-  {
-    std::vector<std::uint8_t> code_estimate(result->mask.size(), 0);  // per pixel: the coarser axis's decided code
-    std::vector<std::vector<float>>& coordinates = result->coordinate;
-    for (const std::vector<Decision>& list : decided) {
-      for (const Decision& d : list) {
-        if (d.failure != RangeReason::kNone) continue;
-        code_estimate[d.pixel] = std::uint8_t(d.estimate);
-        for (int a = 0; a < plan.num_axes; ++a) coordinates[std::size_t(a)][d.pixel] = float(d.coordinates[a]);
-      }
-    }
-    auto half_of = [&](RangeEstimate e, int a) {
-      const double w = plan.axes[a].coding.stripe_width_px;
-      if (e == RangeEstimate::kStripeCode) return 0.5 * w;
-      if (e == RangeEstimate::kBlockCode) return double(1 << std::max(0, plan.max_block_bits - 1)) * w;
-      return 0.0;  // a fit
-    };
-    tbb::parallel_for(0, blocks, [&](int block) {
-      for (Decision& d : decided[std::size_t(block)]) {
-        if (d.failure != RangeReason::kNone) continue;
-        const std::size_t i = d.pixel;
-        const int x = int(i % std::size_t(width)), y = int(i / std::size_t(width));
-        auto supported = [&](int a, double c, RangeEstimate e) {
-          constexpr int kReach = 2;
-          for (int dy = -kReach; dy <= kReach; ++dy) {
-            for (int dx = -kReach; dx <= kReach; ++dx) {
-              const int nx = x + dx, ny = y + dy;
-              if ((dx == 0 && dy == 0) || nx < 0 || ny < 0 || nx >= width || ny >= height) continue;
-              const std::size_t j = std::size_t(ny) * std::size_t(width) + std::size_t(nx);
-              const bool fit = result->mask[j] == kRangeValid && result->estimate[j] <= std::uint8_t(RangeEstimate::kNoiseFit);
-              if (!fit && code_estimate[j] == 0) continue;
-              const RangeEstimate neighbour = fit ? RangeEstimate::kFineFit : RangeEstimate(code_estimate[j]);
-              const double tolerance = half_of(e, a) + half_of(neighbour, a) + 4 * plan.axes[a].coding.stripe_width_px;
-              if (std::abs(c - double(coordinates[std::size_t(a)][j])) <= tolerance) return true;
-            }
-          }
-          return false;
-        };
-        d.estimate = RangeEstimate::kStripeCode;
-        for (int a = 0; a < plan.num_axes && d.failure == RangeReason::kNone; ++a) {
-          if (result->axis_estimate[std::size_t(a)][i] != 0) {
-            d.estimate = std::max(d.estimate, d.axis_estimate[a] = RangeEstimate(result->axis_estimate[std::size_t(a)][i]));
-            continue;
-          }
-          if (!supported(a, d.coordinates[a], d.axis_estimate[a])) {
-            int found = -1;
-            for (int k = 0; k < d.others[a] && found < 0; ++k) {
-              if (supported(a, d.other[a][k], d.other_estimate[a][k])) found = k;
-            }
-            if (found < 0) {
-              d.failure = RangeReason::kFitInconsistent;
-              break;
-            }
-            d.coordinates[a] = d.other[a][found];
-            d.axis_estimate[a] = d.other_estimate[a][found];
-          }
-          d.estimate = std::max(d.estimate, d.axis_estimate[a]);
-        }
-      }
-    });
-  }
-  const float nan = std::numeric_limits<float>::quiet_NaN();
-  for (const std::vector<Decision>& list : decided) {
-    for (const Decision& d : list) {
-      const std::size_t i = d.pixel;
-      if (d.failure != RangeReason::kNone) {
-        SetMask(result, i, MaskBitOf(d.failure));
-        result->reason[i] = std::uint8_t(d.failure);
-        for (std::vector<float>& axis : result->coordinate) axis[i] = nan;
-        for (std::vector<float>& axis : result->residual_px) axis[i] = nan;
-        continue;
-      }
-      SetMask(result, i, kRangeValid);
-      result->estimate[i] = std::uint8_t(d.estimate);
-      for (int a = 0; a < plan.num_axes; ++a) {
-        const std::size_t axis = std::size_t(a);
-        if (result->axis_estimate[axis][i] == 0) {
-          result->coordinate[axis][i] = float(d.coordinates[a]);
-          result->residual_px[axis][i] = nan;
-          result->axis_estimate[axis][i] = std::uint8_t(d.axis_estimate[a]);
-        }
-      }
-    }
-  }
+  SupportCodes(plan, &decided, result);
+  ApplyCodeDecisions(plan, decided, result);
   // Left to clear: an axis's fit on a pixel whose other axis failed for a
   // reason no code follows (with one axis there is none).
   if (plan.num_axes > 1) {
+    const float nan = std::numeric_limits<float>::quiet_NaN();
     ForEachMasked(mask, 0, result->mask.size(), std::uint8_t(~kRangeValid), [&](std::size_t i) {
       for (std::vector<float>& axis : result->coordinate) axis[i] = nan;
       for (std::vector<float>& axis : result->residual_px) axis[i] = nan;
@@ -1046,20 +1120,10 @@ void CodeFallback(const T* stack, const KernelPlan& plan, const SpaceCodeOptions
   }
 }
 
-}  // namespace
-
-std::vector<std::string> DecodeInstructionSets() {
-  std::vector<std::string> names;
-  for (const InstructionSet& set : InstructionSets()) {
-    if (set.runs_here()) names.push_back(set.name);
-  }
-  return names;
-}
-
-template <typename T>
-void DecodeSpaceCodeInto(const T* stack, int width, int height, const PatternSequence& sequence, double full_scale,
-                         const std::vector<ScanGeometry>& scan, const SpaceCodeOptions& options,
-                         SpaceCodeResult* result_out, const std::string& instruction_set) {
+// Checks the decode's inputs: bad options, sequence or image size are the
+// caller's (InputError), a scan geometry missing is ours.
+void CheckDecodeInputs(int width, int height, const PatternSequence& sequence, const std::vector<ScanGeometry>& scan,
+                       const SpaceCodeOptions& options) {
   std::string why;
   if (!options.Check(&why)) throw InputError("space-code decode options: " + why);
   if (const std::string problem = sequence.Validate(); !problem.empty()) {
@@ -1068,18 +1132,62 @@ void DecodeSpaceCodeInto(const T* stack, int width, int height, const PatternSeq
   if (scan.size() != sequence.axes.size()) throw InternalError("space-code decode: one scan geometry per axis needed");
   if (sequence.axes.size() > std::size_t(kMaxAxes)) throw InputError("space-code decode: more than two coded axes");
   if (width < 2 || height < 2) throw InputError("space-code decode: image smaller than 2 x 2");
-  const InstructionSet* set = nullptr;
+}
+
+// The instruction set named (empty: the best one this CPU runs).
+const InstructionSet& ChooseInstructionSet(const std::string& name) {
   for (const InstructionSet& candidate : InstructionSets()) {
     if (!candidate.runs_here()) continue;
-    if (instruction_set.empty() || instruction_set == candidate.name) {
-      set = &candidate;
-      break;
+    if (name.empty() || name == candidate.name) return candidate;
+  }
+  throw InputError("space-code decode: instruction set \"" + name + "\" is not available here");
+}
+
+// Coded axis a prepared for the kernel: its frames, the noise of its d, the
+// stripes the projector can show, and the interference test's bits.
+KernelAxis PrepareAxis(const PatternSequence& sequence, const ScanGeometry& scan, const SpaceCodeOptions& options,
+                       const NoiseModel& noise, int a) {
+  KernelAxis axis;
+  axis.coding = sequence.axes[std::size_t(a)];
+  axis.scan = scan;
+  if (axis.coding.code_bits > kMaxBits) throw InputError("space-code decode: more than 16 code bits on an axis");
+  for (int bit = 0; bit < axis.coding.code_bits; ++bit) {
+    axis.plain[bit] = sequence.FindCodeFrame(axis.coding.axis, bit, false);
+    axis.inverse[bit] = sequence.FindCodeFrame(axis.coding.axis, bit, true);
+  }
+  axis.gray = sequence.frames[std::size_t(axis.plain[0])].role == FrameRole::kGrayCode;
+  axis.all_inverses = true;
+  for (int bit = 0; bit < axis.coding.code_bits; ++bit) axis.all_inverses = axis.all_inverses && axis.inverse[bit] >= 0;
+  // The variance of the axis's d (pattern - inverse: 2 a + g L; pattern
+  // - (white + black) / 2, at a pattern half the time lit: 1.5 a + 0.75 g L).
+  axis.noise_c0 = float(axis.all_inverses ? 2 * noise.read_dn2 : 1.5 * noise.read_dn2);
+  axis.noise_c1 = float(axis.all_inverses ? noise.gain_dn : 0.75 * noise.gain_dn);
+  axis.possible_stripes = 1L << axis.coding.code_bits;
+  if (axis.scan.projector_size > 0) {
+    const double extent = (axis.scan.projector_size - axis.coding.offset_px) / axis.coding.stripe_width_px;
+    axis.possible_stripes = std::min(axis.possible_stripes, long(std::ceil(extent)));
+  }
+  // The interference test's bits: those whose runs (2^(bit+1) stripes)
+  // exceed twice its margin; the medium ones among them give the reference.
+  axis.coarse_bits = 0;
+  axis.reference_bits = 0;
+  for (int bit = 0; options.interference_ratio > 0 && bit < axis.coding.code_bits; ++bit) {
+    const double run = double(2L << bit);
+    if (run > 2 * options.interference_margin_stripes) {
+      axis.coarse_bits |= 1 << bit;
+      if (run <= options.interference_reference_max_run_stripes) axis.reference_bits |= 1 << bit;
     }
   }
-  if (!set) throw InputError("space-code decode: instruction set \"" + instruction_set + "\" is not available here");
-  const TileFunction<T> decode_tile = set->Get(static_cast<T*>(nullptr));
+  return axis;
+}
 
-  const std::size_t n = std::size_t(width) * std::size_t(height);
+// What the kernel follows: the options in the units of its loops (samples,
+// x 256 fixed point, squares), the view's coarse swing and the stack's
+// noise (estimated here, also returned in *noise), the tiles' halo and
+// padding, and each axis (PrepareAxis).
+template <typename T>
+KernelPlan MakeKernelPlan(const T* stack, int width, int height, const PatternSequence& sequence, double full_scale,
+                          const std::vector<ScanGeometry>& scan, const SpaceCodeOptions& options, NoiseModel* noise) {
   KernelPlan plan;
   plan.width = width;
   plan.height = height;
@@ -1101,10 +1209,10 @@ void DecodeSpaceCodeInto(const T* stack, int width, int height, const PatternSeq
                               ? std::int32_t(std::lround(options.interference_coarse_ratio * plan.coarse_swing * 256))
                               : 0;
   plan.step_factor = float(options.edge_min_step * 0.5);
-  const NoiseModel noise =
+  *noise =
       options.sub_stripe ? EstimateNoise(stack, width, height, sequence, scan, full_scale) : NoiseModel{1.0 / 12.0, 0, 0};
-  plan.noise_a = noise.read_dn2;
-  plan.noise_g = noise.gain_dn;
+  plan.noise_a = noise->read_dn2;
+  plan.noise_g = noise->gain_dn;
   plan.fallback = options.fallback && options.sub_stripe;
   plan.fallback_window = options.fallback_window_px;
   plan.weak_k2 = float(options.weak_edge_sigmas * options.weak_edge_sigmas);
@@ -1120,67 +1228,47 @@ void DecodeSpaceCodeInto(const T* stack, int width, int height, const PatternSeq
   plan.halo = std::max({options.window_px, options.wide_window_px, plan.fallback ? options.fallback_window_px : 0}) + 1;
   plan.pad = plan.halo;
   plan.pitch = width + 2 * plan.pad;
-  for (int a = 0; a < plan.num_axes; ++a) {
-    KernelAxis& axis = plan.axes[a];
-    axis.coding = sequence.axes[std::size_t(a)];
-    axis.scan = scan[std::size_t(a)];
-    if (axis.coding.code_bits > kMaxBits) throw InputError("space-code decode: more than 16 code bits on an axis");
-    for (int bit = 0; bit < axis.coding.code_bits; ++bit) {
-      axis.plain[bit] = sequence.FindCodeFrame(axis.coding.axis, bit, false);
-      axis.inverse[bit] = sequence.FindCodeFrame(axis.coding.axis, bit, true);
-    }
-    axis.gray = sequence.frames[std::size_t(axis.plain[0])].role == FrameRole::kGrayCode;
-    axis.all_inverses = true;
-    for (int bit = 0; bit < axis.coding.code_bits; ++bit) axis.all_inverses = axis.all_inverses && axis.inverse[bit] >= 0;
-    // The variance of the axis's d (pattern - inverse: 2 a + g L; pattern
-    // - (white + black) / 2, at a pattern half the time lit: 1.5 a + 0.75 g L).
-    axis.noise_c0 = float(axis.all_inverses ? 2 * noise.read_dn2 : 1.5 * noise.read_dn2);
-    axis.noise_c1 = float(axis.all_inverses ? noise.gain_dn : 0.75 * noise.gain_dn);
-    axis.possible_stripes = 1L << axis.coding.code_bits;
-    if (axis.scan.projector_size > 0) {
-      const double extent = (axis.scan.projector_size - axis.coding.offset_px) / axis.coding.stripe_width_px;
-      axis.possible_stripes = std::min(axis.possible_stripes, long(std::ceil(extent)));
-    }
-    // The interference test's bits: those whose runs (2^(bit+1) stripes)
-    // exceed twice its margin; the medium ones among them give the reference.
-    axis.coarse_bits = 0;
-    axis.reference_bits = 0;
-    for (int bit = 0; options.interference_ratio > 0 && bit < axis.coding.code_bits; ++bit) {
-      const double run = double(2L << bit);
-      if (run > 2 * options.interference_margin_stripes) {
-        axis.coarse_bits |= 1 << bit;
-        if (run <= options.interference_reference_max_run_stripes) axis.reference_bits |= 1 << bit;
-      }
-    }
-  }
+  for (int a = 0; a < plan.num_axes; ++a) plan.axes[a] = PrepareAxis(sequence, scan[std::size_t(a)], options, *noise, a);
+  return plan;
+}
 
-  SpaceCodeResult& result = *result_out;
-  result.width = width;
-  result.height = height;
-  result.contrast.resize(n);
-  result.mask.resize(n);
-  result.estimate.resize(n);
-  result.reason.resize(n);
-  result.noise = noise;
-  result.coordinate.resize(std::size_t(plan.num_axes));
-  result.residual_px.resize(std::size_t(plan.num_axes));
+// Sizes the result's arrays for the plan's image and axes, and points the
+// kernel's output at them.
+KernelOutput PrepareResult(const KernelPlan& plan, const NoiseModel& noise, SpaceCodeResult* result) {
+  const std::size_t n = std::size_t(plan.width) * std::size_t(plan.height);
+  result->width = plan.width;
+  result->height = plan.height;
+  result->contrast.resize(n);
+  result->mask.resize(n);
+  result->estimate.resize(n);
+  result->reason.resize(n);
+  result->noise = noise;
+  result->coordinate.resize(std::size_t(plan.num_axes));
+  result->residual_px.resize(std::size_t(plan.num_axes));
+  result->axis_estimate.resize(std::size_t(plan.num_axes));
   KernelOutput out;
   for (int a = 0; a < plan.num_axes; ++a) {
-    result.coordinate[std::size_t(a)].resize(n);
-    result.residual_px[std::size_t(a)].resize(n);
-    out.coordinate[a] = result.coordinate[std::size_t(a)].data();
-    out.residual[a] = result.residual_px[std::size_t(a)].data();
+    const std::size_t axis = std::size_t(a);
+    result->coordinate[axis].resize(n);
+    result->residual_px[axis].resize(n);
+    result->axis_estimate[axis].resize(n);
+    out.coordinate[a] = result->coordinate[axis].data();
+    out.residual[a] = result->residual_px[axis].data();
+    out.axis_estimate[a] = result->axis_estimate[axis].data();
   }
-  out.contrast = result.contrast.data();
-  out.mask = result.mask.data();
-  out.estimate = result.estimate.data();
-  out.reason = result.reason.data();
-  result.axis_estimate.resize(std::size_t(plan.num_axes));
-  for (int a = 0; a < plan.num_axes; ++a) {
-    result.axis_estimate[std::size_t(a)].resize(n);
-    out.axis_estimate[a] = result.axis_estimate[std::size_t(a)].data();
-  }
+  out.contrast = result->contrast.data();
+  out.mask = result->mask.data();
+  out.estimate = result->estimate.data();
+  out.reason = result->reason.data();
+  return out;
+}
 
+// Every tile through the kernel, shared out among the threads, and the
+// pixels per mask reason summed in tile order (the same at any thread count).
+template <typename T>
+void DecodeTiles(TileFunction<T> decode_tile, const T* stack, const KernelPlan& plan, const SpaceCodeOptions& options,
+                 const KernelOutput& out, SpaceCodeResult* result) {
+  const int width = plan.width, height = plan.height;
   const int tiles = (height + kTileRows - 1) / kTileRows;
   const int most_rows = std::min(height, kTileRows + 2 * plan.halo);
   const std::size_t padded = std::size_t(most_rows + 2 * plan.pad) * std::size_t(plan.pitch);
@@ -1188,16 +1276,42 @@ void DecodeSpaceCodeInto(const T* stack, int width, int height, const PatternSeq
   std::vector<std::array<std::int64_t, 7>> tile_counts(std::size_t(tiles), std::array<std::int64_t, 7>{});
   tbb::parallel_for(tbb::blocked_range<int>(0, tiles, 1), [&](const tbb::blocked_range<int>& tile_range) {
     // Each thread's buffers outlive the call (see ThreadBuffers::Prepare).
-    static thread_local ThreadBuffers b;
-    b.Prepare(plan.num_axes, padded, out_pixels, std::size_t(width));
+    static thread_local ThreadBuffers buffers;
+    buffers.Prepare(plan.num_axes, padded, out_pixels, std::size_t(width));
     for (int tile = tile_range.begin(); tile != tile_range.end(); ++tile) {
-      decode_tile(plan, options, stack, tile, b.scratch, out, tile_counts[std::size_t(tile)].data());
+      decode_tile(plan, options, stack, tile, buffers.scratch, out, tile_counts[std::size_t(tile)].data());
     }
   });
-  for (int bit = 0; bit < 7; ++bit) result.reason_count[bit] = 0;
+  for (int bit = 0; bit < 7; ++bit) result->reason_count[bit] = 0;
   for (const auto& counts : tile_counts) {
-    for (int bit = 0; bit < 7; ++bit) result.reason_count[bit] += counts[std::size_t(bit)];
+    for (int bit = 0; bit < 7; ++bit) result->reason_count[bit] += counts[std::size_t(bit)];
   }
+}
+
+}  // namespace
+
+std::vector<std::string> DecodeInstructionSets() {
+  std::vector<std::string> names;
+  for (const InstructionSet& set : InstructionSets()) {
+    if (set.runs_here()) names.push_back(set.name);
+  }
+  return names;
+}
+
+// The tiles first; then, on the whole image, the passes that need pixels
+// beyond a tile: interference grown and spread (with slot-mates), fits
+// taken away among failures (failed_neighbours), and the code fallback.
+template <typename T>
+void DecodeSpaceCodeInto(const T* stack, int width, int height, const PatternSequence& sequence, double full_scale,
+                         const std::vector<ScanGeometry>& scan, const SpaceCodeOptions& options,
+                         SpaceCodeResult* result_out, const std::string& instruction_set) {
+  CheckDecodeInputs(width, height, sequence, scan, options);
+  const TileFunction<T> decode_tile = ChooseInstructionSet(instruction_set).Get(static_cast<T*>(nullptr));
+  NoiseModel noise;
+  const KernelPlan plan = MakeKernelPlan(stack, width, height, sequence, full_scale, scan, options, &noise);
+  SpaceCodeResult& result = *result_out;
+  const KernelOutput out = PrepareResult(plan, noise, &result);
+  DecodeTiles(decode_tile, stack, plan, options, out, &result);
   if (options.sub_stripe && options.foreign_projectors && options.interference_ratio > 0 &&
       options.interference_grow_ratio > 0) {
     GrowInterference(stack, plan, options, &result);
