@@ -4,7 +4,13 @@
 // every allocation and the threads; this code sees only plain structs and raw
 // pointers, and calls no out-of-line C++ library function, so that nothing
 // compiled here for a wider instruction set can stand in for a generic copy
-// at link time (test decode/isa_symbols checks the objects).
+// at link time (test decode/kernel_symbols checks the objects).
+//
+// DecodeTileImpl, at the end of the file, runs the passes in order: pass 1
+// codes every row (CodeRow), pass 2 finds the edges (FindEdges), pass 3 fits
+// them (FitAxisRow), pass 4 combines the axes (WriteTileOutputs). Each pass
+// is a function of its own, always inlined, so that the kernel compiles as
+// one function per stack type, its loops vectorised as written.
 //
 // Floating point is evaluated as written (no contraction into fused
 // multiply-adds, no reassociation), so every instruction set gives the same
