@@ -23,11 +23,12 @@ target_compile_options(polescan_decode_kernels PRIVATE ${POLESCAN_WARNINGS} ${de
 set_target_properties(polescan_decode_kernels PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 polescan_add_module(NAME decode
-  SOURCES space_code.cc decode_capture.cc optics.cc truth_check.cc $<TARGET_OBJECTS:polescan_decode_kernels>
+  SOURCES space_code.cc decode_capture.cc decode_options_json.cc optics.cc truth_check.cc $<TARGET_OBJECTS:polescan_decode_kernels>
   DEPS polescan::bundle polescan::rig polescan::geometry polescan::util TBB::tbb)
 if(decode_x86)
   target_compile_definitions(polescan_decode PRIVATE POLESCAN_DECODE_X86_KERNELS)
 endif()
 
 polescan_add_test(MODULE decode NAME space_code SOURCES space_code_test.cc DEPS polescan::decode)
+polescan_add_test(MODULE decode NAME options_json SOURCES decode_options_json_test.cc DEPS polescan::decode)
 polescan_add_test(MODULE decode NAME floating_fragments SOURCES floating_fragments_test.cc DEPS polescan::decode)

@@ -12,6 +12,7 @@
 
 #include "polescan/bundle/capture_bundle.h"
 #include "polescan/bundle/range_fragments.h"
+#include "polescan/decode/decode_options_json.h"
 #include "polescan/geometry/triangulation.h"
 #include "polescan/util/error.h"
 #include "polescan/util/sha256.h"
@@ -33,43 +34,6 @@ bool DecodeOptions::Check(std::string* why) const {
     return fail("floating_fragment_max_px must be >= 0 and floating_jump_mm > 0");
   }
   return true;
-}
-
-nlohmann::json DecodeOptions::ToJson() const {
-  return {{"min_contrast", space_code.min_contrast},
-          {"reject_saturated", space_code.reject_saturated},
-          {"bit_confidence", space_code.bit_confidence},
-          {"edge_min_step", space_code.edge_min_step},
-          {"window_px", space_code.window_px},
-          {"wide_window_px", space_code.wide_window_px},
-          {"max_residual_stripes", space_code.max_residual_stripes},
-          {"max_coarse_disagreement_stripes", space_code.max_coarse_disagreement_stripes},
-          {"interference_ratio", space_code.interference_ratio},
-          {"interference_margin_stripes", space_code.interference_margin_stripes},
-          {"interference_reference_max_run_stripes", space_code.interference_reference_max_run_stripes},
-          {"interference_coarse_ratio", space_code.interference_coarse_ratio},
-          {"interference_grow_ratio", space_code.interference_grow_ratio},
-          {"failed_neighbours", space_code.failed_neighbours},
-          {"interference_noise_sigmas", space_code.interference_noise_sigmas},
-          {"fallback", space_code.fallback},
-          {"fallback_window_px", space_code.fallback_window_px},
-          {"weak_edge_sigmas", space_code.weak_edge_sigmas},
-          {"noise_fit_floor_px", space_code.noise_fit_floor_px},
-          {"noise_fit_max_chi2", space_code.noise_fit_max_chi2},
-          {"noise_fit_max_sigma_stripes", space_code.noise_fit_max_sigma_stripes},
-          {"certain_bit_sigmas", space_code.certain_bit_sigmas},
-          {"systematic_fraction", space_code.systematic_fraction},
-          {"max_block_bits", space_code.max_block_bits},
-          {"stripe_average_px", space_code.stripe_average_px},
-          {"foreign_projectors", "per view: whether another rangefinder shares its time slot"},
-          {"sub_stripe", space_code.sub_stripe},
-          {"scan_distance_mm", scan_distance_mm},
-          {"min_depth_mm", min_depth_mm},
-          {"max_depth_mm", max_depth_mm},
-          {"max_ray_gap_mm", max_ray_gap_mm},
-          {"foreign_code_tolerance_mm", foreign_code_tolerance_mm},
-          {"floating_fragment_max_px", floating_fragment_max_px},
-          {"floating_jump_mm", floating_jump_mm}};
 }
 
 void TriangulateRangeImage(const SpaceCodeResult& decoded, const DecodeOptions& options, RangeImage* image,
@@ -341,7 +305,8 @@ RangeBundle DecodeCapture(const std::string& capture_path, const DecodeOptions& 
   std::future<std::string> digest = std::async(spare_thread ? std::launch::async : std::launch::deferred,
                                                [&capture_path] { return Sha256OfFile(capture_path); });
   Provenance provenance = Provenance::ForTool("polescan-decode");
-  provenance.options = options.ToJson();
+  provenance.options = ToJson(options);
+  provenance.options["space_code"]["foreign_projectors"] = "per view: whether another rangefinder shares its time slot";
   provenance.inputs.push_back({"capture", capture_path, ""});
   RangeBundle range = MakeRangeBundleHeader(capture.metadata(), capture_path, "", VersionLine("decode"), provenance);
   DecodeSummary local;

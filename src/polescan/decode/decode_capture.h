@@ -57,8 +57,6 @@ struct DecodeOptions {
   int floating_fragment_max_px = 1500;
   double floating_jump_mm = 150;
   bool Check(std::string* why) const;
-  // The output-affecting options, for provenance.
-  nlohmann::json ToJson() const;
 };
 
 struct RangefinderDecodeSummary {
