@@ -1,5 +1,5 @@
 polescan_add_module(NAME body
-  SOURCES ansur2_statistics.cc body_generator.cc body_parameters.cc body_shape.cc edge_collapse.cc implicit_shapes.cc
+  SOURCES ansur2_statistics.cc body_options_json.cc body_generator.cc body_parameters.cc body_shape.cc edge_collapse.cc implicit_shapes.cc
           marching_tetrahedra.cc
   DEPS polescan::measure polescan::mesh polescan::geometry polescan::util TBB::tbb)
 
@@ -8,3 +8,4 @@ polescan_add_test(MODULE body NAME implicit_shapes SOURCES implicit_shapes_test.
 polescan_add_test(MODULE body NAME body_parameters SOURCES body_parameters_test.cc DEPS polescan::body)
 polescan_add_test(MODULE body NAME body_generator SOURCES body_generator_test.cc DEPS polescan::body)
 polescan_add_test(MODULE body NAME edge_collapse SOURCES edge_collapse_test.cc DEPS polescan::body)
+polescan_add_test(MODULE body NAME options_json SOURCES body_options_json_test.cc DEPS polescan::body)

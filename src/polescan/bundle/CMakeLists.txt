@@ -1,6 +1,6 @@
 # The only module that calls HDF5.
 polescan_add_module(NAME bundle
-  SOURCES capture_reader.cc capture_writer.cc fixtures.cc h5.cc metadata.cc range_bundle.cc range_fragments.cc range_sample.cc
+  SOURCES capture_reader.cc capture_writer.cc bundle_options_json.cc fixtures.cc h5.cc metadata.cc range_bundle.cc range_fragments.cc range_sample.cc
           shared_layout.cc test_card.cc truth_bundle.cc
   DEPS polescan::rig polescan::geometry polescan::util
   PRIVATE_DEPS hdf5::hdf5_cpp hdf5::hdf5 TBB::tbb ZLIB::ZLIB)
@@ -10,3 +10,4 @@ polescan_add_test(MODULE bundle NAME fixtures SOURCES fixtures_test.cc DEPS pole
 polescan_add_test(MODULE bundle NAME kill_during_write SOURCES kill_during_write_test.cc DEPS polescan::bundle)
 # The range bundle test edits files with HDF5 to make ones no writer would.
 polescan_add_test(MODULE bundle NAME range_bundle SOURCES range_bundle_test.cc DEPS polescan::bundle hdf5::hdf5)
+polescan_add_test(MODULE bundle NAME options_json SOURCES bundle_options_json_test.cc DEPS polescan::bundle)

@@ -1,0 +1,8 @@
+#include "polescan/body/body_options_json.h"
+
+namespace polescan {
+
+POLESCAN_DEFINE_OPTIONS_JSON(GenerateBodyOptions)
+POLESCAN_DEFINE_OPTIONS_JSON(MarchingOptions)
+
+}  // namespace polescan

@@ -1,0 +1,14 @@
+#include "polescan/body/body_options_json.h"
+
+#include <gtest/gtest.h>
+
+#include "polescan/util/options_json_testing.h"
+
+namespace polescan {
+namespace {
+
+TEST(BodyOptionsJson, GenerateBodyOptionsRoundTrip) { testing::ExpectJsonRoundTrip<GenerateBodyOptions>(4); }
+TEST(BodyOptionsJson, MarchingOptionsRoundTrip) { testing::ExpectJsonRoundTrip<MarchingOptions>(4); }
+
+}  // namespace
+}  // namespace polescan
