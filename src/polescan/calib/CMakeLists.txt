@@ -1,6 +1,6 @@
 # Calibration: intrinsics from board captures, the rig from the cylinder target, COLMAP export.
 polescan_add_module(NAME calib
-  SOURCES board_calibration.cc
+  SOURCES board_calibration.cc calib_options_json.cc
           calibration_file.cc
           chart.cc
           colmap_model.cc
@@ -20,3 +20,4 @@ polescan_add_test(MODULE calib NAME rigid_fit SOURCES rigid_fit_test.cc DEPS pol
 polescan_add_test(MODULE calib NAME cylinder_target SOURCES cylinder_target_test.cc DEPS polescan::calib)
 polescan_add_test(MODULE calib NAME surface_point SOURCES surface_point_test.cc DEPS polescan::calib)
 polescan_add_test(MODULE calib NAME calibration_file SOURCES calibration_file_test.cc DEPS polescan::calib)
+polescan_add_test(MODULE calib NAME options_json SOURCES calib_options_json_test.cc DEPS polescan::calib)

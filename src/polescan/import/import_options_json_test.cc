@@ -1,0 +1,26 @@
+#include "polescan/import/import_options_json.h"
+
+#include <gtest/gtest.h>
+
+#include "polescan/util/options_json_testing.h"
+
+namespace polescan {
+namespace {
+
+TEST(ImportOptionsJson, CalibrationKeysRoundTrip) { testing::ExpectJsonRoundTrip<CalibrationKeys>(6); }
+TEST(ImportOptionsJson, ProcamCalibrationOptionsRoundTrip) { testing::ExpectJsonRoundTrip<ProcamCalibrationOptions>(8); }
+TEST(ImportOptionsJson, ImportOptionsRoundTrip) { testing::ExpectJsonRoundTrip<ImportOptions>(18 + 8 + 2); }
+
+TEST(ImportOptionsJson, UnknownEnumNameIsAnError) {
+  const JsonDocument document = JsonDocument::Parse(R"({"color": "average"})", "import.json");
+  ImportOptions options;
+  try {
+    FromJson(document.root(), &options);
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()), "import.json: color: \"average\" is not one of \"luma\", \"refuse\"");
+  }
+}
+
+}  // namespace
+}  // namespace polescan

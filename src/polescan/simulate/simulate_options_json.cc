@@ -1,0 +1,18 @@
+#include "polescan/simulate/simulate_options_json.h"
+
+namespace polescan {
+
+POLESCAN_DEFINE_OPTIONS_JSON(SensorOptions)
+POLESCAN_DEFINE_OPTIONS_JSON(LightOptions)
+POLESCAN_DEFINE_OPTIONS_JSON(BlurOptions)
+POLESCAN_DEFINE_OPTIONS_JSON(RenderOptions)
+POLESCAN_DEFINE_OPTIONS_JSON(SwayOptions)
+POLESCAN_DEFINE_OPTIONS_JSON(RigErrorOptions)
+POLESCAN_DEFINE_OPTIONS_JSON(AcquireOptions)
+POLESCAN_DEFINE_OPTIONS_JSON(PlanOptions)
+POLESCAN_DEFINE_OPTIONS_JSON(MeshPlacementOptions)
+POLESCAN_DEFINE_OPTIONS_JSON(SkinOptions)
+POLESCAN_DEFINE_OPTIONS_JSON(CylinderTargetOptions)
+POLESCAN_DEFINE_OPTIONS_JSON(BoardTargetOptions)
+
+}  // namespace polescan
