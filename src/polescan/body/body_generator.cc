@@ -1,7 +1,6 @@
 #include "polescan/body/body_generator.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 
 #include <fmt/format.h>
@@ -14,6 +13,7 @@
 #include "polescan/measure/landmarks.h"
 #include "polescan/util/error.h"
 #include "polescan/util/logging.h"
+#include "polescan/util/timer.h"
 
 namespace polescan {
 namespace {
@@ -182,12 +182,8 @@ GeneratedBody GenerateBody(const BodyParameters& parameters, const GenerateBodyO
   double best_error = std::numeric_limits<double>::infinity();
   ControlMatrix jacobian = ControlMatrix::Identity();
   ControlVector u = ToVector(controls, targets), previous_u = u, previous_r = ControlVector::Zero();
-  auto clock = [] { return std::chrono::steady_clock::now(); };
-  auto seconds_since = [](std::chrono::steady_clock::time_point t) {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
-  };
   for (int iteration = 1; iteration <= options.max_iterations; ++iteration) {
-    const auto started = clock();
+    const Stopwatch stopwatch;
     controls = FromVector(u, targets);
     const BodyShape shape(parameters, controls);
     const Landmarks landmarks = shape.ComputeLandmarks();
@@ -208,7 +204,7 @@ GeneratedBody GenerateBody(const BodyParameters& parameters, const GenerateBodyO
       std::string line;
       for (int i = 0; i < kNumControls; ++i) line += fmt::format(" {} {:+.2f}", kControlKeys[i], r(i));
       spdlog::debug("{} iteration {} ({:.3f} s): {} faces in the measuring regions;{}", parameters.id, iteration,
-                    seconds_since(started), slabs.num_faces(), line);
+                    stopwatch.Seconds(), slabs.num_faces(), line);
     }
     if (error < best_error) {
       best_error = error;
@@ -235,30 +231,30 @@ GeneratedBody GenerateBody(const BodyParameters& parameters, const GenerateBodyO
   }
 
   // The whole surface of the best controls, measured once more on the full mesh.
-  auto started = clock();
+  Stopwatch stopwatch;
   const BodyShape shape(parameters, best);
   body.landmarks = shape.ComputeLandmarks();
   body.mesh = MarchTetrahedra(FieldOf(shape), shape.Bounds(), marching, nullptr, shape.SurfaceSeeds());
-  spdlog::debug("{}: full mesh {:.3f} s, {} faces", parameters.id, seconds_since(started), body.mesh.num_faces());
+  spdlog::debug("{}: full mesh {:.3f} s, {} faces", parameters.id, stopwatch.Seconds(), body.mesh.num_faces());
   if (options.collapse_fraction > 0) {
-    started = clock();
+    stopwatch.Restart();
     // Where the measurements look the mesh stays exactly as measured while fitting.
     const CellFilter regions = MeasurementRegions(body.landmarks, options.grid_mm);
     const EdgeCollapseSummary collapse = CollapseShortEdges(
         &body.mesh, options.collapse_fraction * options.grid_mm, 2,
         [&regions](const Eigen::Vector3d& p) { return regions(p, p); });
     spdlog::debug("{}: {} short edges collapsed in {:.3f} s, {} faces", parameters.id, collapse.collapsed,
-                  seconds_since(started), body.mesh.num_faces());
+                  stopwatch.Seconds(), body.mesh.num_faces());
   }
-  started = clock();
+  stopwatch.Restart();
   const BodyMeasurements measured = MeasureBody(body.mesh, body.landmarks);
-  spdlog::debug("{}: measured in {:.3f} s", parameters.id, seconds_since(started));
+  spdlog::debug("{}: measured in {:.3f} s", parameters.id, stopwatch.Seconds());
   body.measured_mm = measured.values_mm;
   for (const auto& [key, value] : targets) body.deviation_mm[key] = body.measured_mm.at(key) - value;
   body.converged = body.MaxAbsDeviation() <= options.tolerance_mm;
 
   // Labels and zones per vertex.
-  started = clock();
+  stopwatch.Restart();
   const std::size_t n = body.mesh.vertices.size();
   body.mesh.vertex_labels.assign(n, 0);
   body.zones.assign(n, 0);
@@ -278,7 +274,7 @@ GeneratedBody GenerateBody(const BodyParameters& parameters, const GenerateBodyO
       body.zones[i] = zone;
     }
   });
-  spdlog::debug("{}: labels and zones {:.3f} s", parameters.id, seconds_since(started));
+  spdlog::debug("{}: labels and zones {:.3f} s", parameters.id, stopwatch.Seconds());
   return body;
 }
 

@@ -1,7 +1,6 @@
 #include "polescan/calib/rig_calibration.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <memory>
 
@@ -14,6 +13,7 @@
 #include "polescan/calib/shared_point_cost.h"
 #include "polescan/calib/target_point_cost.h"
 #include "polescan/util/error.h"
+#include "polescan/util/timer.h"
 
 namespace polescan {
 
@@ -36,10 +36,6 @@ bool RigCalibrationOptions::Check(std::string* why) const {
 }
 
 namespace {
-
-double Seconds(std::chrono::steady_clock::time_point since) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
-}
 
 double RadialError(const CylinderTarget& target, const Eigen::Vector3d& world) {
   return world.head<2>().norm() - target.radius_mm();
@@ -140,7 +136,7 @@ RigCalibration CalibrateRig(const RangeBundle& range, const std::string& range_n
   std::vector<std::vector<Eigen::Vector3d>> surface(n);
 
   // Step 1: detection and equation 1, per rangefinder.
-  auto start = std::chrono::steady_clock::now();
+  Stopwatch stopwatch;
   for (std::size_t k = 0; k < n; ++k) {
     const RangeImage& image = range.rangefinders[k];
     RangefinderCalibration& r = c.rangefinders[k];
@@ -189,10 +185,10 @@ RigCalibration CalibrateRig(const RangeBundle& range, const std::string& range_n
     }
     r.surface_points = int(surface[k].size());
   }
-  c.detect_s = Seconds(start);
+  c.detect_s = stopwatch.Seconds();
 
   // Step 2: one bundle adjustment over every pose.
-  start = std::chrono::steady_clock::now();
+  stopwatch.Restart();
   std::vector<PoseBlock> poses;
   for (const RangefinderCalibration& r : c.rangefinders) poses.push_back(ToPoseBlock(r.least_squares_world_from_camera));
   std::vector<std::vector<bool>> surface_used(n);
@@ -332,7 +328,7 @@ RigCalibration CalibrateRig(const RangeBundle& range, const std::string& range_n
   for (const RangefinderCalibration& r : c.rangefinders) ls_poses.push_back(r.least_squares_world_from_camera);
   c.least_squares_table = Disagreement(c, ls_poses);
   c.bundle_adjusted_table = Disagreement(c, final_poses);
-  c.bundle_adjust_s = Seconds(start);
+  c.bundle_adjust_s = stopwatch.Seconds();
   return c;
 }
 

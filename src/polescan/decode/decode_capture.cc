@@ -1,7 +1,6 @@
 #include "polescan/decode/decode_capture.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <future>
 #include <limits>
@@ -17,6 +16,7 @@
 #include "polescan/util/error.h"
 #include "polescan/util/sha256.h"
 #include "polescan/util/version.h"
+#include "polescan/util/timer.h"
 
 namespace polescan {
 
@@ -285,18 +285,10 @@ std::vector<std::int64_t> MaskForeignCodes(RangeBundle* range, double tolerance_
   return masked;
 }
 
-namespace {
-
-double Seconds(std::chrono::steady_clock::time_point since) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
-}
-
-}  // namespace
-
 RangeBundle DecodeCapture(const std::string& capture_path, const DecodeOptions& options, DecodeSummary* summary) {
   std::string why;
   if (!options.Check(&why)) throw InputError("decode options: " + why);
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch stopwatch;
   const CaptureReader capture(capture_path);
   // The capture's digest on a thread of its own while the views are read: a
   // second pass over the file that took as long as reading a quarter of the
@@ -329,26 +321,26 @@ RangeBundle DecodeCapture(const std::string& capture_path, const DecodeOptions& 
     for (const RangefinderCapture& other : capture.metadata().rangefinders) {
       if (other.id != rf.id && other.time_slot == rf.time_slot) space_code.foreign_projectors = true;
     }
-    auto t = std::chrono::steady_clock::now();
+    Stopwatch step;
     if (rf.pixel_type() == PixelType::kUint8) {
       const std::vector<std::uint8_t> stack = capture.ReadStack<std::uint8_t>(r);
-      s.read_s = Seconds(t);
-      t = std::chrono::steady_clock::now();
+      s.read_s = step.Seconds();
+      step.Restart();
       DecodeSpaceCodeInto(stack.data(), rf.camera.width, rf.camera.height, rf.sequence, full_scale, scan,
                           space_code, &decoded);
     } else {
       const std::vector<std::uint16_t> stack = capture.ReadStack<std::uint16_t>(r);
-      s.read_s = Seconds(t);
-      t = std::chrono::steady_clock::now();
+      s.read_s = step.Seconds();
+      step.Restart();
       DecodeSpaceCodeInto(stack.data(), rf.camera.width, rf.camera.height, rf.sequence, full_scale, scan,
                           space_code, &decoded);
     }
-    s.decode_s = Seconds(t);
+    s.decode_s = step.Seconds();
     s.noise = decoded.noise;
-    t = std::chrono::steady_clock::now();
+    step.Restart();
     TriangulateRangeImage(decoded, options, &image, &s);
     s.floating = MaskFloatingFragments(&image, options.floating_fragment_max_px, options.floating_jump_mm);
-    s.triangulate_s = Seconds(t);
+    s.triangulate_s = step.Seconds();
     const ImageU16 texture = capture.ReadTexture<std::uint16_t>(r);
     image.texture = texture;
     local.rangefinders.push_back(s);
@@ -357,9 +349,9 @@ RangeBundle DecodeCapture(const std::string& capture_path, const DecodeOptions& 
   range.provenance.inputs.back().sha256 = range.source_capture_sha256;
   // Foreign codes need every view decoded; the mask is decided from the
   // unmasked images (each view's test reads the others as decoded).
-  const auto foreign_start = std::chrono::steady_clock::now();
+  const Stopwatch foreign_stopwatch;
   const std::vector<std::int64_t> foreign = MaskForeignCodes(&range, options.foreign_code_tolerance_mm);
-  local.foreign_code_s = Seconds(foreign_start);
+  local.foreign_code_s = foreign_stopwatch.Seconds();
   // The summary's counts, after every mask is final.
   for (std::size_t r = 0; r < range.rangefinders.size(); ++r) {
     const RangefinderDecodeSummary& s = local.rangefinders[r];
@@ -373,7 +365,7 @@ RangeBundle DecodeCapture(const std::string& capture_path, const DecodeOptions& 
       local.empty_rangefinders.push_back(range.rangefinders[r].id);
     }
   }
-  local.total_s = Seconds(start);
+  local.total_s = stopwatch.Seconds();
   if (summary) *summary = local;
   return range;
 }

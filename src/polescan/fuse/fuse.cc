@@ -1,7 +1,6 @@
 #include "polescan/fuse/fuse.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <map>
 #include <unordered_map>
@@ -14,6 +13,7 @@
 #include "polescan/mesh/point_grid.h"
 #include "polescan/rig/rig.h"
 #include "polescan/util/error.h"
+#include "polescan/util/timer.h"
 
 namespace polescan {
 
@@ -172,7 +172,7 @@ int Facing(const Eigen::Vector3f& n) {
 
 PointCloud FuseRangeImages(const RangeBundle& range, const std::string& range_name, const CalibrationFile& calibration,
                            const std::string& calibration_name, const FuseOptions& o, FuseReport* report) {
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch stopwatch;
   std::string why;
   if (!o.Check(&why)) throw InputError("fuse options: " + why);
   if (range.rig_id != calibration.rig_id) {
@@ -215,7 +215,7 @@ PointCloud FuseRangeImages(const RangeBundle& range, const std::string& range_na
   report->slot_corrections.assign(std::size_t(num_slots), Rigid3d());
   report->slot_overlap_rms_mm.assign(std::size_t(num_slots), 0.0);
   if (o.align_slots && num_slots > 1) {
-    const auto sway_start = std::chrono::steady_clock::now();
+    const Stopwatch sway_stopwatch;
     // Aligned on the sub-stripe points only (codes carry a stripe's error).
     std::vector<Eigen::Vector3f> fit_positions, fit_normals;
     std::vector<int> fit_slot;
@@ -238,7 +238,7 @@ PointCloud FuseRangeImages(const RangeBundle& range, const std::string& range_na
       positions[i] = (t * positions[i].cast<double>()).cast<float>();
       normals[i] = (t.rotation * normals[i].cast<double>()).cast<float>();
     }
-    report->sway_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - sway_start).count();
+    report->sway_seconds = sway_stopwatch.Seconds();
   }
   std::vector<bool> keep(positions.size(), true);
   // Small fragments no other rangefinder confirms.
@@ -351,7 +351,7 @@ PointCloud FuseRangeImages(const RangeBundle& range, const std::string& range_na
   }
   if (cloud.empty()) throw InputError(range_name + ": every range point was dropped as an outlier: nothing to fuse");
   report->points = std::int64_t(cloud.size());
-  report->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  report->seconds = stopwatch.Seconds();
   return cloud;
 }
 

@@ -1,6 +1,5 @@
 #include "polescan/simulate/acquire.h"
 
-#include <chrono>
 #include <condition_variable>
 #include <filesystem>
 #include <mutex>
@@ -19,6 +18,7 @@
 #include "polescan/util/json.h"
 #include "polescan/util/random.h"
 #include "polescan/util/time.h"
+#include "polescan/util/timer.h"
 
 namespace polescan {
 
@@ -171,7 +171,7 @@ std::vector<Rigid3d> TrueCameraPoses(const Rig& physical, const RigErrorOptions&
 AcquireSummary RunAcquire(const Rig& described, const Rig& physical, const Subject& subject,
                           const AcquireOptions& options, const Provenance& provenance, const std::string& bundle_path,
                           const std::string& truth_folder) {
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch stopwatch;
   std::string why;
   if (!options.Check(&why)) throw InputError("acquire: " + why);
   if (physical.rangefinders.size() != described.rangefinders.size()) {
@@ -263,10 +263,10 @@ AcquireSummary RunAcquire(const Rig& described, const Rig& physical, const Subje
       subject_from_world.push_back(world_from_subject[std::size_t(rf.time_slot * frames_per_slot + f)].Inverse());
     }
     const Rigid3d texture_pose = subject_from_world[std::size_t(rf.num_frames() / 2)];
-    const auto render_start = std::chrono::steady_clock::now();
+    const Stopwatch render_stopwatch;
     RenderedView view = RenderCamera(scene, subject, camera, lights, subject_from_world, texture_pose, options.render,
                                      SeedFrom("capture/" + options.subject_id + "/" + rf.id, options.seed));
-    render_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - render_start).count();
+    render_seconds += render_stopwatch.Seconds();
     summary.views.push_back({rf.id, rf.time_slot, view.hit_pixels, view.lit_pixels, view.shadowed_pixels,
                              view.interfered_pixels});
     truth.push_back(std::move(view.truth));
@@ -346,7 +346,7 @@ AcquireSummary RunAcquire(const Rig& described, const Rig& physical, const Subje
   }
   summary.bundle_bytes = fs::file_size(bundle_path);
   summary.render_seconds = render_seconds;
-  summary.total_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  summary.total_seconds = stopwatch.Seconds();
   return summary;
 }
 
