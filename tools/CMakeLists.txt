@@ -1,5 +1,5 @@
 # Thin CLIs: parse -> Options -> Check() -> Run<Stage>() -> exit code.
-add_library(polescan_tool_common STATIC common/cli.cc)
+add_library(polescan_tool_common STATIC common/cli.cc common/summary.cc)
 target_link_libraries(polescan_tool_common PUBLIC polescan::util CLI11::CLI11 TBB::tbb OpenMP::OpenMP_CXX)
 target_include_directories(polescan_tool_common PUBLIC ${PROJECT_SOURCE_DIR})
 # The estimate and reason tables of range images (decode, inspect).

@@ -14,6 +14,7 @@
 #include "polescan/rig/rig.h"
 #include "polescan/simulate/acquire.h"
 #include "polescan/simulate/placement.h"
+#include "polescan/simulate/simulate_options_json.h"
 #include "polescan/util/error.h"
 #include "polescan/util/json.h"
 #include "polescan/util/time.h"
@@ -212,25 +213,31 @@ int main(int argc, char** argv) {
     if (!a.body.empty()) provenance.AddInput("body", a.body);
     if (!a.mesh.empty()) provenance.AddInput("mesh", a.mesh);
     if (!a.board.empty() && a.board.find(".json") != std::string::npos) provenance.AddInput("board", a.board);
-    const RenderOptions& r = a.options.render;
-    provenance.options = {
-        {"subject", a.sample >= 0 ? "sample" : !a.body.empty() ? "body" : !a.mesh.empty() ? "mesh" : a.cylinder ? "cylinder" : "board"},
-        {"sample", a.sample}, {"sex", a.sex}, {"board", a.board},
-        {"mesh_units", a.placement.units}, {"mesh_up", a.placement.up}, {"mesh_front", a.placement.front},
-        {"seed", a.seed}, {"subject_id", a.subject_id}, {"session_id", a.session_id}, {"created_utc", a.created_utc},
-        {"noise", r.noise}, {"sway_scale", a.sway_scale}, {"sway_within_slot", a.sway_within_slot},
-        {"rig_error_scale", a.rig_error_scale}, {"skin", a.skin},
-        {"projector_blur_px", r.blur.projector_blur_px}, {"slit_blur_px", r.blur.slit_blur_px},
-        {"camera_psf_px", r.blur.camera_psf_px}, {"aperture_mm", r.blur.aperture_mm},
-        {"pattern_white_level", r.light.pattern_white_level},
-        {"subsurface_mm", r.blur.subsurface_mm}, {"subsurface_fraction", r.blur.subsurface_fraction},
-        {"glare_fraction", r.blur.glare_fraction}, {"glare_sigma_fraction", r.blur.glare_sigma_fraction},
-        {"ambient", r.light.ambient_level}, {"full_well", r.sensor.full_well_e}, {"read_noise", r.sensor.read_noise_e},
-        {"deflate", a.options.writer.deflate_level}};
+    const std::string subject_kind =
+        a.sample >= 0 ? "sample" : !a.body.empty() ? "body" : !a.mesh.empty() ? "mesh" : a.cylinder ? "cylinder" : "board";
+    nlohmann::json subject_options = {{"kind", subject_kind}, {"sample", a.sample}, {"sex", a.sex}, {"board", a.board},
+                                      {"mesh_placement", ToJson(a.placement)}, {"skin", a.skin}};
+    if (a.cylinder) subject_options["cylinder"] = ToJson(CylinderTargetOptions());
+    provenance.options = {{"subject", subject_options}, {"acquire", ToJson(a.options)}};
     const AcquireSummary summary = RunAcquire(rig, physical, *subject, a.options, provenance, a.out, a.truth);
     std::cout << fmt::format("{}: {} through rig {} ({} rangefinders)\n", a.out, subject->description(), rig.rig_id,
                              rig.rangefinders.size());
     std::cout << summary.BriefReport();
+    cli::RunSummary& run = tool.summary();
+    run.RecordProvenance(provenance);
+    run.AddOutput("capture", a.out);
+    run.AddOutput("truth", a.truth);
+    run.AddStageSeconds("render", summary.render_seconds);
+    run.AddStageSeconds("acquire", summary.total_seconds);
+    nlohmann::json& figures = run.figures();
+    figures = {{"subject", subject->description()}, {"rig_id", rig.rig_id}, {"rangefinders", rig.rangefinders.size()},
+               {"capture_duration_seconds", summary.capture_duration_s}, {"bundle_bytes", summary.bundle_bytes},
+               {"views", nlohmann::json::array()}};
+    for (const AcquireSummary::View& v : summary.views) {
+      figures["views"].push_back({{"id", v.id}, {"time_slot", v.time_slot}, {"hit_pixels", v.hit_pixels},
+                                  {"lit_pixels", v.lit_pixels}, {"shadowed_pixels", v.shadowed_pixels},
+                                  {"interfered_pixels", v.interfered_pixels}});
+    }
     return 0;
   });
 }

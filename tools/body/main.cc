@@ -4,22 +4,35 @@
 //   polescan-body --sample 12 --seed 7 [--sex female] --out body.ply
 //   polescan-body --body PARAMS.json --out body.ply
 //   polescan-body --report --count 20 --seed 7
-#include <chrono>
 #include <iostream>
 
 #include <fmt/format.h>
 
 #include "polescan/body/body_generator.h"
+#include "polescan/body/body_options_json.h"
 #include "polescan/measure/body_measurements.h"
 #include "polescan/mesh/mesh_io.h"
 #include "polescan/util/atomic_file.h"
 #include "polescan/util/error.h"
 #include "polescan/util/provenance.h"
+#include "polescan/util/timer.h"
 #include "polescan/util/version.h"
 #include "tools/common/cli.h"
 
 namespace polescan {
 namespace {
+
+nlohmann::json BodyFigures(const GeneratedBody& body) {
+  nlohmann::json measurements = nlohmann::json::object();
+  for (const std::string& key : BodyMeasurementKeys()) {
+    measurements[key] = {{"target_mm", body.targets_mm.at(key)}, {"measured_mm", body.measured_mm.at(key)},
+                         {"deviation_mm", body.deviation_mm.at(key)}};
+  }
+  return {{"id", body.id}, {"sex", ToString(body.sex)}, {"vertices", body.mesh.num_vertices()},
+          {"faces", body.mesh.num_faces()}, {"iterations", body.iterations}, {"converged", body.converged},
+          {"measurements", measurements}, {"max_abs_deviation_mm", body.MaxAbsDeviation()},
+          {"tolerance_mm", body.tolerance_mm}};
+}
 
 void PrintTable(const GeneratedBody& body, double seconds) {
   std::cout << fmt::format("body {} ({}): {} vertices, {} faces, {} iterations, {:.2f} s{}\n", body.id,
@@ -35,13 +48,14 @@ void PrintTable(const GeneratedBody& body, double seconds) {
 }
 
 GeneratedBody Generate(const BodyParameters& parameters, const GenerateBodyOptions& options, double* seconds) {
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch stopwatch;
   GeneratedBody body = GenerateBody(parameters, options);
-  *seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  *seconds = stopwatch.Seconds();
   return body;
 }
 
-int Report(int count, std::uint64_t seed, const GenerateBodyOptions& options) {
+int Report(int count, std::uint64_t seed, const GenerateBodyOptions& options, cli::RunSummary* run) {
+  nlohmann::json subjects = nlohmann::json::array();
   std::cout << fmt::format("{} sampled subjects (seed {}), alternating male and female; grid {:g} mm\n", count, seed,
                            options.grid_mm);
   std::cout << "  subject        sex      worst |dev| (mm)  measurement          iterations  faces     time (s)\n";
@@ -65,6 +79,9 @@ int Report(int count, std::uint64_t seed, const GenerateBodyOptions& options) {
     sum += subject_worst;
     time += seconds;
     not_converged += !body.converged;
+    subjects.push_back({{"id", body.id}, {"sex", ToString(sex)}, {"max_abs_deviation_mm", subject_worst},
+                        {"worst_measurement", worst_key}, {"iterations", body.iterations},
+                        {"faces", body.mesh.num_faces()}, {"converged", body.converged}, {"wall_seconds", seconds}});
     std::cout << fmt::format("  {:<14} {:<8} {:>16.2f}  {:<20} {:>10}  {:>8}  {:>7.2f}\n", body.id, ToString(sex),
                              subject_worst, worst_key, body.iterations, body.mesh.num_faces(), seconds);
   }
@@ -73,6 +90,20 @@ int Report(int count, std::uint64_t seed, const GenerateBodyOptions& options) {
                            "{:.2f} s per body\n",
                            worst, sum / std::max(count, 1), values, sum_all / std::max(values, 1), not_converged,
                            options.tolerance_mm, time / std::max(count, 1));
+  nlohmann::json provenance_options = ToJson(options);
+  provenance_options["count"] = count;
+  provenance_options["seed"] = seed;
+  run->figures() = {{"subjects", subjects},
+                    {"max_abs_deviation_mm", worst},
+                    {"mean_subject_max_abs_deviation_mm", sum / std::max(count, 1)},
+                    {"values", values},
+                    {"mean_abs_deviation_mm", cli::StatisticOver(values, sum_all / std::max(values, 1))},
+                    {"not_converged", not_converged},
+                    {"tolerance_mm", options.tolerance_mm}};
+  Provenance provenance = Provenance::ForTool("polescan-body");
+  provenance.options = provenance_options;
+  run->RecordProvenance(provenance);
+  run->AddStageSeconds("generate", time);
   return 0;
 }
 
@@ -109,7 +140,7 @@ int main(int argc, char** argv) {
   (void)seed_option;
   return tool.Run(argc, argv, [&] {
     options.Check();
-    if (report) return Report(count, seed, options);
+    if (report) return Report(count, seed, options, &tool.summary());
     BodyParameters parameters;
     if (!median.empty()) {
       parameters = MedianBody(SexFromString(median, "--median"));
@@ -128,19 +159,22 @@ int main(int argc, char** argv) {
       ply.comment = VersionLine("body") + ", body " + body.id;
       WritePly(out_path, body.mesh, ply);
     }
+    Provenance provenance = Provenance::ForTool("polescan-body");
+    provenance.options = ToJson(options);
+    if (!median.empty()) provenance.options["median"] = median;
+    if (sample >= 0) {
+      provenance.options["sample"] = sample;
+      provenance.options["seed"] = seed;
+      provenance.options["sex"] = ToString(parameters.sex);
+    }
+    if (!body_path.empty()) provenance.AddInput("body", body_path);
+    cli::RunSummary& run = tool.summary();
+    run.RecordProvenance(provenance);
+    run.AddStageSeconds("generate", seconds);
+    run.figures() = BodyFigures(body);
+    if (!out_path.empty()) run.AddOutput("mesh", out_path);
     if (!truth_path.empty()) {
-      Provenance provenance = Provenance::ForTool("polescan-body");
-      provenance.options = {{"grid_mm", options.grid_mm},
-                            {"tolerance_mm", options.tolerance_mm},
-                            {"max_iterations", options.max_iterations},
-                            {"collapse_fraction", options.collapse_fraction}};
-      if (!median.empty()) provenance.options["median"] = median;
-      if (sample >= 0) {
-        provenance.options["sample"] = sample;
-        provenance.options["seed"] = seed;
-        provenance.options["sex"] = ToString(parameters.sex);
-      }
-      if (!body_path.empty()) provenance.AddInput("body", body_path);
+      run.AddOutput("truth", truth_path);
       nlohmann::json truth = body.ToTruthJson();
       truth["provenance"] = provenance.ToJson();
       WriteFileAtomically(truth_path, truth.dump(2) + "\n");

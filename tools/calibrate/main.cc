@@ -19,6 +19,7 @@
 #include "polescan/bundle/range_bundle.h"
 #include "polescan/bundle/truth_bundle.h"
 #include "polescan/calib/board_calibration.h"
+#include "polescan/calib/calib_options_json.h"
 #include "polescan/calib/calibration_file.h"
 #include "polescan/calib/rig_calibration.h"
 #include "polescan/rig/calibration.h"
@@ -45,6 +46,28 @@ std::map<std::string, Rigid3d> ReadTruePoses(const std::string& dir) {
   return out;
 }
 
+nlohmann::json DisagreementRowJson(const DisagreementRow& row) {
+  return {{"points", row.points}, {"mean_mm", cli::StatisticOver(row.points, row.mean_mm)},
+          {"sd_mm", cli::StatisticOver(row.points, row.sd_mm)}, {"max_mm", cli::StatisticOver(row.points, row.max_mm)}};
+}
+
+nlohmann::json DisagreementTableJson(const DisagreementTable& table) {
+  nlohmann::json json = DisagreementRowJson(table.total);
+  json["pairs"] = nlohmann::json::array();
+  for (const DisagreementRow& row : table.pairs) {
+    nlohmann::json pair = DisagreementRowJson(row);
+    pair["a"] = row.a;
+    pair["b"] = row.b;
+    json["pairs"].push_back(pair);
+  }
+  return json;
+}
+
+nlohmann::json LensJson(const CameraModel& model) {
+  return {{"fx", model.fx}, {"fy", model.fy}, {"cx", model.cx}, {"cy", model.cy}, {"k1", model.distortion[0]},
+          {"k2", model.distortion[1]}};
+}
+
 void PrintTable(const char* title, const DisagreementTable& t) {
   std::cout << fmt::format("{}: {} points measured by two rangefinders, disagreement mean {:.3f} mm, s.d. {:.3f} mm, "
                            "max {:.3f} mm\n",
@@ -52,28 +75,46 @@ void PrintTable(const char* title, const DisagreementTable& t) {
 }
 
 int RunIntrinsics(const std::vector<std::string>& paths, const std::string& id, const std::string& target_path,
-                  const std::string& out_path) {
+                  const std::string& out_path, cli::RunSummary* run) {
   if (id.empty()) throw InputError("--intrinsics needs --rangefinder");
   const CharucoBoardSpec board = LoadBoardTarget(target_path);
   std::vector<BoardView> views;
   RangeImage factory;
   Provenance provenance = Provenance::ForTool("polescan-calibrate");
   provenance.AddInput("target", target_path);
-  provenance.options = {{"intrinsics", true}, {"rangefinder", id}};
+  const BoardCalibrationOptions options;
+  provenance.options = {{"intrinsics", true}, {"rangefinder", id}, {"board_calibration", ToJson(options)}};
   for (const std::string& path : paths) {
     const RangeBundle range = ReadRangeBundle(path);
     const int k = range.FindRangefinder(id);
     if (k < 0) throw InputError(path + ": /rangefinders: no rangefinder " + id);
     const RangeImage& image = range.rangefinders[std::size_t(k)];
     if (factory.id.empty()) factory = image;
-    views.push_back(MeasureCharucoBoard(image, board, BoardCalibrationOptions{}));
+    views.push_back(MeasureCharucoBoard(image, board, options));
     views.back().id = std::filesystem::path(path).filename().string();
     provenance.AddInput("board", path);
   }
   const BoardProcamCalibration c =
       CalibrateProcam(views, {factory.camera.width, factory.camera.height},
-                      {factory.projector.lens.width, factory.projector.lens.height}, BoardCalibrationOptions{});
+                      {factory.projector.lens.width, factory.projector.lens.height}, options);
   WriteFileAtomically(out_path, IntrinsicsJson(c, factory, views, provenance).dump(2) + "\n");
+  run->RecordProvenance(provenance);
+  run->AddOutput("intrinsics", out_path);
+  nlohmann::json& figures = run->figures();
+  figures = {{"board_views", paths.size()}, {"views_used", c.views}, {"corners", c.corners},
+             {"camera_rms_px", c.camera_rms_px}, {"camera", LensJson(c.camera)},
+             {"factory_camera", LensJson(factory.camera)}, {"has_projector", c.has_projector}};
+  if (c.has_projector) {
+    const Rigid3d d = c.camera_from_projector.Inverse() * factory.camera_from_projector;
+    figures["projector"] = LensJson(c.projector);
+    figures["factory_projector"] = LensJson(factory.projector.lens);
+    figures["projector_corners"] = c.projector_corners;
+    figures["projector_rms_px"] = c.projector_rms_px;
+    figures["stereo_rms_px"] = c.stereo_rms_px;
+    figures["camera_from_projector_from_factory_deg"] = d.RotationAngle() * 180 / M_PI;
+    figures["camera_from_projector_from_factory_mm"] =
+        (c.camera_from_projector.translation - factory.camera_from_projector.translation).norm();
+  }
   const auto lens = [](const char* what, const CameraModel& m, const CameraModel& f) {
     std::cout << fmt::format("  {:<9} fx {:.2f} fy {:.2f} cx {:.2f} cy {:.2f} k1 {:.4f} k2 {:.4f}   (factory {:.2f} {:.2f} "
                              "{:.2f} {:.2f} {:.4f} {:.4f})\n",
@@ -123,7 +164,7 @@ int main(int argc, char** argv) {
   app.add_flag("--no-bundle-adjustment", no_bundle_adjustment, "stop at the least-squares poses (equation 1)");
   app.add_flag("--pairs", tables, "print Table 1 per pair of rangefinders");
   return tool.Run(argc, argv, [&] {
-    if (intrinsics) return RunIntrinsics(range_paths, rangefinder, target_path, out_path);
+    if (intrinsics) return RunIntrinsics(range_paths, rangefinder, target_path, out_path, &tool.summary());
     if (range_paths.size() != 1) throw InputError("give one range bundle of the cylinder (or --intrinsics with boards)");
     const std::string& range_path = range_paths[0];
     options.bundle_adjust = !no_bundle_adjustment;
@@ -139,9 +180,7 @@ int main(int argc, char** argv) {
     Provenance provenance = Provenance::ForTool("polescan-calibrate");
     provenance.AddInput("range", range_path);
     provenance.AddInput("target", target_path);
-    provenance.options = {{"min_corners", options.min_corners}, {"bundle_adjustment", options.bundle_adjust},
-                          {"sigma_px", options.sigma_px}, {"sigma_point_mm", options.sigma_point_mm},
-                          {"sigma_shared_mm", options.sigma_shared_mm}, {"sigma_surface_mm", options.sigma_surface_mm}};
+    provenance.options = ToJson(options);
     std::vector<PoseError> errors;
     DisagreementTable at_truth;
     if (!truth.empty()) {
@@ -158,6 +197,42 @@ int main(int argc, char** argv) {
     // The COLMAP model first: its writer refuses what COLMAP cannot hold (skew) before writing anything.
     if (!colmap_dir.empty()) WriteColmapTextModel(colmap_dir, CalibrationColmapModel(c, range));
     WriteFileAtomically(out_path, json.dump(2) + "\n");
+    cli::RunSummary& run = tool.summary();
+    run.RecordProvenance(provenance);
+    run.AddOutput("calibration", out_path);
+    if (!colmap_dir.empty()) run.AddOutput("colmap", colmap_dir);
+    run.AddStageSeconds("detect_and_least_squares", c.detect_s);
+    run.AddStageSeconds("bundle_adjustment", c.bundle_adjust_s);
+    nlohmann::json& figures = run.figures();
+    figures = {{"rangefinders", c.rangefinders.size()},
+               {"solver",
+                {{"run", c.solver.run}, {"solves", c.solver.solves}, {"iterations", c.solver.iterations},
+                 {"residual_blocks", c.solver.residual_blocks}, {"dropped_observations", c.solver.dropped_observations},
+                 {"initial_cost", c.solver.initial_cost}, {"final_cost", c.solver.final_cost},
+                 {"termination", c.solver.termination}}},
+               {"views", nlohmann::json::array()},
+               {"table1", {{"least_squares", DisagreementTableJson(c.least_squares_table)},
+                           {"bundle_adjusted", DisagreementTableJson(c.bundle_adjusted_table)}}}};
+    for (const RangefinderCalibration& r : c.rangefinders) {
+      figures["views"].push_back({{"id", r.id}, {"markers_found", r.markers_found},
+                                  {"corners_from_markers", r.corners_from_markers},
+                                  {"corners_detected", r.corners_detected}, {"corners_measured", r.corners_measured},
+                                  {"corners_inlier", r.corners_inlier}, {"corners_used", r.corners_used},
+                                  {"surface_points", r.surface_points},
+                                  {"least_squares_rms_mm", r.least_squares_rms_mm},
+                                  {"reprojection_rms_px", r.reprojection_rms_px}, {"point_rms_mm", r.point_rms_mm},
+                                  {"surface_rms_mm", r.surface_rms_mm}});
+    }
+    if (!truth.empty()) {
+      figures["table1"]["true_poses"] = DisagreementTableJson(at_truth);
+      figures["pose_errors"] = nlohmann::json::array();
+      for (const PoseError& e : errors) {
+        figures["pose_errors"].push_back({{"id", e.id}, {"least_squares_deg", e.least_squares_deg},
+                                          {"least_squares_mm", e.least_squares_mm},
+                                          {"bundle_adjusted_deg", e.bundle_adjusted_deg},
+                                          {"bundle_adjusted_mm", e.bundle_adjusted_mm}});
+      }
+    }
 
     std::cout << fmt::format("{} -> {}: {} rangefinders; detection and equation 1 {:.2f} s, bundle adjustment {:.2f} s "
                              "({} solves, {} iterations, {} residual blocks, {} observations dropped, {})\n",

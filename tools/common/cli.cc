@@ -9,6 +9,7 @@
 
 #include "polescan/util/error.h"
 #include "polescan/util/logging.h"
+#include "polescan/util/timer.h"
 #include "polescan/util/version.h"
 
 namespace polescan::cli {
@@ -19,7 +20,7 @@ struct Tool::ThreadLimit {
 };
 
 Tool::Tool(std::string name, const std::string& description)
-    : name_(std::move(name)), app_(description, "polescan-" + name_) {
+    : name_(std::move(name)), app_(description, "polescan-" + name_), summary_("polescan-" + name_) {
   // Every option's default shows in --help (an option without one, such as
   // an output path, shows none).
   app_.option_defaults()->always_capture_default();
@@ -27,6 +28,8 @@ Tool::Tool(std::string name, const std::string& description)
   app_.add_option("--threads", threads_, "Worker threads (0 = all cores); outputs do not depend on it")
       ->check(CLI::Range(0, 1024));
   app_.add_option("--log-level", log_level_, "error, warn, info or debug (messages go to stderr)");
+  app_.add_option("--summary", summary_path_,
+                  "also write the run's figures, times and peak memory here (JSON, format/summary.md)");
   app_.footer(
       "Exit codes: 0 success; 1 internal failure; 2 bad input (the message names the file and field).");
 }
@@ -34,6 +37,7 @@ Tool::Tool(std::string name, const std::string& description)
 Tool::~Tool() = default;
 
 int Tool::Run(int argc, char** argv, const std::function<int()>& body) {
+  const Stopwatch stopwatch;
   try {
     app_.parse(argc, argv);
   } catch (const CLI::Success& e) {  // --help and --version
@@ -47,7 +51,9 @@ int Tool::Run(int argc, char** argv, const std::function<int()>& body) {
     const int n = threads_ > 0 ? threads_ : int(std::max(1u, std::thread::hardware_concurrency()));
     thread_limit_ = std::make_unique<ThreadLimit>(n);
     omp_set_num_threads(n);
-    return body();
+    const int code = body();
+    if (code == kExitOk && !summary_path_.empty()) summary_.Write(summary_path_, stopwatch.Seconds());
+    return code;
   } catch (const InputError& e) {
     std::cerr << "polescan-" << name_ << ": error: " << e.what() << "\n";
     return kExitBadInput;

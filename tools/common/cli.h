@@ -1,5 +1,5 @@
 // What every polescan CLI shares: --help, --version, --threads, --log-level,
-// and the mapping of failures to exit codes:
+// --summary FILE.json (summary.h, format/summary.md), and the mapping of failures to exit codes:
 //   0  success
 //   1  internal failure (a bug, or an I/O failure such as a full disk)
 //   2  bad input: a bad option, a missing or malformed file (the message names
@@ -20,6 +20,8 @@
 
 #include <CLI/CLI.hpp>
 
+#include "tools/common/summary.h"
+
 namespace polescan::cli {
 
 constexpr int kExitOk = 0;
@@ -34,8 +36,11 @@ class Tool {
   // Worker threads requested with --threads (0 = all cores).
   int threads() const { return threads_; }
   const std::string& name() const { return name_; }
+  // What the run did, for --summary: the body fills it.
+  RunSummary& summary() { return summary_; }
   // Parses the command line, configures logging and the thread pool, runs
   // `body` and maps its exceptions to exit codes with one line on stderr.
+  // With --summary, writes the summary when `body` returns kExitOk.
   int Run(int argc, char** argv, const std::function<int()>& body);
 
  private:
@@ -43,6 +48,8 @@ class Tool {
   CLI::App app_;
   int threads_ = 0;
   std::string log_level_ = "info";
+  std::string summary_path_;
+  RunSummary summary_;
   struct ThreadLimit;
   std::unique_ptr<ThreadLimit> thread_limit_;
 };

@@ -12,6 +12,7 @@
 #include "polescan/bundle/range_bundle.h"
 #include "polescan/bundle/truth_bundle.h"
 #include "polescan/decode/decode_capture.h"
+#include "polescan/decode/decode_options_json.h"
 #include "polescan/decode/truth_check.h"
 #include "polescan/util/error.h"
 #include "tools/common/cli.h"
@@ -83,6 +84,28 @@ int main(int argc, char** argv) {
     std::vector<ViewError> errors;
     if (!truth.empty()) errors = CompareWithTruth(range, truth);
     WriteRangeBundle(out_path, range);
+    cli::RunSummary& run = tool.summary();
+    run.RecordProvenance(range.provenance);
+    run.AddOutput("range", out_path);
+    run.AddStageSeconds("decode", summary.total_s);
+    run.AddStageSeconds("foreign_code_check", summary.foreign_code_s);
+    nlohmann::json& figures = run.figures();
+    figures = {{"rangefinders", range.rangefinders.size()}, {"valid_points", summary.valid_points},
+               {"views", nlohmann::json::array()}, {"reasons", cli::ReasonTableJson(summary.reasons)},
+               {"empty_rangefinders", summary.empty_rangefinders},
+               {"calibration_mismatch", summary.calibration_mismatch}};
+    for (const RangefinderDecodeSummary& s : summary.rangefinders) {
+      const double full_scale = range.rangefinders.empty() ? 0 : range.rangefinders.front().full_scale();
+      figures["views"].push_back(
+          {{"id", s.id}, {"pixels", s.pixels}, {"valid", s.counts.valid}, {"low_contrast", s.counts.low_contrast},
+           {"saturated", s.counts.saturated}, {"impossible_code", s.counts.impossible_code},
+           {"unreliable_bit", s.counts.unreliable_bit}, {"inconsistent", s.counts.inconsistent},
+           {"interfered", s.counts.interfered}, {"foreign_codes", s.foreign_codes}, {"floating", s.floating},
+           {"decoded", s.decoded}, {"not_triangulated", s.not_triangulated},
+           {"median_ray_gap_mm", s.median_ray_gap_mm}, {"read_seconds", s.read_s}, {"decode_seconds", s.decode_s},
+           {"triangulate_seconds", s.triangulate_s}, {"noise_sigma_at_zero", s.noise.Sigma(0)},
+           {"noise_sigma_at_full_scale", s.noise.Sigma(full_scale)}, {"reasons", cli::ReasonTableJson(s.reasons)}});
+    }
     std::cout << fmt::format("{} -> {}: {} rangefinders, {} points, {:.2f} s (foreign-code check {:.2f} s)\n",
                              capture_path, out_path, range.rangefinders.size(), summary.valid_points, summary.total_s,
                              summary.foreign_code_s);
@@ -127,6 +150,24 @@ int main(int argc, char** argv) {
                                  e.valid_lit, at_1m, rms, e.over_5mm, e.codes, e.codes_over_5mm, e.valid_shadowed,
                                  e.valid_no_surface, e.valid_interfered, e.interfered_over_5mm);
       }
+      nlohmann::json& truth_figures = figures["truth"] = {{"views", nlohmann::json::array()}};
+      for (const ViewError& e : errors) {
+        nlohmann::json estimates = nlohmann::json::object();
+        for (int k = 1; k < kRangeEstimateCount; ++k) {
+          estimates[NameOf(RangeEstimate(k))] = {
+              {"points", e.estimate_points[k]}, {"rms_mm", cli::StatisticOver(e.estimate_points[k], e.estimate_rms_mm[k])},
+              {"over_5mm", e.estimate_over_5mm[k]}};
+        }
+        truth_figures["views"].push_back(
+            {{"id", e.id}, {"lit", e.lit}, {"valid", e.valid}, {"valid_lit", e.valid_lit}, {"near_1m", e.near_1m},
+             {"rms_1m_mm", cli::StatisticOver(e.near_1m, e.rms_1m_mm)}, {"sub_stripe", e.sub_stripe},
+             {"rms_mm", cli::StatisticOver(e.sub_stripe, e.rms_mm)}, {"p99_mm", cli::StatisticOver(e.sub_stripe, e.p99_mm)},
+             {"max_mm", cli::StatisticOver(e.sub_stripe, e.max_mm)}, {"over_5mm", e.over_5mm}, {"codes", e.codes},
+             {"codes_over_5mm", e.codes_over_5mm}, {"valid_no_surface", e.valid_no_surface},
+             {"valid_shadowed", e.valid_shadowed}, {"valid_interfered", e.valid_interfered},
+             {"interfered_pixels", e.interfered_pixels}, {"interfered_over_5mm", e.interfered_over_5mm},
+             {"estimates", estimates}});
+      }
       // Per estimate, every view together.
       std::int64_t points[kRangeEstimateCount] = {}, over[kRangeEstimateCount] = {};
       double sum2[kRangeEstimateCount] = {};
@@ -139,7 +180,12 @@ int main(int argc, char** argv) {
       }
       std::cout << "error per estimate (every view; valid points on surface lit by the own projector only):\n";
       std::cout << "  estimate         points      RMS  > 5 mm\n";
+      nlohmann::json& all_estimates = truth_figures["estimates"] = nlohmann::json::object();
       for (int k = 1; k < kRangeEstimateCount; ++k) {
+        all_estimates[NameOf(RangeEstimate(k))] = {
+            {"points", points[k]},
+            {"rms_mm", cli::StatisticOver(points[k], points[k] ? std::sqrt(sum2[k] / double(points[k])) : 0.0)},
+            {"over_5mm", over[k]}};
         std::cout << fmt::format("  {:<12} {:>10} {:>8} {:>7}\n", NameOf(RangeEstimate(k)), points[k],
                                  points[k] ? fmt::format("{:.3f}", std::sqrt(sum2[k] / double(points[k]))) : "no points",
                                  over[k]);

@@ -12,6 +12,7 @@
 #include "polescan/bundle/range_bundle.h"
 #include "polescan/fuse/cloud_truth.h"
 #include "polescan/fuse/fuse.h"
+#include "polescan/fuse/fuse_options_json.h"
 #include "polescan/rig/calibration.h"
 #include "polescan/util/error.h"
 #include "polescan/util/provenance.h"
@@ -49,13 +50,33 @@ int main(int argc, char** argv) {
     Provenance provenance = Provenance::ForTool("polescan-fuse");
     provenance.AddInput("range", range_path);
     provenance.AddInput("calibration", calibration_path);
-    provenance.options = {{"sway_correction", options.align_slots}, {"merge", options.merge_overlaps},
-                          {"merge_cell_mm", options.merge_cell_mm},
-                          {"free_space_margin_mm", options.free_space_margin_mm},
-                          {"fragment_max_px", options.fragment_max_px}, {"max_incidence_deg", options.max_incidence_deg}};
+    provenance.options = ToJson(options);
     nlohmann::json header = provenance.ToJson();
     header["frame"] = {{"reference_slot", report.reference_slot}};  // format/cloud.md
     WriteCloudPly(out_path, cloud, "polescan " + CanonicalJson(header));
+    cli::RunSummary& run = tool.summary();
+    run.RecordProvenance(provenance);
+    run.AddOutput("cloud", out_path);
+    run.AddStageSeconds("fuse", report.seconds);
+    run.AddStageSeconds("sway_correction", report.sway_seconds);
+    nlohmann::json& figures = run.figures();
+    figures["points"] = cloud.size();
+    figures["rangefinders"] = range.rangefinders.size();
+    figures["reference_slot"] = report.reference_slot;
+    figures["views"] = nlohmann::json::array();
+    for (const FuseViewReport& v : report.views) {
+      figures["views"].push_back({{"id", v.id}, {"time_slot", v.time_slot}, {"valid", v.valid}, {"isolated", v.isolated},
+                                  {"grazing", v.grazing}, {"unsupported", v.unsupported},
+                                  {"seen_through", v.seen_through}, {"kept", v.kept}, {"merged_away", v.merged_away},
+                                  {"output", v.output}});
+    }
+    figures["slot_corrections"] = nlohmann::json::array();
+    for (std::size_t s = 0; options.align_slots && s < report.slot_corrections.size(); ++s) {
+      const Rigid3d& t = report.slot_corrections[s];
+      figures["slot_corrections"].push_back({{"slot", s}, {"rotation_deg", t.RotationAngle() * 180 / M_PI},
+                                             {"translation_mm", t.translation.norm()},
+                                             {"overlap_rms_mm", report.slot_overlap_rms_mm[s]}});
+    }
     std::cout << fmt::format("{} -> {}: {} points from {} rangefinders, {:.2f} s (sway correction {:.2f} s)\n", range_path,
                              out_path, cloud.size(), range.rangefinders.size(), report.seconds, report.sway_seconds);
     std::cout << "  rangefinder slot      valid   isolated    grazing  unsupported  seen-through    merged     output\n";
@@ -74,6 +95,28 @@ int main(int argc, char** argv) {
     if (!truth_dir.empty()) {
       const TriangleMesh surface = TrueSurfaceAtSlot(truth_dir, report.reference_slot);
       const CloudTruthReport t = CompareCloudWithTruth(cloud, surface, {});
+      nlohmann::json over_5mm_by_view = nlohmann::json::object();
+      for (std::size_t v = 0; v < t.over_5mm_per_view.size(); ++v) {
+        over_5mm_by_view[range.rangefinders[v].id] = t.over_5mm_per_view[v];
+      }
+      auto parts_json = [](const std::vector<CloudTruthReport::Part>& parts) {
+        nlohmann::json list = nlohmann::json::array();
+        for (const CloudTruthReport::Part& p : parts) {
+          // A part without surface has no coverage: null, never a number.
+          list.push_back({{"name", p.name}, {"samples", p.samples},
+                          {"coverage_fraction", p.samples > 0 ? nlohmann::json(p.coverage) : nlohmann::json()}});
+        }
+        return list;
+      };
+      figures["truth"] = {{"points", t.points}, {"mean_mm", cli::StatisticOver(t.points, t.mean_mm)},
+                          {"rms_mm", cli::StatisticOver(t.points, t.rms_mm)},
+                          {"p99_mm", cli::StatisticOver(t.points, t.p99_mm)},
+                          {"max_mm", cli::StatisticOver(t.points, t.max_mm)}, {"over_5mm", t.over_5mm},
+                          {"over_5mm_by_view", over_5mm_by_view}, {"samples", t.samples},
+                          {"coverage_fraction", t.coverage}, {"zones", parts_json(t.zones)},
+                          {"parts", parts_json(t.parts)}, {"seam_pairs", t.seam_pairs},
+                          {"seam_median_mm", cli::StatisticOver(t.seam_pairs, t.seam_median_mm)},
+                          {"seam_p95_mm", cli::StatisticOver(t.seam_pairs, t.seam_p95_mm)}};
       std::cout << fmt::format("against the true surface (at the reference slot's pose): {} points, mean {:.3f} mm, "
                                "RMS {:.3f} mm, p99 {:.3f} mm, max {:.2f} mm, {} beyond 5 mm\n",
                                t.points, t.mean_mm, t.rms_mm, t.p99_mm, t.max_mm, t.over_5mm);

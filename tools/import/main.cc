@@ -90,6 +90,22 @@ int main(int argc, char** argv) {
     }
     const ImportSummary summary = RunImport(o);
     std::cout << summary.out_path << ": " << summary.BriefReport();
+    cli::RunSummary& run = tool.summary();
+    run.RecordProvenance(summary.provenance);
+    run.AddOutput("capture", summary.out_path);
+    run.AddStageSeconds("read_and_write_frames", summary.read_seconds);
+    run.AddStageSeconds("import", summary.total_seconds);
+    run.figures() = {{"frames", summary.num_frames}, {"width_px", summary.width}, {"height_px", summary.height},
+                     {"bit_depth", summary.bit_depth}, {"source_channels", summary.source_channels},
+                     {"image_format", summary.image_format}, {"first_image", summary.first_image},
+                     {"last_image", summary.last_image}, {"sequence_kind", summary.sequence_kind},
+                     {"projector_width_px", summary.projector_width}, {"projector_height_px", summary.projector_height},
+                     {"coded_axes", summary.coded_axes}, {"texture_source", summary.texture_source},
+                     {"texture_channels", summary.texture_channels}, {"rotation_key", summary.rotation_key},
+                     {"baseline_mm", summary.baseline_mm}, {"created_utc", summary.created_utc},
+                     {"created_utc_given", summary.created_utc_given}, {"bundle_bytes", summary.bundle_bytes},
+                     {"stack_logical_bytes", summary.storage.logical_bytes},
+                     {"stack_stored_bytes", summary.storage.stored_bytes}};
     return 0;
   });
 }

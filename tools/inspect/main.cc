@@ -48,13 +48,9 @@ std::string SequenceSummary(const PatternSequence& s) {
 
 nlohmann::json SequenceJson(const PatternSequence& s) { return s.ToJson(); }
 
-int InspectRig(const std::string& path, bool validate, bool json) {
+int InspectRig(const std::string& path, bool validate, bool json, nlohmann::json* figures) {
   const Rig rig = LoadRig(path);  // throws InputError naming the field
-  if (validate && !json) {
-    std::cout << path << ": valid rig description (" << rig.rangefinders.size() << " rangefinders)\n";
-    return 0;
-  }
-  if (json) {
+  {
     nlohmann::json out = {{"file", path}, {"type", "rig"}, {"valid", true}, {"rig_id", rig.rig_id},
                           {"num_time_slots", rig.num_time_slots}, {"capture_duration_s", rig.CaptureDuration()},
                           {"sequence", SequenceJson(rig.sequence)}};
@@ -70,8 +66,15 @@ int InspectRig(const std::string& path, bool validate, bool json) {
                                      {"camera_centre_mm", {c.x(), c.y(), c.z()}},
                                      {"tilt_deg", rf.tilt_rad * kRadToDeg}});
     }
-    std::cout << out.dump(2) << "\n";
-    return 0;
+    *figures = out;
+    if (validate && !json) {
+      std::cout << path << ": valid rig description (" << rig.rangefinders.size() << " rangefinders)\n";
+      return 0;
+    }
+    if (json) {
+      std::cout << out.dump(2) << "\n";
+      return 0;
+    }
   }
   std::cout << fmt::format("rig {}: {} poles, {} rangefinders, {} time slots, capture {:.2f} s\n", rig.rig_id,
                            rig.poles.size(), rig.rangefinders.size(), rig.num_time_slots, rig.CaptureDuration());
@@ -94,11 +97,12 @@ int InspectRig(const std::string& path, bool validate, bool json) {
 
 // Lists the violations; `type` is "capture-bundle" or "range-bundle".
 int ReportViolations(const std::string& path, const std::vector<Violation>& violations, const std::string& type,
-                     bool json) {
+                     bool json, nlohmann::json* figures) {
+  nlohmann::json out = {{"file", path}, {"type", type}, {"valid", violations.empty()},
+                        {"violations", nlohmann::json::array()}};
+  for (const Violation& v : violations) out["violations"].push_back({{"path", v.path}, {"message", v.message}});
+  *figures = out;
   if (json) {
-    nlohmann::json out = {{"file", path}, {"type", type}, {"valid", violations.empty()},
-                          {"violations", nlohmann::json::array()}};
-    for (const Violation& v : violations) out["violations"].push_back({{"path", v.path}, {"message", v.message}});
     std::cout << out.dump(2) << "\n";
   } else if (violations.empty()) {
     std::cout << path << ": valid polescan " << (type == "range-bundle" ? "range" : "capture") << " bundle\n";
@@ -109,17 +113,17 @@ int ReportViolations(const std::string& path, const std::vector<Violation>& viol
   return violations.empty() ? cli::kExitOk : cli::kExitBadInput;
 }
 
-int ValidateBundle(const std::string& path, bool json) {
-  return ReportViolations(path, ValidateCaptureBundle(path), "capture-bundle", json);
+int ValidateBundle(const std::string& path, bool json, nlohmann::json* figures) {
+  return ReportViolations(path, ValidateCaptureBundle(path), "capture-bundle", json, figures);
 }
 
-int ValidateRange(const std::string& path, bool json) {
-  return ReportViolations(path, ValidateRangeBundle(path), "range-bundle", json);
+int ValidateRange(const std::string& path, bool json, nlohmann::json* figures) {
+  return ReportViolations(path, ValidateRangeBundle(path), "range-bundle", json, figures);
 }
 
 // Header, models, summary counts and the mask, estimate and reason maps (no
 // points, coordinates or textures).
-int InspectRange(const std::string& path, bool json) {
+int InspectRange(const std::string& path, bool json, nlohmann::json* figures) {
   RangeReadOptions read;
   read.pixels = false;
   read.maps = true;
@@ -141,7 +145,7 @@ int InspectRange(const std::string& path, bool json) {
     for (const PatternAxis axis : r.coded_axes) text += ToString(axis);
     return text;
   };
-  if (json) {
+  {
     nlohmann::json out = {{"file", path}, {"type", "range-bundle"}, {"format_version", b.format_version},
                           {"created_utc", b.created_utc}, {"writer", b.writer}, {"subject_id", b.subject_id},
                           {"session_id", b.session_id}, {"rig_id", b.rig_id}, {"kind", ToString(b.kind)},
@@ -161,8 +165,11 @@ int InspectRange(const std::string& path, bool json) {
       if (t.pixels > 0) out["rangefinders"].back()["estimates_and_reasons"] = cli::ReasonTableJson(t);
     }
     if (all.pixels > 0) out["estimates_and_reasons"] = cli::ReasonTableJson(all);
-    std::cout << out.dump(2) << "\n";
-    return 0;
+    *figures = out;
+    if (json) {
+      std::cout << out.dump(2) << "\n";
+      return 0;
+    }
   }
   std::cout << fmt::format("{}: polescan range bundle v{}, {}\n", path, b.format_version, ToString(b.kind));
   std::cout << fmt::format("  subject {}  session {}  rig {}  created {}\n", b.subject_id, b.session_id, b.rig_id,
@@ -191,7 +198,7 @@ int InspectRange(const std::string& path, bool json) {
   return 0;
 }
 
-int InspectBundle(const std::string& path, bool json) {
+int InspectBundle(const std::string& path, bool json, nlohmann::json* figures) {
   const CaptureReader reader(path);
   const CaptureMetadata& m = reader.metadata();
   std::uint64_t logical = 0, stored = 0;
@@ -199,7 +206,7 @@ int InspectBundle(const std::string& path, bool json) {
     logical += reader.stack_storage(r).logical_bytes;
     stored += reader.stack_storage(r).stored_bytes;
   }
-  if (json) {
+  {
     nlohmann::json out = {{"file", path}, {"type", "capture-bundle"}, {"format_version", m.header.format_version},
                           {"created_utc", m.header.created_utc}, {"writer", m.header.writer},
                           {"subject_id", m.header.subject_id}, {"session_id", m.header.session_id},
@@ -219,8 +226,11 @@ int InspectBundle(const std::string& path, bool json) {
            {"stack_bytes_stored", s.stored_bytes}, {"sequence", SequenceJson(rf.sequence)},
            {"first_timestamp_s", rf.timestamps_s.front()}, {"last_timestamp_s", rf.timestamps_s.back()}});
     }
-    std::cout << out.dump(2) << "\n";
-    return 0;
+    *figures = out;
+    if (json) {
+      std::cout << out.dump(2) << "\n";
+      return 0;
+    }
   }
   std::cout << fmt::format("{}: polescan capture bundle v{}, {}\n", path, m.header.format_version, ToString(m.header.kind));
   std::cout << fmt::format("  subject {}  session {}  rig {}  created {}\n", m.header.subject_id, m.header.session_id,
@@ -250,7 +260,7 @@ int InspectBundle(const std::string& path, bool json) {
 }  // namespace
 // --optics: per rangefinder of a capture bundle, the statistics that decide
 // decoding (decode/optics.h), from its default decode.
-int InspectOptics(const std::string& path, bool json) {
+int InspectOptics(const std::string& path, bool json, nlohmann::json* figures) {
   const CaptureReader reader(path);
   nlohmann::json out = {{"file", path}, {"type", "optics"}};
   for (int r = 0; r < reader.num_rangefinders(); ++r) {
@@ -298,6 +308,7 @@ int InspectOptics(const std::string& path, bool json) {
       std::cout << fmt::format("  {:>5g}-{:<5g}  {}  {}\n", px, 2 * px, text(bright), text(dark));
     }
   }
+  *figures = out;
   if (json) std::cout << out.dump(2) << "\n";
   return 0;
 }
@@ -319,12 +330,15 @@ int main(int argc, char** argv) {
                       "run length in camera pixels, the contrast and the noise (from a default decode)");
   return tool.Run(argc, argv, [&] {
     if (!std::filesystem::exists(file)) throw polescan::InputError::At(file, "", "no such file");
-    if (polescan::LooksLikeJson(file)) return polescan::InspectRig(file, validate, json);
+    // --summary: the figures are the --json document (the file's own provenance stays inside it).
+    tool.summary().AddInput("file", file);
+    nlohmann::json* figures = &tool.summary().figures();
+    if (polescan::LooksLikeJson(file)) return polescan::InspectRig(file, validate, json, figures);
     if (polescan::ReadFormatName(file) == polescan::kRangeFormatName) {
-      return validate ? polescan::ValidateRange(file, json) : polescan::InspectRange(file, json);
+      return validate ? polescan::ValidateRange(file, json, figures) : polescan::InspectRange(file, json, figures);
     }
-    if (validate) return polescan::ValidateBundle(file, json);
-    if (optics) return polescan::InspectOptics(file, json);
-    return polescan::InspectBundle(file, json);
+    if (validate) return polescan::ValidateBundle(file, json, figures);
+    if (optics) return polescan::InspectOptics(file, json, figures);
+    return polescan::InspectBundle(file, json, figures);
   });
 }

@@ -2,6 +2,7 @@
 // bundles (a rig's pattern sequences on a flat screen, for examples and I/O tests).
 #include <iostream>
 
+#include "polescan/bundle/bundle_options_json.h"
 #include "polescan/bundle/capture_bundle.h"
 #include "polescan/bundle/fixtures.h"
 #include "polescan/bundle/test_card.h"
@@ -38,6 +39,9 @@ int main(int argc, char** argv) {
     if (format->parsed()) {
       const auto records = WriteFormatFixtures(fixture_rig, fixture_out);
       std::cout << "wrote " << records.size() << " fixtures and fixtures.json to " << fixture_out << "\n";
+      tool.summary().AddInput("rig", fixture_rig);
+      tool.summary().AddOutput("fixtures", fixture_out);
+      tool.summary().figures() = {{"fixtures", records.size()}};
       return 0;
     }
     const Rig rig = LoadRig(card_rig);
@@ -47,16 +51,19 @@ int main(int argc, char** argv) {
     header.writer = VersionLine("make-fixtures");
     header.subject_id = subject_id;
     header.session_id = session_id;
-    Provenance provenance = Provenance::ForTool("polescan-make-fixtures");
-    provenance.options = {{"scene", "test-card"}, {"distance_mm", distance_mm}, {"deflate", deflate_level}};
-    provenance.AddInput("rig", card_rig);
-    const CaptureMetadata metadata = MakeCaptureMetadata(rig, header, provenance);
     CaptureWriterOptions writer_options;
     writer_options.deflate_level = deflate_level;
     TestCardOptions options;
     options.distance_mm = distance_mm;
+    Provenance provenance = Provenance::ForTool("polescan-make-fixtures");
+    provenance.options = {{"scene", "test-card"}, {"test_card", ToJson(options)}, {"writer", ToJson(writer_options)}};
+    provenance.AddInput("rig", card_rig);
+    const CaptureMetadata metadata = MakeCaptureMetadata(rig, header, provenance);
     WriteTestCardBundle(card_out, metadata, writer_options, options);
     std::cout << "wrote " << card_out << "\n";
+    tool.summary().RecordProvenance(provenance);
+    tool.summary().AddOutput("capture", card_out);
+    tool.summary().figures() = {{"rangefinders", rig.rangefinders.size()}};
     return 0;
   });
 }

@@ -15,8 +15,10 @@
 #include "polescan/simulate/acquire.h"
 #include "polescan/simulate/placement.h"
 #include "polescan/simulate/plan.h"
+#include "polescan/simulate/simulate_options_json.h"
 #include "polescan/util/atomic_file.h"
 #include "polescan/util/error.h"
+#include "polescan/util/provenance.h"
 #include "tools/common/cli.h"
 
 int main(int argc, char** argv) {
@@ -82,6 +84,7 @@ int main(int argc, char** argv) {
                                          {kZoneAxillary, "armpits (axillary)"},
                                          {kZoneGroin, "groin"}};
     nlohmann::json out = {{"rig_id", rig.rig_id}, {"bodies", nlohmann::json::array()}};
+    nlohmann::json summary_bodies = nlohmann::json::array();
     for (std::size_t b = 0; b < bodies.size(); ++b) {
       for (const std::string& w : FieldOfViewWarnings(rig, poses, bodies[b].mesh, bodies[b].name)) spdlog::warn("{}", w);
       const PlanReport report = PlanRig(rig, poses, bodies[b].mesh, bodies[b].zones, zones, options,
@@ -110,6 +113,25 @@ int main(int argc, char** argv) {
       out["bodies"].push_back({{"body", bodies[b].name}, {"coverage", coverage}, {"min_slots", report.min_slots},
                                {"best_schedule", schedule(report.best)}, {"fewer_slots", fewer},
                                {"rig_schedule", schedule(report.rig_schedule)}});
+      // --summary: the --json document's figures, and the ones only printed.
+      nlohmann::json figures = out["bodies"].back();
+      nlohmann::json parts = nlohmann::json::array();
+      for (const CoverageRow& row : report.parts) {
+        parts.push_back({{"region", row.name}, {"area_mm2", row.known ? nlohmann::json(row.area_mm2) : nlohmann::json()},
+                         {"seen_by_1", row.known ? nlohmann::json(row.seen_by_1) : nlohmann::json()},
+                         {"seen_by_2", row.known ? nlohmann::json(row.seen_by_2) : nlohmann::json()}});
+      }
+      nlohmann::json views = nlohmann::json::array();
+      for (std::size_t r = 0; r < report.measured_area_mm2.size(); ++r) {
+        views.push_back({{"id", rig.rangefinders[r].id}, {"measured_area_mm2", report.measured_area_mm2[r]},
+                         {"expected_points", report.expected_points[r]}});
+      }
+      figures["parts"] = parts;
+      figures["views"] = views;
+      figures["floor_contact_area_mm2"] = report.floor_contact_area_mm2;
+      figures["total_expected_points"] = report.total_expected_points;
+      figures["multiply_lit_mm2"] = report.multiply_lit_mm2;
+      summary_bodies.push_back(figures);
       if (!image_path.empty()) {
         std::string path = image_path;
         if (bodies.size() > 1) {
@@ -117,10 +139,22 @@ int main(int argc, char** argv) {
           path = (p.parent_path() / (p.stem().string() + "-" + std::to_string(b) + p.extension().string())).string();
         }
         WriteCoverageImage(path, bodies[b].mesh, report.face_coverage);
+        tool.summary().AddOutput("coverage_image", path);
         std::cout << "coverage views: " << path << "\n";
       }
     }
+    Provenance provenance = Provenance::ForTool("polescan-plan");
+    provenance.AddInput("rig", rig_path);
+    if (!mesh_path.empty()) provenance.AddInput("mesh", mesh_path);
+    if (!body_path.empty()) provenance.AddInput("body", body_path);
+    provenance.options = {{"plan", ToJson(options)}, {"subject", mesh_path.empty() && body_path.empty() ? subject : ""},
+                          {"mesh_placement", ToJson(placement)}, {"session", session}};
+    out["provenance"] = provenance.ToJson();
     if (!json_path.empty()) WriteFileAtomically(json_path, out.dump(2) + "\n");
+    cli::RunSummary& run = tool.summary();
+    run.RecordProvenance(provenance);
+    if (!json_path.empty()) run.AddOutput("plan", json_path);
+    run.figures() = {{"rig_id", rig.rig_id}, {"bodies", summary_bodies}};
     return 0;
   });
 }

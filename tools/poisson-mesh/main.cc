@@ -15,6 +15,7 @@
 #include "polescan/mesh/point_cloud.h"
 #include "polescan/surface/mesh_accuracy.h"
 #include "polescan/surface/poisson.h"
+#include "polescan/surface/surface_options_json.h"
 #include "polescan/util/error.h"
 #include "polescan/util/provenance.h"
 #include "tools/common/cli.h"
@@ -70,17 +71,7 @@ int main(int argc, char** argv) {
     SurfaceReport report;
     const TriangleMesh mesh = ReconstructSurface(cloud, options, &report);
     Provenance provenance = Provenance::ForTool("polescan-poisson-mesh");
-    provenance.options = {{"depth", options.depth},
-                          {"scale", options.scale},
-                          {"point_weight", options.point_weight},
-                          {"band_cells", options.band_cells},
-                          {"max_iterations", options.max_iterations},
-                          {"tolerance", options.tolerance},
-                          {"far_distance_mm", options.far_distance_mm},
-                          {"collapse_fraction", options.collapse_fraction},
-                          {"project_vertices", options.project_vertices},
-                          {"cut_at_floor", options.cut_at_floor},
-                          {"floor_z_mm", options.floor_z_mm}};
+    provenance.options = ToJson(options);
     provenance.AddInput("cloud", cloud_path);
     PlyWriteOptions ply;
     nlohmann::json header = provenance.ToJson();
@@ -94,6 +85,28 @@ int main(int argc, char** argv) {
       // The floor cap is no bridge: it stays (surface/poisson.h).
       const std::optional<double> floor_z = report.floor_cut ? std::optional<double>(report.floor_z_mm) : std::nullopt;
       WritePly(trimmed_path, TrimFarSurface(mesh, cloud, report.far_distance_mm, floor_z), ply);
+    }
+    cli::RunSummary& run = tool.summary();
+    run.RecordProvenance(provenance);
+    run.AddOutput("mesh", out_path);
+    if (!trimmed_path.empty()) run.AddOutput("trimmed", trimmed_path);
+    run.AddStageSeconds("setup", report.setup_seconds);
+    run.AddStageSeconds("solve", report.solve_seconds);
+    run.AddStageSeconds("extract", report.extract_seconds);
+    run.AddStageSeconds("reconstruct", report.total_seconds);
+    nlohmann::json& figures = run.figures();
+    figures = {{"points", report.points}, {"depth", options.depth}, {"cell_mm", report.cell_mm},
+               {"vertices", report.vertices}, {"faces", report.faces}, {"components", report.components},
+               {"area_mm2", report.area_mm2}, {"volume_mm3", report.volume_mm3},
+               {"far_distance_mm", report.far_distance_mm}, {"far_area_fraction", report.far_area_fraction},
+               {"bridged_area_fraction", report.bridged_area_fraction}, {"cut_at_floor", options.cut_at_floor},
+               {"floor_cut", report.floor_cut}, {"floor_z_mm", report.floor_z_mm},
+               {"floor_contact_mm2", report.floor_contact_mm2}, {"lowest_z_mm", report.lowest_z_mm},
+               {"levels", nlohmann::json::array()}};
+    for (const SurfaceLevel& l : report.levels) {
+      figures["levels"].push_back({{"depth", l.depth}, {"cell_mm", l.cell_mm}, {"nodes", l.nodes},
+                                   {"free_nodes", l.free_nodes}, {"iterations", l.iterations},
+                                   {"relative_residual", l.relative_residual}, {"wall_seconds", l.seconds}});
     }
 
     std::cout << fmt::format("{} -> {}: {} points, depth {} ({:.3f} mm cells), {} vertices, {} faces, {} component(s), "
@@ -122,6 +135,13 @@ int main(int argc, char** argv) {
     }
     if (!truth_path.empty()) {
       const SurfaceAccuracy a = CompareWithTruth(mesh, truth, cloud, accuracy);
+      auto distances = [](const DistanceStatistics& d) {
+        return nlohmann::json{{"count", d.count}, {"mean_mm", cli::StatisticOver(d.count, d.mean_mm)},
+                              {"p99_mm", cli::StatisticOver(d.count, d.p99_mm)},
+                              {"max_mm", cli::StatisticOver(d.count, d.max_mm)}};
+      };
+      figures["truth"] = {{"captured_mm", accuracy.captured_mm}, {"captured_fraction", a.captured_fraction},
+                          {"mesh_to_truth", distances(a.mesh_to_truth)}, {"truth_to_mesh", distances(a.truth_to_mesh)}};
       const std::string against =
           truth_folder ? fmt::format("the true surface of {} at slot {}'s pose", truth_path, reference_slot)
                        : truth_path;

@@ -1,7 +1,6 @@
 #include "polescan/import/import.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <exception>
 #include <filesystem>
@@ -12,8 +11,10 @@
 #include <tbb/global_control.h>
 #include <tbb/parallel_pipeline.h>
 
+#include "polescan/import/import_options_json.h"
 #include "polescan/util/error.h"
 #include "polescan/util/time.h"
+#include "polescan/util/timer.h"
 
 namespace polescan {
 
@@ -117,7 +118,7 @@ void RefuseOverwritingInput(const std::string& out, const std::vector<std::strin
 }  // namespace
 
 ImportSummary RunImport(const ImportOptions& options) {
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch stopwatch;
   std::string why;
   if (!options.Check(&why)) throw InputError("import: " + why);
   const std::string& dir = options.image_dir;
@@ -241,31 +242,13 @@ ImportSummary RunImport(const ImportOptions& options) {
   for (const std::string& name : names) provenance.AddInput("image", Join(dir, name));
   if (!texture_file.empty()) provenance.AddInput("texture", texture_file);
   const std::string subject_id = options.subject_id.empty() ? fs::path(options.out_path).stem().string() : options.subject_id;
-  const CalibrationKeys& keys = options.calibration.keys;
-  provenance.options = {
-      {"image_dir", dir},
-      {"pattern", options.pattern},
-      {"subject_id", subject_id},
-      {"session_id", options.session_id},
-      {"rig_id", options.rig_id},
-      {"created_utc", options.created_utc},
-      {"kind", ToString(options.kind)},
-      {"pole_id", options.pole_id},
-      {"rangefinder_id", options.rangefinder_id},
-      {"world_from_camera", MatrixRowsJson(options.nominal_world_from_camera)},
-      {"frame_period_s", options.frame_period_s},
-      {"exposure_s", options.exposure_s},
-      {"color", ToString(options.color)},
-      {"bit_depth", options.bit_depth},
-      {"texture", options.texture},
-      {"calibration_keys",
-       {{"camera_matrix", keys.camera_matrix}, {"camera_distortion", keys.camera_distortion},
-        {"projector_matrix", keys.projector_matrix}, {"projector_distortion", keys.projector_distortion},
-        {"rotation", keys.rotation}, {"translation", keys.translation}}},
-      {"translation_unit", options.calibration.translation_unit},
-      {"rt_direction", options.calibration.rt_direction},
-      {"deflate", options.writer.deflate_level},
-      {"shuffle", options.writer.shuffle}};
+  ImportOptions recorded = options;
+  recorded.image_dir = dir;
+  recorded.subject_id = subject_id;
+  provenance.options = ToJson(recorded);
+  // Where the bundle goes does not change it (and must not: the same import
+  // written to two paths gives the same bytes).
+  provenance.options.erase("out_path");
 
   CaptureMetadata metadata;
   metadata.header.created_utc = options.created_utc;
@@ -308,7 +291,7 @@ ImportSummary RunImport(const ImportOptions& options) {
 
   // ---- pixels: read in parallel, written in frame order ----
   CaptureWriter writer(options.out_path, metadata, options.writer);
-  const auto read_start = std::chrono::steady_clock::now();
+  const Stopwatch read_stopwatch;
   const bool eight_bit = first.sample_bits == 8;
   LoadedImage texture_image;
   LoadedImage pair_image;  // the first of the texture pair, kept until its partner arrives
@@ -359,7 +342,7 @@ ImportSummary RunImport(const ImportOptions& options) {
                 }
                 spdlog::debug("frame {}: {}", job->frame, names[std::size_t(job->frame)]);
               }));
-  const double read_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - read_start).count();
+  const double read_seconds = read_stopwatch.Seconds();
 
   if (!texture_file.empty()) {
     // A colour texture stays colour; --color only concerns the frames.
@@ -372,6 +355,7 @@ ImportSummary RunImport(const ImportOptions& options) {
   writer.Commit();
 
   ImportSummary summary;
+  summary.provenance = provenance;
   summary.out_path = options.out_path;
   summary.num_frames = num_frames;
   summary.width = first.width;
@@ -397,7 +381,7 @@ ImportSummary RunImport(const ImportOptions& options) {
     summary.storage = reader.stack_storage(0);
   }
   summary.read_seconds = read_seconds;
-  summary.total_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  summary.total_seconds = stopwatch.Seconds();
   return summary;
 }
 

@@ -24,6 +24,7 @@
 #include "polescan/import/import_sequence.h"
 #include "polescan/import/procam_calibration.h"
 #include "polescan/rig/rig.h"
+#include "polescan/util/provenance.h"
 
 namespace polescan {
 
@@ -94,6 +95,7 @@ struct ImportSummary {
   StackStorage storage;
   double read_seconds = 0;        // reading images and writing the stack
   double total_seconds = 0;
+  Provenance provenance;          // as recorded in the bundle
   std::string BriefReport() const;
 };
 
