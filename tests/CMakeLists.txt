@@ -152,7 +152,7 @@ add_test(NAME simulate/mesh_subjects
                  ${PROJECT_SOURCE_DIR}/datasets/rigs)
 set_tests_properties(simulate/mesh_subjects PROPERTIES TIMEOUT 300 LABELS simulate)
 
-# A MakeHuman body (outside the project; skipped when absent) through every stage with --truth DIR: the printed
+# A MakeHuman body (outside the project; skipped when absent) through every stage with --truth DIR: the reported
 # figures match an independent computation against the posed truth.
 add_test(NAME fuse/truth_frames
          COMMAND ${DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/truth_frames.py
@@ -172,3 +172,9 @@ add_test(NAME simulate/summaries
                  $<TARGET_FILE:polescan-calibrate> $<TARGET_FILE:polescan-fuse> $<TARGET_FILE:polescan-poisson-mesh>
                  $<TARGET_FILE:polescan-plan> ${PROJECT_SOURCE_DIR}/datasets/rigs ${PROJECT_SOURCE_DIR}/datasets/targets)
 set_tests_properties(simulate/summaries PROPERTIES TIMEOUT 600 LABELS simulate)
+
+# Every tool's --summary FILE.json on small inputs validates against format/summary.schema.json.
+add_test(NAME tools/summary_schema
+         COMMAND ${DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/summary_schema.py ${CMAKE_BINARY_DIR}/bin
+                 $<TARGET_FILE:surface_data> ${PROJECT_SOURCE_DIR}/datasets/rigs ${PROJECT_SOURCE_DIR}/datasets/targets)
+set_tests_properties(tools/summary_schema PROPERTIES TIMEOUT 600 LABELS tools)

@@ -1,6 +1,7 @@
 #!/usr/bin/python3
-"""Every polescan tool answers --help and --version with exit 0, and exits 2
-with one line on stderr for an unknown option."""
+"""Every polescan tool answers --help and --version with exit 0, offers
+--threads and --summary, and exits 2 with one line on stderr for an unknown
+option."""
 import os
 import subprocess
 import sys
@@ -14,6 +15,7 @@ for tool in tools:
     version_run = subprocess.run([path, "--version"], capture_output=True, text=True)
     bad_run = subprocess.run([path, "--no-such-option"], capture_output=True, text=True)
     ok = (help_run.returncode == 0 and "Exit codes" in help_run.stdout and "--threads" in help_run.stdout
+          and "--summary" in help_run.stdout
           and version_run.returncode == 0 and version_run.stdout.startswith(tool + " ")
           and bad_run.returncode == 2 and len(bad_run.stderr.strip().splitlines()) == 1)
     print(("ok   " if ok else "FAIL ") + tool)

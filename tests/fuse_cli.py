@@ -5,7 +5,6 @@ format/cloud.md says (read here with numpy), the same bytes at 1 and 2
 threads, and bad input (a calibration of another rig, a missing file, an
 unlit capture) giving one line naming the files (exit 2) with nothing
 written."""
-import json
 import os
 import shutil
 import subprocess
@@ -16,32 +15,13 @@ import h5py
 import numpy as np
 
 from checks import check, finish, one_line_error, sha
+from nominal_calibration import calibration_from
 
 fuse, decode, acquire, rigs = sys.argv[1:5]
 
 
 def run(*args):
     return subprocess.run(list(args), capture_output=True, text=True)
-
-
-def calibration_from(range_h5, path, rig_id=None):
-    """A calibration file with the bundle's nominal poses and models (format/calibration.md)."""
-    with h5py.File(range_h5, "r") as f:
-        rangefinders = []
-        for rid in f["rangefinders"].attrs["ids"]:
-            g = f["rangefinders"][rid]
-            cam, proj = g["camera"], g["projector"]
-            lens = lambda h: {"width": int(h.attrs["width"]), "height": int(h.attrs["height"]),
-                              "K": h["K"][()].tolist(), "distortion": h["distortion"][()].tolist()}
-            rangefinders.append({"id": str(rid), "world_from_camera": g["nominal_world_from_camera"][()].tolist(),
-                                 "camera": lens(cam),
-                                 "projector": {"kind": str(proj.attrs["kind"]), "coded_axes": str(proj.attrs["coded_axes"]),
-                                               "lens": lens(proj)},
-                                 "camera_from_projector": proj["camera_from_projector"][()].tolist()})
-        doc = {"format_name": "polescan-calibration", "format_version": "1.0.0",
-               "rig_id": rig_id or str(f.attrs["rig_id"]), "session_id": str(f.attrs["session_id"]),
-               "target": {"target_id": "nominal"}, "rangefinders": rangefinders}
-    json.dump(doc, open(path, "w"))
 
 
 def read_cloud(path):

@@ -61,12 +61,15 @@ with tempfile.TemporaryDirectory() as work:
     outs = []
     for threads in ("1", "2"):
         out = os.path.join(work, f"mesh-{threads}.ply")
-        r = run(tool, cloud, "--out", out, "--depth", "6", "--threads", threads, "--no-floor")
+        summary = os.path.join(work, f"summary-{threads}.json")
+        r = run(tool, cloud, "--out", out, "--depth", "6", "--threads", threads, "--no-floor", "--summary", summary)
         check(r.returncode == 0, f"mesh at {threads} thread(s) exits 0: {r.stderr.strip()}")
         outs.append(out)
     check(sha(outs[0]) == sha(outs[1]), "same bytes at 1 and 2 threads")
     check(sha(cloud) == cloud_sha, "the cloud is not modified")
-    check("closed 2-manifold" in r.stdout and "1 component(s)" in r.stdout, "the summary says closed, one component")
+    check("closed 2-manifold" in r.stdout, "the printed summary says closed")
+    figures = json.load(open(summary))["figures"]
+    check(figures["components"] == 1, f"one component ({figures['components']})")
     header, vertices, faces = read_ply(outs[0])
     check(header[1] == "format binary_little_endian 1.0", "binary little-endian PLY")
     check(len(faces) > 1000 and closed_manifold(faces), f"closed 2-manifold ({len(faces)} faces)")
@@ -85,17 +88,24 @@ with tempfile.TemporaryDirectory() as work:
 
     # The floor (z = 0 by default) cuts the ellipsoid in half and closes it with a flat cap on the floor.
     floored = os.path.join(work, "floored.ply")
-    r = run(tool, cloud, "--out", floored, "--depth", "6")
+    summary = os.path.join(work, "floored-summary.json")
+    r = run(tool, cloud, "--out", floored, "--depth", "6", "--summary", summary)
     check(r.returncode == 0, f"mesh with the floor exits 0: {r.stderr.strip()}")
-    check("cut there, closed by a flat cap" in r.stdout, f"the summary reports the cut: {r.stdout.strip()}")
+    check("cut there, closed by a flat cap" in r.stdout, f"the printed summary reports the cut: {r.stdout.strip()}")
+    figures = json.load(open(summary))["figures"]
+    check(figures["floor_cut"] and figures["floor_contact_mm2"] > 0 and figures["lowest_z_mm"] == 0.0,
+          f"the cut and its cap in the summary: {figures['floor_contact_mm2']} mm^2")
     _, vertices, faces = read_ply(floored)
     check(closed_manifold(faces), "the cut mesh is closed")
     check(vertices[:, 2].min() == 0.0, f"the lowest vertex lies on the floor ({vertices[:, 2].min()})")
     above = vertices[vertices[:, 2] > 3]
     radius = np.sqrt((above[:, 0] / 90) ** 2 + (above[:, 1] / 70) ** 2 + (above[:, 2] / 50) ** 2)
     check(np.all(np.abs(radius - 1) < 0.02), "above the floor every vertex lies on the ellipsoid")
-    r = run(tool, cloud, "--out", os.path.join(work, "raised.ply"), "--depth", "6", "--floor-z-mm", "-60")
+    summary = os.path.join(work, "raised-summary.json")
+    r = run(tool, cloud, "--out", os.path.join(work, "raised.ply"), "--depth", "6", "--floor-z-mm", "-60",
+            "--summary", summary)
     check(r.returncode == 0 and "not reached, no cut" in r.stdout, f"a floor below the surface cuts nothing: {r.stdout}")
+    check(not json.load(open(summary))["figures"]["floor_cut"], "no cut in the summary")
     help_text = run(tool, "--help").stdout
     check("--no-floor" in help_text and "--floor-z-mm FLOAT=0" in help_text, "--help shows the floor options and default")
 
@@ -114,17 +124,20 @@ with tempfile.TemporaryDirectory() as work:
         f.write(head.replace(f"element vertex {count}", f"element vertex {len(kept)}").encode())
         f.write(kept.tobytes())
     out, trimmed = os.path.join(work, "holed-mesh.ply"), os.path.join(work, "holed-trimmed.ply")
+    summary = os.path.join(work, "holed-summary.json")
     r = run(tool, holed, "--out", out, "--trimmed", trimmed, "--depth", "6", "--truth", truth, "--captured-mm", "5",
-            "--no-floor")
+            "--no-floor", "--summary", summary)
     check(r.returncode == 0, f"a cloud with a hole meshes: {r.stderr.strip()}")
     _, _, faces = read_ply(out)
     check(closed_manifold(faces), "the mesh over the hole is closed")
     _, trimmed_vertices, trimmed_faces = read_ply(trimmed)
     check(not closed_manifold(trimmed_faces) and len(trimmed_faces) < len(faces), "the trimmed mesh is open and smaller")
     check(np.all(trimmed_vertices[:, 2] < 35 + 10), "the trimmed mesh leaves the hole out")
-    far = [l for l in r.stdout.splitlines() if "farther than" in l]
-    check(far and float(far[0].split("; ")[1].split(" %")[0]) > 1.0, f"the bridged area is reported: {far}")
+    figures = json.load(open(summary))["figures"]
+    check(figures["bridged_area_fraction"] > 0.01, f"the bridged area is reported: {figures['bridged_area_fraction']}")
     check("mesh -> truth: mean" in r.stdout and "truth -> mesh: mean" in r.stdout, "--truth prints both ways")
+    check(figures["truth"]["mesh_to_truth"]["count"] > 0 and figures["truth"]["truth_to_mesh"]["count"] > 0,
+          "--truth measures both ways")
 
     # Bad input: one line naming the file, exit 2, nothing written.
     def refused(args, needle, what):

@@ -2,13 +2,12 @@
 """A body mesh from outside polescan (MakeHuman, ../shared/data/makehuman;
 skipped when absent) through acquire, decode, calibrate, fuse and
 poisson-mesh with `--truth DIR` everywhere and no hand step: the figures fuse
-and poisson-mesh print against the truth folder match an independent
+and poisson-mesh report against the truth folder (their --summary files) match an independent
 computation here (numpy, point to triangle) against the true surface posed
 by truth.json at the reference slot the cloud records, and not the surface
 at rest. The truth folder's subject_posed.ply is that posed surface."""
 import json
 import os
-import re
 import subprocess
 import sys
 import tempfile
@@ -116,8 +115,12 @@ with tempfile.TemporaryDirectory() as work:
     run(decode, w("cyl.h5"), "--out", w("cyl-range.h5"))
     run(calibrate, w("cyl-range.h5"), "--target", os.path.join(targets, "yamauchi2007-cylinder.json"), "--out",
         w("cal.json"))
-    fused = run(fuse, w("mh-range.h5"), "--calibration", w("cal.json"), "--out", w("cloud.ply"), "--truth", w("truth"))
-    meshed = run(poisson, w("cloud.ply"), "--out", w("mesh.ply"), "--depth", "9", "--truth", w("truth"))
+    run(fuse, w("mh-range.h5"), "--calibration", w("cal.json"), "--out", w("cloud.ply"), "--truth", w("truth"),
+        "--summary", w("fuse-summary.json"))
+    meshed = run(poisson, w("cloud.ply"), "--out", w("mesh.ply"), "--depth", "9", "--truth", w("truth"),
+                 "--summary", w("poisson-summary.json"))
+    fused_figures = json.load(open(w("fuse-summary.json")))["figures"]
+    meshed_figures = json.load(open(w("poisson-summary.json")))["figures"]
 
     slot = recorded_slot(w("cloud.ply"))
     check(slot is not None and recorded_slot(w("mesh.ply")) == slot, f"cloud and mesh record the reference slot: {slot}")
@@ -132,8 +135,7 @@ with tempfile.TemporaryDirectory() as work:
     rng = np.random.default_rng(1)
 
     # The cloud: mean distance of every point to the truth, capped at 50 mm.
-    printed = float(re.search(r"against the true surface \(at the reference slot's pose\): \d+ points, mean ([\d.]+) mm",
-                              fused).group(1))
+    printed = fused_figures["truth"]["mean_mm"]
     cloud, _, _ = read_ply(w("cloud.ply"))
     sample = cloud[rng.choice(len(cloud), 2000, replace=False)]
     mean = np.minimum(point_triangle_distances(sample, a, b, c), 50).mean()
@@ -143,7 +145,7 @@ with tempfile.TemporaryDirectory() as work:
     check(at_rest > 3 * printed, "the surface at rest would read far worse (the check can fail)")
 
     # The mesh: mean distance of its vertices in the captured area (within 3 mm of a cloud point).
-    printed = float(re.search(r"mesh -> truth: mean ([\d.]+) mm", meshed).group(1))
+    printed = meshed_figures["truth"]["mesh_to_truth"]["mean_mm"]
     check(f"at slot {slot}'s pose" in meshed, "poisson-mesh names the slot the truth is posed at")
     vertices, _, _ = read_ply(w("mesh.ply"))
     cells = {}

@@ -16,6 +16,8 @@ int main(int argc, char** argv) {
   polescan::cli::Tool tool("make-fixtures", "Write the format fixtures, or a test-card capture bundle for a rig.");
   CLI::App& app = tool.app();
   app.require_subcommand(1);
+  // The common options (--threads, --summary, ...) may follow the subcommand's.
+  app.fallthrough();
 
   std::string fixture_rig, fixture_out;
   CLI::App* format = app.add_subcommand("format", "Write valid/ and invalid/ fixtures and fixtures.json into a folder");
