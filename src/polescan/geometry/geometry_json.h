@@ -36,8 +36,9 @@ inline nlohmann::json ToJsonValue(OptionsJsonTag, const Rigid3d& transform) {
   return rows;
 }
 
-// The matrix as written: an error when it is no rigid transform, but the
-// numbers are kept bit for bit (no re-orthonormalisation).
+// An error (naming the field) unless the 4 x 4 matrix is a rigid transform;
+// the numbers are kept bit for bit (no re-orthonormalisation). Calibration
+// files read their transforms through it too (rig/calibration.h).
 inline void FromJsonValue(OptionsJsonTag, const JsonField& field, Rigid3d* transform) {
   if (field.Size() != 4) field.Fail("expected a 4 x 4 matrix");
   Eigen::Matrix4d matrix;
@@ -45,11 +46,8 @@ inline void FromJsonValue(OptionsJsonTag, const JsonField& field, Rigid3d* trans
     const std::vector<double> row = field.At(std::size_t(r)).Numbers(4);
     for (int c = 0; c < 4; ++c) matrix(r, c) = row[std::size_t(c)];
   }
-  Rigid3d checked;
   std::string why;
-  if (!Rigid3d::FromMatrix(matrix, &checked, &why)) field.Fail(why);
-  transform->rotation = matrix.topLeftCorner<3, 3>();
-  transform->translation = matrix.topRightCorner<3, 1>();
+  if (!Rigid3d::FromMatrix(matrix, transform, &why)) field.Fail(why);
 }
 
 // For the round-trip tests (util/options_json_testing.h): another value.

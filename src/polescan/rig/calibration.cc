@@ -1,5 +1,6 @@
 #include "polescan/rig/calibration.h"
 
+#include "polescan/geometry/geometry_json.h"
 #include "polescan/util/error.h"
 #include "polescan/util/json.h"
 
@@ -42,15 +43,8 @@ CameraModel CameraModelFromJson(const JsonField& f) {
 }
 
 Rigid3d RigidFromJson(const JsonField& f) {
-  if (f.Size() != 4) f.Fail("expected a 4 x 4 matrix");
-  Eigen::Matrix4d m;
-  for (int r = 0; r < 4; ++r) {
-    const std::vector<double> row = f.At(std::size_t(r)).Numbers(4);
-    for (int q = 0; q < 4; ++q) m(r, q) = row[std::size_t(q)];
-  }
   Rigid3d out;
-  std::string why;
-  if (!Rigid3d::FromMatrix(m, &out, &why)) f.Fail(why);
+  FromJsonValue(OptionsJsonTag{}, f, &out);
   return out;
 }
 
