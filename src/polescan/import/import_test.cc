@@ -97,7 +97,9 @@ TEST(Import, OpenCvPresetInNaturalOrder) {
   ASSERT_EQ(m.provenance.inputs.size(), 44u);
   EXPECT_EQ(m.provenance.inputs[2].role, "image");
   EXPECT_EQ(m.provenance.inputs[2].sha256, Sha256OfFile((fs::path(c.options.image_dir) / "graycode_0.png").string()));
-  EXPECT_EQ(m.provenance.options["translation_unit"], "mm");
+  EXPECT_EQ(m.provenance.options["calibration"]["translation_unit"], "mm");  // ToJson(ImportOptions)
+  EXPECT_EQ(m.provenance.options["image_dir"], c.options.image_dir);
+  EXPECT_FALSE(m.provenance.options.contains("out_path"));  // the output's place does not change its bytes
 }
 
 TEST(Import, SameInputsGiveTheSameBytesAtAnyThreadCount) {
