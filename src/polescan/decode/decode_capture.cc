@@ -1,7 +1,6 @@
 #include "polescan/decode/decode_capture.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <future>
 #include <limits>
@@ -11,11 +10,13 @@
 #include <tbb/parallel_for.h>
 
 #include "polescan/bundle/capture_bundle.h"
+#include "polescan/decode/decode_options_json.h"
 #include "polescan/range/range_fragments.h"
 #include "polescan/geometry/triangulation.h"
 #include "polescan/util/error.h"
 #include "polescan/util/sha256.h"
 #include "polescan/util/version.h"
+#include "polescan/util/timer.h"
 
 namespace polescan {
 
@@ -33,43 +34,6 @@ bool DecodeOptions::Check(std::string* why) const {
     return fail("floating_fragment_max_px must be >= 0 and floating_jump_mm > 0");
   }
   return true;
-}
-
-nlohmann::json DecodeOptions::ToJson() const {
-  return {{"min_contrast", space_code.min_contrast},
-          {"reject_saturated", space_code.reject_saturated},
-          {"bit_confidence", space_code.bit_confidence},
-          {"edge_min_step", space_code.edge_min_step},
-          {"window_px", space_code.window_px},
-          {"wide_window_px", space_code.wide_window_px},
-          {"max_residual_stripes", space_code.max_residual_stripes},
-          {"max_coarse_disagreement_stripes", space_code.max_coarse_disagreement_stripes},
-          {"interference_ratio", space_code.interference_ratio},
-          {"interference_margin_stripes", space_code.interference_margin_stripes},
-          {"interference_reference_max_run_stripes", space_code.interference_reference_max_run_stripes},
-          {"interference_coarse_ratio", space_code.interference_coarse_ratio},
-          {"interference_grow_ratio", space_code.interference_grow_ratio},
-          {"failed_neighbours", space_code.failed_neighbours},
-          {"interference_noise_sigmas", space_code.interference_noise_sigmas},
-          {"fallback", space_code.fallback},
-          {"fallback_window_px", space_code.fallback_window_px},
-          {"weak_edge_sigmas", space_code.weak_edge_sigmas},
-          {"noise_fit_floor_px", space_code.noise_fit_floor_px},
-          {"noise_fit_max_chi2", space_code.noise_fit_max_chi2},
-          {"noise_fit_max_sigma_stripes", space_code.noise_fit_max_sigma_stripes},
-          {"certain_bit_sigmas", space_code.certain_bit_sigmas},
-          {"systematic_fraction", space_code.systematic_fraction},
-          {"max_block_bits", space_code.max_block_bits},
-          {"stripe_average_px", space_code.stripe_average_px},
-          {"foreign_projectors", "per view: whether another rangefinder shares its time slot"},
-          {"sub_stripe", space_code.sub_stripe},
-          {"scan_distance_mm", scan_distance_mm},
-          {"min_depth_mm", min_depth_mm},
-          {"max_depth_mm", max_depth_mm},
-          {"max_ray_gap_mm", max_ray_gap_mm},
-          {"foreign_code_tolerance_mm", foreign_code_tolerance_mm},
-          {"floating_fragment_max_px", floating_fragment_max_px},
-          {"floating_jump_mm", floating_jump_mm}};
 }
 
 void TriangulateRangeImage(const SpaceCodeResult& decoded, const DecodeOptions& options, RangeImage* image,
@@ -321,18 +285,10 @@ std::vector<std::int64_t> MaskForeignCodes(RangeBundle* range, double tolerance_
   return masked;
 }
 
-namespace {
-
-double Seconds(std::chrono::steady_clock::time_point since) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
-}
-
-}  // namespace
-
 RangeBundle DecodeCapture(const std::string& capture_path, const DecodeOptions& options, DecodeSummary* summary) {
   std::string why;
   if (!options.Check(&why)) throw InputError("decode options: " + why);
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch stopwatch;
   const CaptureReader capture(capture_path);
   // The capture's digest on a thread of its own while the views are read: a
   // second pass over the file that took as long as reading a quarter of the
@@ -341,7 +297,8 @@ RangeBundle DecodeCapture(const std::string& capture_path, const DecodeOptions& 
   std::future<std::string> digest = std::async(spare_thread ? std::launch::async : std::launch::deferred,
                                                [&capture_path] { return Sha256OfFile(capture_path); });
   Provenance provenance = Provenance::ForTool("polescan-decode");
-  provenance.options = options.ToJson();
+  provenance.options = ToJson(options);
+  provenance.options["space_code"]["foreign_projectors"] = "per view: whether another rangefinder shares its time slot";
   provenance.inputs.push_back({"capture", capture_path, ""});
   RangeBundle range = MakeRangeBundleHeader(capture.metadata(), capture_path, "", VersionLine("decode"), provenance);
   DecodeSummary local;
@@ -364,26 +321,26 @@ RangeBundle DecodeCapture(const std::string& capture_path, const DecodeOptions& 
     for (const RangefinderCapture& other : capture.metadata().rangefinders) {
       if (other.id != rf.id && other.time_slot == rf.time_slot) space_code.foreign_projectors = true;
     }
-    auto t = std::chrono::steady_clock::now();
+    Stopwatch step;
     if (rf.pixel_type() == PixelType::kUint8) {
       const std::vector<std::uint8_t> stack = capture.ReadStack<std::uint8_t>(r);
-      s.read_s = Seconds(t);
-      t = std::chrono::steady_clock::now();
+      s.read_s = step.Seconds();
+      step.Restart();
       DecodeSpaceCodeInto(stack.data(), rf.camera.width, rf.camera.height, rf.sequence, full_scale, scan,
                           space_code, &decoded);
     } else {
       const std::vector<std::uint16_t> stack = capture.ReadStack<std::uint16_t>(r);
-      s.read_s = Seconds(t);
-      t = std::chrono::steady_clock::now();
+      s.read_s = step.Seconds();
+      step.Restart();
       DecodeSpaceCodeInto(stack.data(), rf.camera.width, rf.camera.height, rf.sequence, full_scale, scan,
                           space_code, &decoded);
     }
-    s.decode_s = Seconds(t);
+    s.decode_s = step.Seconds();
     s.noise = decoded.noise;
-    t = std::chrono::steady_clock::now();
+    step.Restart();
     TriangulateRangeImage(decoded, options, &image, &s);
     s.floating = MaskFloatingFragments(&image, options.floating_fragment_max_px, options.floating_jump_mm);
-    s.triangulate_s = Seconds(t);
+    s.triangulate_s = step.Seconds();
     const ImageU16 texture = capture.ReadTexture<std::uint16_t>(r);
     image.texture = texture;
     local.rangefinders.push_back(s);
@@ -392,9 +349,9 @@ RangeBundle DecodeCapture(const std::string& capture_path, const DecodeOptions& 
   range.provenance.inputs.back().sha256 = range.source_capture_sha256;
   // Foreign codes need every view decoded; the mask is decided from the
   // unmasked images (each view's test reads the others as decoded).
-  const auto foreign_start = std::chrono::steady_clock::now();
+  const Stopwatch foreign_stopwatch;
   const std::vector<std::int64_t> foreign = MaskForeignCodes(&range, options.foreign_code_tolerance_mm);
-  local.foreign_code_s = Seconds(foreign_start);
+  local.foreign_code_s = foreign_stopwatch.Seconds();
   // The summary's counts, after every mask is final.
   for (std::size_t r = 0; r < range.rangefinders.size(); ++r) {
     const RangefinderDecodeSummary& s = local.rangefinders[r];
@@ -408,7 +365,7 @@ RangeBundle DecodeCapture(const std::string& capture_path, const DecodeOptions& 
       local.empty_rangefinders.push_back(range.rangefinders[r].id);
     }
   }
-  local.total_s = Seconds(start);
+  local.total_s = stopwatch.Seconds();
   if (summary) *summary = local;
   return range;
 }

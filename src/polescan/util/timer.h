@@ -1,10 +1,11 @@
-// A steady-clock stopwatch for the times the stages report, in seconds.
+// Wall-clock time of a stage, for the figures tools print and record
+// (--summary). Monotonic (std::chrono::steady_clock): never runs backwards
+// when the system clock is set.
 //
-//   const Stopwatch total;
-//   Stopwatch step;
-//   ...;
-//   summary.solve_seconds = step.Seconds();
-//   step.Restart();
+//   Stopwatch stopwatch;
+//   Decode(...);
+//   summary.decode_seconds = stopwatch.Seconds();
+//   stopwatch.Restart();
 #pragma once
 
 #include <chrono>
