@@ -3,6 +3,5 @@
 namespace polescan {
 
 POLESCAN_DEFINE_OPTIONS_JSON(GenerateBodyOptions)
-POLESCAN_DEFINE_OPTIONS_JSON(MarchingOptions)
 
 }  // namespace polescan

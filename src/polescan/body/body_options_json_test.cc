@@ -8,7 +8,6 @@ namespace polescan {
 namespace {
 
 TEST(BodyOptionsJson, GenerateBodyOptionsRoundTrip) { testing::ExpectJsonRoundTrip<GenerateBodyOptions>(4); }
-TEST(BodyOptionsJson, MarchingOptionsRoundTrip) { testing::ExpectJsonRoundTrip<MarchingOptions>(4); }
 
 }  // namespace
 }  // namespace polescan
