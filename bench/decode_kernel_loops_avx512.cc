@@ -4,7 +4,7 @@
 // time.
 #define POLESCAN_DECODE_ISA bench_avx512
 #define POLESCAN_DECODE_LOOPS_ONLY
-#include "polescan/decode/space_code_tile.inl"
+#include "polescan/decode/internal/space_code_tile.inl"
 
 #include "decode_kernel_loops.h"
 

@@ -22,6 +22,9 @@ add_test(NAME format/inspect_fixtures
 add_test(NAME project/layering
          COMMAND ${DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/layering.py ${PROJECT_SOURCE_DIR})
 # ... and fails on a copy of the tree with each rule broken by a planted include.
+# No two classes share a name (one-definition rule, and a reader's sanity).
+add_test(NAME project/class_names
+         COMMAND ${DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/class_names.py ${PROJECT_SOURCE_DIR})
 add_test(NAME project/layering_planted
          COMMAND ${DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/layering_planted.py ${PROJECT_SOURCE_DIR})
 

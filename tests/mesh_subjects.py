@@ -116,16 +116,19 @@ with tempfile.TemporaryDirectory() as work:
     for axis in "xyz":
         scaled[axis] *= 2200 / stature
     write_body(tall, scaled, faces, face_bytes)
+    tall_summary = os.path.join(work, "tall-summary.json")
     r = run(acquire, "--rig", paper_rig, "--mesh", tall, "--out", os.path.join(work, "tall.h5"), "--truth",
-            os.path.join(work, "tall-truth"))
+            os.path.join(work, "tall-truth"), "--summary", tall_summary)
     lost = [w for w in warnings(r) if "will be missing" in w]
-    match = re.search(r"no rangefinder sees above (\d+) mm \(the highest views: ([^)]+)\): the top (\d+) mm", lost[0]) \
-        if lost else None
-    check(r.returncode == 0 and match is not None, f"polescan-acquire warns that a 2.2 m subject loses its top: {lost}")
-    if match:
-        seen, names, top = int(match.group(1)), match.group(2), int(match.group(3))
-        check(abs(2200 - seen - top) <= 1 and 100 < top < 400, f"the height lost is the stature above the highest view: {top} mm")
-        check(all(re.fullmatch(r"P\d-\d", n) for n in names.split(", ")), f"the highest rangefinders named: {names}")
+    check(r.returncode == 0 and len(lost) == 1, f"polescan-acquire warns that a 2.2 m subject loses its top: {lost}")
+    if r.returncode == 0:
+        view = json.load(open(tall_summary))["figures"]["field_of_view"]
+        seen, names, top = view["highest_seen_mm"], view["highest_views"], view["missing_top_mm"]
+        check(view["in_view"] and abs(view["subject_top_mm"] - 2200) <= 1 and abs(2200 - seen - top) <= 1
+              and 100 < top < 400, f"the height lost is the stature above the highest view: {top:.0f} mm")
+        check(names and all(re.fullmatch(r"P\d-\d", n) for n in names), f"the highest rangefinders named: {names}")
+        check(all(f"{n}" in lost[0] for n in names) and f"the top {top:.0f} mm" in lost[0],
+              "the warning names them and the height lost")
     r = run(acquire, "--rig", paper_rig, "--mesh", median, "--out", os.path.join(work, "m.h5"), "--truth",
             os.path.join(work, "m-truth"))
     check(r.returncode == 0 and not warnings(r), f"a 1.75 m subject: no warning: {warnings(r)}")

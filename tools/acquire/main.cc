@@ -3,6 +3,8 @@
 // a capture bundle with its ground truth beside it.
 #include <filesystem>
 #include <iostream>
+#include <memory>
+#include <optional>
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
@@ -199,10 +201,12 @@ int main(int argc, char** argv) {
     a.options.sway.within_slot = a.sway_within_slot;
     a.options.rig_error.scale = a.rig_error_scale;
     const std::unique_ptr<Subject> subject = MakeSubject(a, rig);
+    std::optional<FieldOfView> view;
     if (subject->kind() == CaptureKind::kSubject) {
       std::vector<Rigid3d> poses;
       for (const Rangefinder& rf : rig.rangefinders) poses.push_back(rf.world_from_camera);
-      for (const std::string& w : FieldOfViewWarnings(rig, poses, subject->mesh(), a.mesh.empty() ? "subject" : a.mesh)) {
+      view = CheckFieldOfView(rig, poses, subject->mesh());
+      for (const std::string& w : FieldOfViewWarnings(*view, rig.rig_id, a.mesh.empty() ? "subject" : a.mesh)) {
         spdlog::warn("{}", w);
       }
     }
@@ -233,6 +237,8 @@ int main(int argc, char** argv) {
     figures = {{"subject", subject->description()}, {"rig_id", rig.rig_id}, {"rangefinders", rig.rangefinders.size()},
                {"capture_duration_seconds", summary.capture_duration_s}, {"bundle_bytes", summary.bundle_bytes},
                {"views", nlohmann::json::array()}};
+    // Subjects only (a calibration target is not checked against the views).
+    if (view) figures["field_of_view"] = FieldOfViewJson(*view);
     for (const AcquireSummary::View& v : summary.views) {
       figures["views"].push_back({{"id", v.id}, {"time_slot", v.time_slot}, {"hit_pixels", v.hit_pixels},
                                   {"lit_pixels", v.lit_pixels}, {"shadowed_pixels", v.shadowed_pixels},

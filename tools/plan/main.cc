@@ -86,7 +86,8 @@ int main(int argc, char** argv) {
     nlohmann::json out = {{"rig_id", rig.rig_id}, {"bodies", nlohmann::json::array()}};
     nlohmann::json summary_bodies = nlohmann::json::array();
     for (std::size_t b = 0; b < bodies.size(); ++b) {
-      for (const std::string& w : FieldOfViewWarnings(rig, poses, bodies[b].mesh, bodies[b].name)) spdlog::warn("{}", w);
+      const FieldOfView view = CheckFieldOfView(rig, poses, bodies[b].mesh);
+      for (const std::string& w : FieldOfViewWarnings(view, rig.rig_id, bodies[b].name)) spdlog::warn("{}", w);
       const PlanReport report = PlanRig(rig, poses, bodies[b].mesh, bodies[b].zones, zones, options,
                                         bodies[b].zones.empty() ? std::vector<std::string>() : BodyPartNames());
       std::cout << "== " << bodies[b].name << " in rig " << rig.rig_id << " ==\n" << report.Report(rig);
@@ -131,6 +132,7 @@ int main(int argc, char** argv) {
       figures["floor_contact_area_mm2"] = report.floor_contact_area_mm2;
       figures["total_expected_points"] = report.total_expected_points;
       figures["multiply_lit_mm2"] = report.multiply_lit_mm2;
+      figures["field_of_view"] = FieldOfViewJson(view);
       summary_bodies.push_back(figures);
       if (!image_path.empty()) {
         std::string path = image_path;

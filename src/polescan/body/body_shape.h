@@ -36,7 +36,7 @@
 
 #include "polescan/body/body_parameters.h"
 #include "polescan/body/body_parts.h"
-#include "polescan/body/implicit_shapes.h"
+#include "polescan/body/internal/implicit_shapes.h"
 #include "polescan/measure/body_measurements.h"
 
 namespace polescan {

@@ -1,4 +1,4 @@
-#include "polescan/body/implicit_shapes.h"
+#include "polescan/body/internal/implicit_shapes.h"
 
 #include <cmath>
 

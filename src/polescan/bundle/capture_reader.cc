@@ -5,10 +5,10 @@
 #include <set>
 
 #include "polescan/bundle/capture_bundle.h"
-#include "polescan/bundle/chunk_filters.h"
-#include "polescan/bundle/h5.h"
-#include "polescan/bundle/metadata_check.h"
-#include "polescan/bundle/shared_layout.h"
+#include "polescan/bundle/internal/chunk_filters.h"
+#include "polescan/bundle/internal/h5.h"
+#include "polescan/bundle/internal/metadata_check.h"
+#include "polescan/bundle/internal/shared_layout.h"
 #include "polescan/util/json.h"
 
 namespace polescan {

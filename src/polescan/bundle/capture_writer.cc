@@ -2,9 +2,9 @@
 #include <filesystem>
 
 #include "polescan/bundle/capture_bundle.h"
-#include "polescan/bundle/h5.h"
-#include "polescan/bundle/metadata_check.h"
-#include "polescan/bundle/shared_layout.h"
+#include "polescan/bundle/internal/h5.h"
+#include "polescan/bundle/internal/metadata_check.h"
+#include "polescan/bundle/internal/shared_layout.h"
 #include "polescan/util/atomic_file.h"
 #include "polescan/util/json.h"
 

@@ -1,4 +1,4 @@
-#include "polescan/bundle/chunk_filters.h"
+#include "polescan/bundle/internal/chunk_filters.h"
 
 #include <algorithm>
 #include <cstring>

@@ -5,8 +5,8 @@
 #include <functional>
 
 #include "polescan/bundle/capture_bundle.h"
-#include "polescan/bundle/h5.h"
-#include "polescan/bundle/metadata_check.h"
+#include "polescan/bundle/internal/h5.h"
+#include "polescan/bundle/internal/metadata_check.h"
 #include "polescan/bundle/test_card.h"
 #include "polescan/rig/rig.h"
 #include "polescan/util/atomic_file.h"

@@ -1,4 +1,4 @@
-#include "polescan/bundle/h5.h"
+#include "polescan/bundle/internal/h5.h"
 
 #include <cstring>
 

@@ -1,7 +1,7 @@
 // Metadata helpers shared by the writer and the reader: building metadata
 // from a rig, and the semantic checks both apply (the writer before it writes,
 // the reader after it parsed a file).
-#include "polescan/bundle/metadata_check.h"
+#include "polescan/bundle/internal/metadata_check.h"
 
 #include <cmath>
 #include <set>

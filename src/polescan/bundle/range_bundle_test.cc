@@ -11,11 +11,11 @@
 
 #include <gtest/gtest.h>
 
-#include "polescan/bundle/chunk_filters.h"
+#include "polescan/bundle/internal/chunk_filters.h"
 #include "polescan/bundle/fixtures.h"
-#include "polescan/bundle/h5.h"
+#include "polescan/bundle/internal/h5.h"
 #include "polescan/bundle/range_sample.h"
-#include "polescan/bundle/shared_layout.h"
+#include "polescan/bundle/internal/shared_layout.h"
 #include "polescan/bundle/test_card.h"
 #include "polescan/util/error.h"
 #include "polescan/util/sha256.h"

@@ -4,8 +4,8 @@
 #include <set>
 
 #include "polescan/bundle/range_bundle.h"
-#include "polescan/bundle/range_check.h"
-#include "polescan/bundle/shared_layout.h"
+#include "polescan/bundle/internal/range_check.h"
+#include "polescan/bundle/internal/shared_layout.h"
 #include "polescan/util/time.h"
 
 namespace polescan {

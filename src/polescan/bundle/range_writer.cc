@@ -1,11 +1,11 @@
 // Range bundles: the writer (format/range-bundle.md).
 #include <algorithm>
 
-#include "polescan/bundle/chunk_filters.h"
-#include "polescan/bundle/h5.h"
+#include "polescan/bundle/internal/chunk_filters.h"
+#include "polescan/bundle/internal/h5.h"
 #include "polescan/bundle/range_bundle.h"
-#include "polescan/bundle/range_check.h"
-#include "polescan/bundle/shared_layout.h"
+#include "polescan/bundle/internal/range_check.h"
+#include "polescan/bundle/internal/shared_layout.h"
 #include "polescan/util/atomic_file.h"
 #include "polescan/util/error.h"
 

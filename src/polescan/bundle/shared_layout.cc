@@ -1,4 +1,4 @@
-#include "polescan/bundle/shared_layout.h"
+#include "polescan/bundle/internal/shared_layout.h"
 
 #include <sys/stat.h>
 

@@ -2,8 +2,8 @@
 
 #include <cmath>
 
-#include "polescan/bundle/h5.h"
-#include "polescan/bundle/shared_layout.h"
+#include "polescan/bundle/internal/h5.h"
+#include "polescan/bundle/internal/shared_layout.h"
 #include "polescan/util/atomic_file.h"
 #include "polescan/util/error.h"
 

@@ -10,11 +10,11 @@
 #include <gtest/gtest.h>
 #include <Eigen/Geometry>
 
-#include "polescan/calib/cylinder_surface_cost.h"
-#include "polescan/calib/pose_parameters.h"
-#include "polescan/calib/reprojection_cost.h"
-#include "polescan/calib/shared_point_cost.h"
-#include "polescan/calib/target_point_cost.h"
+#include "polescan/calib/internal/cylinder_surface_cost.h"
+#include "polescan/calib/internal/pose_parameters.h"
+#include "polescan/calib/internal/reprojection_cost.h"
+#include "polescan/calib/internal/shared_point_cost.h"
+#include "polescan/calib/internal/target_point_cost.h"
 
 namespace polescan {
 namespace {

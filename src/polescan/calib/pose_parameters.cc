@@ -1,4 +1,4 @@
-#include "polescan/calib/pose_parameters.h"
+#include "polescan/calib/internal/pose_parameters.h"
 
 #include <Eigen/Geometry>
 

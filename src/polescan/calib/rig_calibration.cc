@@ -7,11 +7,11 @@
 #include <ceres/ceres.h>
 #include <fmt/format.h>
 
-#include "polescan/calib/cylinder_surface_cost.h"
-#include "polescan/calib/pose_parameters.h"
-#include "polescan/calib/reprojection_cost.h"
-#include "polescan/calib/shared_point_cost.h"
-#include "polescan/calib/target_point_cost.h"
+#include "polescan/calib/internal/cylinder_surface_cost.h"
+#include "polescan/calib/internal/pose_parameters.h"
+#include "polescan/calib/internal/reprojection_cost.h"
+#include "polescan/calib/internal/shared_point_cost.h"
+#include "polescan/calib/internal/target_point_cost.h"
 #include "polescan/util/error.h"
 #include "polescan/util/timer.h"
 

@@ -10,7 +10,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
-#include "polescan/decode/space_code_kernel.h"
+#include "polescan/decode/internal/space_code_kernel.h"
 #include "polescan/util/error.h"
 
 namespace polescan {
@@ -388,7 +388,7 @@ struct ThreadBuffers {
   }
 };
 
-#include "polescan/decode/space_code_pixel.inl"
+#include "polescan/decode/internal/space_code_pixel.inl"
 
 // Masks valid pixel i for `reason` after the tiles (the result's arrays and counts).
 void MaskAfterTiles(SpaceCodeResult* result, std::size_t i, RangeReason reason) {

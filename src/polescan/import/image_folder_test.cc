@@ -5,7 +5,7 @@
 
 #include <gtest/gtest.h>
 
-#include "polescan/import/import_test_data.h"
+#include "polescan/import/internal/import_test_data.h"
 #include "polescan/util/error.h"
 #include "tests/support/testing.h"
 

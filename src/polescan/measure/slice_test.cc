@@ -5,7 +5,7 @@
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
-#include "polescan/measure/test_shapes.h"
+#include "polescan/measure/internal/test_shapes.h"
 #include "polescan/util/error.h"
 
 namespace polescan {

@@ -170,9 +170,8 @@ TriangleMesh PlaceMeshSubject(TriangleMesh mesh, const MeshPlacementOptions& opt
   return mesh;
 }
 
-std::vector<std::string> FieldOfViewWarnings(const Rig& rig, const std::vector<Rigid3d>& world_from_camera,
-                                             const TriangleMesh& subject, const std::string& source) {
-  if (world_from_camera.size() != rig.rangefinders.size()) throw InternalError("FieldOfViewWarnings: one pose per rangefinder");
+FieldOfView CheckFieldOfView(const Rig& rig, const std::vector<Rigid3d>& world_from_camera, const TriangleMesh& subject) {
+  if (world_from_camera.size() != rig.rangefinders.size()) throw InternalError("CheckFieldOfView: one pose per rangefinder");
   const std::size_t n = rig.rangefinders.size();
   std::vector<Rigid3d> camera_from_world, projector_from_world;
   for (std::size_t r = 0; r < n; ++r) {
@@ -199,32 +198,56 @@ std::vector<std::string> FieldOfViewWarnings(const Rig& rig, const std::vector<R
       top_seen[r] = std::max(top_seen[r], c.z());
     }
   }
-  std::vector<std::string> out;
-  const double top = subject.Max().z();
+  FieldOfView view;
+  view.subject_top_mm = subject.Max().z();
   const double highest = *std::max_element(top_seen.begin(), top_seen.end());
-  if (highest < -1e299) {
-    out.push_back(fmt::format("{}: no rangefinder of rig {} has the subject in view", source, rig.rig_id));
-    return out;
-  }
-  if (top - highest > 10) {
-    std::string names;
-    for (std::size_t r = 0; r < n; ++r) {
-      if (top_seen[r] >= highest - 50) names += (names.empty() ? "" : ", ") + rig.rangefinders[r].id;
-    }
-    out.push_back(fmt::format("{}: the subject is {:.0f} mm tall, and no rangefinder sees above {:.0f} mm (the highest "
-                              "views: {}): the top {:.0f} mm will be missing",
-                              source, top, highest, names, top - highest));
+  if (highest < -1e299) return view;
+  view.in_view = true;
+  view.highest_seen_mm = highest;
+  for (std::size_t r = 0; r < n; ++r) {
+    if (top_seen[r] >= highest - 50) view.highest_views.push_back(rig.rangefinders[r].id);
   }
   double unseen_below = 0;
   for (std::size_t f = 0; f < subject.faces.size(); ++f) {
     if (!seen[f] && height[f] < highest - 10) unseen_below += subject.FaceArea(int(f));
   }
-  if (total_area > 0 && unseen_below > 0.005 * total_area) {
+  if (total_area > 0) view.unseen_below_fraction = unseen_below / total_area;
+  return view;
+}
+
+std::vector<std::string> FieldOfViewWarnings(const FieldOfView& view, const std::string& rig_id,
+                                             const std::string& source) {
+  std::vector<std::string> out;
+  if (!view.in_view) {
+    out.push_back(fmt::format("{}: no rangefinder of rig {} has the subject in view", source, rig_id));
+    return out;
+  }
+  if (view.missing_top_mm() > 10) {
+    std::string names;
+    for (const std::string& id : view.highest_views) names += (names.empty() ? "" : ", ") + id;
+    out.push_back(fmt::format("{}: the subject is {:.0f} mm tall, and no rangefinder sees above {:.0f} mm (the highest "
+                              "views: {}): the top {:.0f} mm will be missing",
+                              source, view.subject_top_mm, view.highest_seen_mm, names, view.missing_top_mm()));
+  }
+  if (view.unseen_below_fraction > 0.005) {
     out.push_back(fmt::format("{}: {:.1f}% of the surface below {:.0f} mm lies outside every rangefinder's view (wider "
                               "than the rig's views)",
-                              source, 100 * unseen_below / total_area, highest));
+                              source, 100 * view.unseen_below_fraction, view.highest_seen_mm));
   }
   return out;
+}
+
+nlohmann::json FieldOfViewJson(const FieldOfView& view) {
+  if (!view.in_view) {
+    return {{"in_view", false}, {"subject_top_mm", view.subject_top_mm}, {"highest_seen_mm", nullptr},
+            {"highest_views", nlohmann::json::array()}, {"missing_top_mm", nullptr}, {"unseen_below_fraction", nullptr}};
+  }
+  return {{"in_view", true},
+          {"subject_top_mm", view.subject_top_mm},
+          {"highest_seen_mm", view.highest_seen_mm},
+          {"highest_views", view.highest_views},
+          {"missing_top_mm", std::max(0.0, view.missing_top_mm())},
+          {"unseen_below_fraction", view.unseen_below_fraction}};
 }
 
 }  // namespace polescan

@@ -5,6 +5,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "polescan/geometry/rigid3.h"
 #include "polescan/mesh/triangle_mesh.h"
 
@@ -47,11 +49,24 @@ TriangleMesh PlaceMeshSubject(TriangleMesh mesh, const MeshPlacementOptions& opt
 // under 10 mm or not within 30 degrees of an axis).
 Eigen::Vector3d FacingFromFeet(const TriangleMesh& standing);
 
-// Warnings for a subject that does not fit the rig's views (camera and
-// projector both, occlusion ignored): the height above the highest point any
-// rangefinder sees, naming the rangefinders that see highest, and the share
-// of the surface below it outside every view.
-std::vector<std::string> FieldOfViewWarnings(const Rig& rig, const std::vector<Rigid3d>& world_from_camera,
-                                             const TriangleMesh& subject, const std::string& source);
+// How a subject fits the rig's views (camera and projector both, occlusion
+// ignored), judged per face centroid.
+struct FieldOfView {
+  bool in_view = false;            // some rangefinder has part of the subject in view
+  double subject_top_mm = 0;       // the subject's highest point (world z)
+  double highest_seen_mm = 0;      // the highest face centroid any rangefinder sees (in_view only)
+  std::vector<std::string> highest_views;  // the rangefinders seeing within 50 mm of that height
+  double unseen_below_fraction = 0;        // of the surface area, below highest_seen - 10 mm, outside every view
+  double missing_top_mm() const { return subject_top_mm - highest_seen_mm; }
+};
+FieldOfView CheckFieldOfView(const Rig& rig, const std::vector<Rigid3d>& world_from_camera, const TriangleMesh& subject);
+
+// Warnings for a subject that does not fit the rig's views: the height above
+// the highest point any rangefinder sees (more than 10 mm), naming the
+// rangefinders that see highest, and the share of the surface below it
+// outside every view (more than 0.5%).
+std::vector<std::string> FieldOfViewWarnings(const FieldOfView& view, const std::string& rig_id,
+                                             const std::string& source);
+nlohmann::json FieldOfViewJson(const FieldOfView& view);
 
 }  // namespace polescan

@@ -27,7 +27,7 @@
 #include <limits>
 #include <type_traits>
 
-#include "polescan/decode/space_code_kernel.h"
+#include "polescan/decode/internal/space_code_kernel.h"
 
 #if defined(__AVX2__)
 #include <immintrin.h>
@@ -91,9 +91,9 @@ void FillPadding(V* buffer, int rows, int cols, int pad, V value) {
   }
 }
 
-#include "polescan/decode/space_code_tile_intrinsics.inl"
+#include "polescan/decode/internal/space_code_tile_intrinsics.inl"
 
-#include "polescan/decode/space_code_pixel.inl"
+#include "polescan/decode/internal/space_code_pixel.inl"
 
 // Always inlined where they are called: the passes below are the blocks of
 // one tile's decode, and inlined they compile as one function (the same

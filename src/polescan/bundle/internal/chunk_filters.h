@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "polescan/bundle/h5.h"
+#include "polescan/bundle/internal/h5.h"
 
 namespace polescan::layout {
 

@@ -18,8 +18,8 @@
 #include <string>
 #include <vector>
 
-#include "polescan/bundle/h5.h"
-#include "polescan/bundle/metadata_check.h"
+#include "polescan/bundle/internal/h5.h"
+#include "polescan/bundle/internal/metadata_check.h"
 #include "polescan/geometry/camera_model.h"
 #include "polescan/geometry/rigid3.h"
 #include "polescan/util/provenance.h"

@@ -11,7 +11,7 @@
 #include <ceres/autodiff_cost_function.h>
 #include <Eigen/Core>
 
-#include "polescan/calib/pose_parameters.h"
+#include "polescan/calib/internal/pose_parameters.h"
 
 namespace polescan {
 

@@ -6,7 +6,7 @@
 
 #include <cstdint>
 
-#include "polescan/bundle/metadata_check.h"
+#include "polescan/bundle/internal/metadata_check.h"
 #include "polescan/bundle/range_bundle.h"
 
 namespace polescan {
