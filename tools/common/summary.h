@@ -52,10 +52,6 @@ class RunSummary {
 // The process's peak resident set so far, MiB (getrusage ru_maxrss).
 double PeakResidentMegabytes();
 
-}  // namespace polescan::cli
-
-namespace polescan::cli {
-
 // A statistic (mean, RMS, a percentile) over `count` values: null when there
 // are none, never a number made up for an empty set.
 inline nlohmann::json StatisticOver(long long count, double value) {

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "polescan/util/error.h"
+#include "polescan/util/statistics.h"
 
 namespace polescan {
 
@@ -14,7 +15,7 @@ constexpr int kBins = 13;  // runs of 1 .. 8192 camera pixels
 // The p-quantile of `values` (reordered), 0 when empty.
 double Quantile(std::vector<float>& values, double p) {
   if (values.empty()) return 0;
-  const std::size_t k = std::min(values.size() - 1, std::size_t(p * double(values.size() - 1) + 0.5));
+  const std::size_t k = PercentileRank(values.size(), p);  // the project's one percentile rank
   std::nth_element(values.begin(), values.begin() + std::ptrdiff_t(k), values.end());
   return values[k];
 }

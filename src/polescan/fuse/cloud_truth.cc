@@ -26,10 +26,6 @@ bool CloudTruthOptions::Check(std::string* why) const {
   return true;
 }
 
-namespace {
-
-}  // namespace
-
 CloudTruthReport CompareCloudWithTruth(const PointCloud& cloud, const TriangleMesh& surface, const CloudTruthOptions& o) {
   std::string why;
   if (!o.Check(&why)) throw InputError(why);
