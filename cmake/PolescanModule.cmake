@@ -37,6 +37,16 @@ function(polescan_add_test)
   set_tests_properties(${ARG_MODULE}/${ARG_NAME} PROPERTIES TIMEOUT 600 LABELS "${ARG_MODULE};${ARG_LABELS}")
 endfunction()
 
+# Several one-file tests of a module with the same dependencies: test NAME is
+# built from NAME_test.cc.
+#   polescan_add_tests(MODULE util DEPS polescan::util NAMES sha256 json)
+function(polescan_add_tests)
+  cmake_parse_arguments(ARG "" "MODULE" "NAMES;DEPS;LABELS" ${ARGN})
+  foreach(name IN LISTS ARG_NAMES)
+    polescan_add_test(MODULE ${ARG_MODULE} NAME ${name} SOURCES ${name}_test.cc DEPS ${ARG_DEPS} LABELS ${ARG_LABELS})
+  endforeach()
+endfunction()
+
 function(polescan_add_tool)
   cmake_parse_arguments(ARG "" "NAME" "SOURCES;DEPS" ${ARGN})
   add_executable(polescan-${ARG_NAME} ${ARG_SOURCES})

@@ -11,15 +11,8 @@
 
 namespace polescan {
 
-template <class Visitor>
-void VisitFields(Visitor& visit, GenerateBodyOptions& options) {
-  visit("grid_mm", options.grid_mm);
-  visit("tolerance_mm", options.tolerance_mm);
-  visit("max_iterations", options.max_iterations);
-  visit("collapse_fraction", options.collapse_fraction);
-}
+POLESCAN_OPTIONS_FIELDS(GenerateBodyOptions, grid_mm, tolerance_mm, max_iterations, collapse_fraction)
 
-nlohmann::json ToJson(const GenerateBodyOptions& options);
-void FromJson(const JsonField& json, GenerateBodyOptions* options);
+POLESCAN_DECLARE_OPTIONS_JSON(GenerateBodyOptions)
 
 }  // namespace polescan

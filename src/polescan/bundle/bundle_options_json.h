@@ -12,30 +12,14 @@
 
 namespace polescan {
 
-template <class Visitor>
-void VisitFields(Visitor& visit, CaptureWriterOptions& options) {
-  visit("deflate_level", options.deflate_level);
-  visit("shuffle", options.shuffle);
-}
+POLESCAN_OPTIONS_FIELDS(CaptureWriterOptions, deflate_level, shuffle)
 
-template <class Visitor>
-void VisitFields(Visitor& visit, RangeWriterOptions& options) {
-  visit("deflate_level", options.deflate_level);
-  visit("chunk_rows", options.chunk_rows);
-}
+POLESCAN_OPTIONS_FIELDS(RangeWriterOptions, deflate_level, chunk_rows)
 
-template <class Visitor>
-void VisitFields(Visitor& visit, TestCardOptions& options) {
-  visit("distance_mm", options.distance_mm);
-  visit("ambient", options.ambient);
-  visit("lit", options.lit);
-}
+POLESCAN_OPTIONS_FIELDS(TestCardOptions, distance_mm, ambient, lit)
 
-nlohmann::json ToJson(const CaptureWriterOptions& options);
-void FromJson(const JsonField& json, CaptureWriterOptions* options);
-nlohmann::json ToJson(const RangeWriterOptions& options);
-void FromJson(const JsonField& json, RangeWriterOptions* options);
-nlohmann::json ToJson(const TestCardOptions& options);
-void FromJson(const JsonField& json, TestCardOptions* options);
+POLESCAN_DECLARE_OPTIONS_JSON(CaptureWriterOptions)
+POLESCAN_DECLARE_OPTIONS_JSON(RangeWriterOptions)
+POLESCAN_DECLARE_OPTIONS_JSON(TestCardOptions)
 
 }  // namespace polescan

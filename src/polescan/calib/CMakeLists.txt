@@ -14,10 +14,6 @@ polescan_add_module(NAME calib
   DEPS polescan::bundle polescan::rig polescan::geometry polescan::util Ceres::ceres
   PRIVATE_DEPS opencv_core opencv_imgproc opencv_calib3d opencv_aruco fmt::fmt)
 
-polescan_add_test(MODULE calib NAME colmap_model SOURCES colmap_model_test.cc DEPS polescan::calib)
-polescan_add_test(MODULE calib NAME cost_functors SOURCES cost_functors_test.cc DEPS polescan::calib)
-polescan_add_test(MODULE calib NAME rigid_fit SOURCES rigid_fit_test.cc DEPS polescan::calib)
-polescan_add_test(MODULE calib NAME cylinder_target SOURCES cylinder_target_test.cc DEPS polescan::calib)
-polescan_add_test(MODULE calib NAME surface_point SOURCES surface_point_test.cc DEPS polescan::calib)
-polescan_add_test(MODULE calib NAME calibration_file SOURCES calibration_file_test.cc DEPS polescan::calib)
+polescan_add_tests(MODULE calib DEPS polescan::calib NAMES
+  colmap_model cost_functors rigid_fit cylinder_target surface_point calibration_file)
 polescan_add_test(MODULE calib NAME options_json SOURCES calib_options_json_test.cc DEPS polescan::calib)

@@ -11,14 +11,8 @@ TEST(DecodeOptionsJson, SpaceCodeOptionsRoundTrip) { testing::ExpectJsonRoundTri
 TEST(DecodeOptionsJson, DecodeOptionsRoundTrip) { testing::ExpectJsonRoundTrip<DecodeOptions>(27 + 7); }
 
 TEST(DecodeOptionsJson, WrongTypeNamesTheField) {
-  const JsonDocument document = JsonDocument::Parse(R"({"space_code": {"window_px": "three"}})", "decode.json");
-  DecodeOptions options;
-  try {
-    FromJson(document.root(), &options);
-    ADD_FAILURE() << "no error";
-  } catch (const InputError& e) {
-    EXPECT_EQ(std::string(e.what()), "decode.json: space_code.window_px: expected an integer, got \"three\"");
-  }
+  testing::ExpectFromJsonError<DecodeOptions>(R"({"space_code": {"window_px": "three"}})", "decode.json",
+                                              "decode.json: space_code.window_px: expected an integer, got \"three\"");
 }
 
 }  // namespace

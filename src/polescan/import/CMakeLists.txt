@@ -6,7 +6,6 @@ polescan_add_module(NAME import
 
 polescan_add_test(MODULE import NAME image_folder SOURCES image_folder_test.cc
                   DEPS polescan::import OpenImageIO::OpenImageIO)
-polescan_add_test(MODULE import NAME procam_calibration SOURCES procam_calibration_test.cc DEPS polescan::import)
-polescan_add_test(MODULE import NAME import_sequence SOURCES import_sequence_test.cc DEPS polescan::import)
+polescan_add_tests(MODULE import DEPS polescan::import NAMES procam_calibration import_sequence)
 polescan_add_test(MODULE import NAME import SOURCES import_test.cc DEPS polescan::import OpenImageIO::OpenImageIO)
 polescan_add_test(MODULE import NAME options_json SOURCES import_options_json_test.cc DEPS polescan::import)

@@ -12,14 +12,8 @@ TEST(ImportOptionsJson, ProcamCalibrationOptionsRoundTrip) { testing::ExpectJson
 TEST(ImportOptionsJson, ImportOptionsRoundTrip) { testing::ExpectJsonRoundTrip<ImportOptions>(18 + 8 + 2); }
 
 TEST(ImportOptionsJson, UnknownEnumNameIsAnError) {
-  const JsonDocument document = JsonDocument::Parse(R"({"color": "average"})", "import.json");
-  ImportOptions options;
-  try {
-    FromJson(document.root(), &options);
-    ADD_FAILURE() << "no error";
-  } catch (const InputError& e) {
-    EXPECT_EQ(std::string(e.what()), "import.json: color: \"average\" is not one of \"luma\", \"refuse\"");
-  }
+  testing::ExpectFromJsonError<ImportOptions>(R"({"color": "average"})", "import.json",
+                                              "import.json: color: \"average\" is not one of \"luma\", \"refuse\"");
 }
 
 }  // namespace

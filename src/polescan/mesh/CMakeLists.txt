@@ -3,8 +3,6 @@ polescan_add_module(NAME mesh
           triangle_mesh.cc
   DEPS polescan::geometry polescan::util)
 
-polescan_add_test(MODULE mesh NAME mesh SOURCES mesh_test.cc DEPS polescan::mesh)
-polescan_add_test(MODULE mesh NAME spatial_queries SOURCES spatial_queries_test.cc DEPS polescan::mesh)
-polescan_add_test(MODULE mesh NAME marching_tetrahedra SOURCES marching_tetrahedra_test.cc DEPS polescan::mesh)
-polescan_add_test(MODULE mesh NAME edge_collapse SOURCES edge_collapse_test.cc DEPS polescan::mesh)
+polescan_add_tests(MODULE mesh DEPS polescan::mesh NAMES
+  mesh spatial_queries marching_tetrahedra edge_collapse)
 polescan_add_test(MODULE mesh NAME options_json SOURCES mesh_options_json_test.cc DEPS polescan::mesh)

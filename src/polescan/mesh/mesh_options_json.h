@@ -10,15 +10,8 @@
 
 namespace polescan {
 
-template <class Visitor>
-void VisitFields(Visitor& visit, MarchingOptions& options) {
-  visit("spacing_mm", options.spacing_mm);
-  visit("coarse_levels", options.coarse_levels);
-  visit("lipschitz", options.lipschitz);
-  visit("min_edge_fraction", options.min_edge_fraction);
-}
+POLESCAN_OPTIONS_FIELDS(MarchingOptions, spacing_mm, coarse_levels, lipschitz, min_edge_fraction)
 
-nlohmann::json ToJson(const MarchingOptions& options);
-void FromJson(const JsonField& json, MarchingOptions* options);
+POLESCAN_DECLARE_OPTIONS_JSON(MarchingOptions)
 
 }  // namespace polescan

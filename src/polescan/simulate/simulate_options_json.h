@@ -19,62 +19,25 @@
 
 namespace polescan {
 
-template <class Visitor>
-void VisitFields(Visitor& visit, SensorOptions& options) {
-  visit("full_well_e", options.full_well_e);
-  visit("read_noise_e", options.read_noise_e);
-  visit("black_level_fraction", options.black_level_fraction);
-  visit("shot_noise", options.shot_noise);
-  visit("read_noise", options.read_noise);
-}
+POLESCAN_OPTIONS_FIELDS(SensorOptions, full_well_e, read_noise_e, black_level_fraction, shot_noise, read_noise)
 
-template <class Visitor>
-void VisitFields(Visitor& visit, LightOptions& options) {
-  visit("pattern_white_level", options.pattern_white_level);
-  visit("ambient_level", options.ambient_level);
-  visit("texture_level", options.texture_level);
-  visit("vignetting", options.vignetting);
-}
+POLESCAN_OPTIONS_FIELDS(LightOptions, pattern_white_level, ambient_level, texture_level, vignetting)
 
-template <class Visitor>
-void VisitFields(Visitor& visit, BlurOptions& options) {
-  visit("slit_blur_px", options.slit_blur_px);
-  visit("projector_blur_px", options.projector_blur_px);
-  visit("camera_psf_px", options.camera_psf_px);
-  visit("aperture_mm", options.aperture_mm);
-  visit("subsurface_mm", options.subsurface_mm);
-  visit("subsurface_fraction", options.subsurface_fraction);
-  visit("glare_fraction", options.glare_fraction);
-  visit("glare_sigma_fraction", options.glare_sigma_fraction);
-}
+POLESCAN_OPTIONS_FIELDS(BlurOptions, slit_blur_px, projector_blur_px, camera_psf_px, aperture_mm, subsurface_mm,
+                        subsurface_fraction, glare_fraction, glare_sigma_fraction)
 
 template <class Visitor>
 void VisitFields(Visitor& visit, RenderOptions& options) {
   visit.Object("sensor", options.sensor);
   visit.Object("light", options.light);
   visit.Object("blur", options.blur);
-  visit("noise", options.noise);
+  POLESCAN_VISIT_FIELDS(noise);
 }
 
-template <class Visitor>
-void VisitFields(Visitor& visit, SwayOptions& options) {
-  visit("ap_rms_mm", options.ap_rms_mm);
-  visit("ml_rms_mm", options.ml_rms_mm);
-  visit("yaw_rms_deg", options.yaw_rms_deg);
-  visit("correlation_time_s", options.correlation_time_s);
-  visit("pivot_height_mm", options.pivot_height_mm);
-  visit("scale", options.scale);
-  visit("within_slot", options.within_slot);
-}
+POLESCAN_OPTIONS_FIELDS(SwayOptions, ap_rms_mm, ml_rms_mm, yaw_rms_deg, correlation_time_s, pivot_height_mm, scale,
+                        within_slot)
 
-template <class Visitor>
-void VisitFields(Visitor& visit, RigErrorOptions& options) {
-  visit("pole_position_mm", options.pole_position_mm);
-  visit("pole_heading_deg", options.pole_heading_deg);
-  visit("mount_angle_deg", options.mount_angle_deg);
-  visit("mount_position_mm", options.mount_position_mm);
-  visit("scale", options.scale);
-}
+POLESCAN_OPTIONS_FIELDS(RigErrorOptions, pole_position_mm, pole_heading_deg, mount_angle_deg, mount_position_mm, scale)
 
 template <class Visitor>
 void VisitFields(Visitor& visit, AcquireOptions& options) {
@@ -82,81 +45,31 @@ void VisitFields(Visitor& visit, AcquireOptions& options) {
   visit.Object("sway", options.sway);
   visit.Object("rig_error", options.rig_error);
   visit.Object("writer", options.writer);
-  visit("seed", options.seed);
-  visit("subject_id", options.subject_id);
-  visit("session_id", options.session_id);
-  visit("created_utc", options.created_utc);
+  POLESCAN_VISIT_FIELDS(seed, subject_id, session_id, created_utc);
 }
 
-template <class Visitor>
-void VisitFields(Visitor& visit, PlanOptions& options) {
-  visit("sample_spacing_mm", options.sample_spacing_mm);
-  visit("max_view_angle_deg", options.max_view_angle_deg);
-  visit("max_incidence_deg", options.max_incidence_deg);
-  visit("conflict_area_mm2", options.conflict_area_mm2);
-  visit("floor_contact_mm", options.floor_contact_mm);
-  visit("plan_slots", options.plan_slots);
-}
+POLESCAN_OPTIONS_FIELDS(PlanOptions, sample_spacing_mm, max_view_angle_deg, max_incidence_deg, conflict_area_mm2,
+                        floor_contact_mm, plan_slots)
 
-template <class Visitor>
-void VisitFields(Visitor& visit, MeshPlacementOptions& options) {
-  visit("units", options.units);
-  visit("up", options.up);
-  visit("front", options.front);
-}
+POLESCAN_OPTIONS_FIELDS(MeshPlacementOptions, units, up, front)
 
-template <class Visitor>
-void VisitFields(Visitor& visit, SkinOptions& options) {
-  visit("rgb", options.rgb);
-  visit("laser", options.laser);
-  visit("variation", options.variation);
-  visit("hair_reflectance", options.hair_reflectance);
-  visit("subsurface", options.subsurface);
-  visit("seed", options.seed);
-}
+POLESCAN_OPTIONS_FIELDS(SkinOptions, rgb, laser, variation, hair_reflectance, subsurface, seed)
 
-template <class Visitor>
-void VisitFields(Visitor& visit, CylinderTargetOptions& options) {
-  visit("diameter_mm", options.diameter_mm);
-  visit("height_mm", options.height_mm);
-  visit("columns", options.columns);
-  visit("rows", options.rows);
-  visit("facets", options.facets);
-  visit("position_mm", options.position_mm);
-  visit("rotation_deg", options.rotation_deg);
-}
+POLESCAN_OPTIONS_FIELDS(CylinderTargetOptions, diameter_mm, height_mm, columns, rows, facets, position_mm, rotation_deg)
 
-template <class Visitor>
-void VisitFields(Visitor& visit, BoardTargetOptions& options) {
-  visit("columns", options.columns);
-  visit("rows", options.rows);
-  visit("square_mm", options.square_mm);
-  visit("world_from_board", options.world_from_board);
-}
+POLESCAN_OPTIONS_FIELDS(BoardTargetOptions, columns, rows, square_mm, world_from_board)
 
-nlohmann::json ToJson(const SensorOptions& options);
-void FromJson(const JsonField& json, SensorOptions* options);
-nlohmann::json ToJson(const LightOptions& options);
-void FromJson(const JsonField& json, LightOptions* options);
-nlohmann::json ToJson(const BlurOptions& options);
-void FromJson(const JsonField& json, BlurOptions* options);
-nlohmann::json ToJson(const RenderOptions& options);
-void FromJson(const JsonField& json, RenderOptions* options);
-nlohmann::json ToJson(const SwayOptions& options);
-void FromJson(const JsonField& json, SwayOptions* options);
-nlohmann::json ToJson(const RigErrorOptions& options);
-void FromJson(const JsonField& json, RigErrorOptions* options);
-nlohmann::json ToJson(const AcquireOptions& options);
-void FromJson(const JsonField& json, AcquireOptions* options);
-nlohmann::json ToJson(const PlanOptions& options);
-void FromJson(const JsonField& json, PlanOptions* options);
-nlohmann::json ToJson(const MeshPlacementOptions& options);
-void FromJson(const JsonField& json, MeshPlacementOptions* options);
-nlohmann::json ToJson(const SkinOptions& options);
-void FromJson(const JsonField& json, SkinOptions* options);
-nlohmann::json ToJson(const CylinderTargetOptions& options);
-void FromJson(const JsonField& json, CylinderTargetOptions* options);
-nlohmann::json ToJson(const BoardTargetOptions& options);
-void FromJson(const JsonField& json, BoardTargetOptions* options);
+POLESCAN_DECLARE_OPTIONS_JSON(SensorOptions)
+POLESCAN_DECLARE_OPTIONS_JSON(LightOptions)
+POLESCAN_DECLARE_OPTIONS_JSON(BlurOptions)
+POLESCAN_DECLARE_OPTIONS_JSON(RenderOptions)
+POLESCAN_DECLARE_OPTIONS_JSON(SwayOptions)
+POLESCAN_DECLARE_OPTIONS_JSON(RigErrorOptions)
+POLESCAN_DECLARE_OPTIONS_JSON(AcquireOptions)
+POLESCAN_DECLARE_OPTIONS_JSON(PlanOptions)
+POLESCAN_DECLARE_OPTIONS_JSON(MeshPlacementOptions)
+POLESCAN_DECLARE_OPTIONS_JSON(SkinOptions)
+POLESCAN_DECLARE_OPTIONS_JSON(CylinderTargetOptions)
+POLESCAN_DECLARE_OPTIONS_JSON(BoardTargetOptions)
 
 }  // namespace polescan

@@ -12,9 +12,4 @@ polescan_add_module(NAME util
 add_dependencies(polescan_util polescan_git_revision)
 target_compile_definitions(polescan_util PRIVATE POLESCAN_VERSION="${PROJECT_VERSION}")
 
-polescan_add_test(MODULE util NAME sha256 SOURCES sha256_test.cc DEPS polescan::util)
-polescan_add_test(MODULE util NAME atomic_file SOURCES atomic_file_test.cc DEPS polescan::util)
-polescan_add_test(MODULE util NAME json SOURCES json_test.cc DEPS polescan::util)
-polescan_add_test(MODULE util NAME random SOURCES random_test.cc DEPS polescan::util)
-polescan_add_test(MODULE util NAME statistics SOURCES statistics_test.cc DEPS polescan::util)
-polescan_add_test(MODULE util NAME timer SOURCES timer_test.cc DEPS polescan::util)
+polescan_add_tests(MODULE util DEPS polescan::util NAMES sha256 atomic_file json random statistics timer)

@@ -6,12 +6,12 @@
 //
 //   template <class Visitor>
 //   void VisitFields(Visitor& visit, FuseOptions& options) {
-//     visit("merge_cell_mm", options.merge_cell_mm);
+//     POLESCAN_VISIT_FIELDS(merge_cell_mm, max_step_mm);  // plain fields, each under its own name
 //     visit.Object("slots", options.slots);          // a nested options struct (its own ToJson/FromJson)
 //     visit.Enum("color", options.color, {{ColorToGrey::kLuma, "luma"}, {ColorToGrey::kRefuse, "refuse"}});
 //   }
-//   nlohmann::json ToJson(const FuseOptions& options) { return OptionsToJson(options); }
-//   void FromJson(const JsonField& json, FuseOptions* options) { OptionsFromJson(json, options); }
+//   POLESCAN_DECLARE_OPTIONS_JSON(FuseOptions)   // in the header: ToJson and FromJson
+//   POLESCAN_DEFINE_OPTIONS_JSON(FuseOptions)    // in the .cc, from the list
 //
 // Reading: a key that is absent keeps the struct's default; a key the list
 // does not name is an InputError naming it ("fuse.json: merge_cel_mm: unknown
@@ -161,6 +161,27 @@ void OptionsFromJson(const JsonField& object, Options* options) {
 }
 
 }  // namespace polescan
+
+// visit("name", options.name) for each field named, in order: a field's JSON
+// key is its member's name, written once. Used inside VisitFields, whose
+// parameters are named visit and options. (NLOHMANN_JSON_PASTE applies a macro
+// to each argument; nlohmann_json's own type macros are built on it.)
+#define POLESCAN_VISIT_ONE_FIELD(field) visit(#field, options.field);
+#define POLESCAN_VISIT_FIELDS(...) NLOHMANN_JSON_EXPAND(NLOHMANN_JSON_PASTE(POLESCAN_VISIT_ONE_FIELD, __VA_ARGS__))
+
+// The whole VisitFields of a struct whose fields are all plain:
+//   POLESCAN_OPTIONS_FIELDS(MarchingOptions, spacing_mm, coarse_levels, lipschitz, min_edge_fraction)
+#define POLESCAN_OPTIONS_FIELDS(Options, ...)            \
+  template <class Visitor>                               \
+  void VisitFields(Visitor& visit, Options& options) {   \
+    POLESCAN_VISIT_FIELDS(__VA_ARGS__)                   \
+  }
+
+// Declares ToJson and FromJson of an options struct in its module's
+// *_options_json.h.
+#define POLESCAN_DECLARE_OPTIONS_JSON(Options)   \
+  nlohmann::json ToJson(const Options& options); \
+  void FromJson(const JsonField& json, Options* options);
 
 // Defines ToJson and FromJson of an options struct (declared in its module's
 // *_options_json.h) from its VisitFields list.

@@ -106,6 +106,19 @@ std::vector<std::string> FieldsOf(Options options) {
   return collector.fields();
 }
 
+// Reading `text` (as file `file_name`) into an Options fails with exactly `message`.
+template <class Options>
+void ExpectFromJsonError(const std::string& text, const std::string& file_name, const std::string& message) {
+  const JsonDocument document = JsonDocument::Parse(text, file_name);
+  Options ignored;
+  try {
+    FromJson(document.root(), &ignored);
+    ADD_FAILURE() << "no error for " << text;
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()), message);
+  }
+}
+
 template <class Options>
 void ExpectJsonRoundTrip(int expected_fields) {
   Options changed;
@@ -134,15 +147,8 @@ void ExpectJsonRoundTrip(int expected_fields) {
       return pointer;
     }())];
     (*object)["no_such_option"] = 1;
-    const JsonDocument bad = JsonDocument::Parse(with_typo.dump(), "options.json");
-    Options ignored;
     const std::string key = path.empty() ? "no_such_option" : path + ".no_such_option";
-    try {
-      FromJson(bad.root(), &ignored);
-      ADD_FAILURE() << "no error for " << key;
-    } catch (const InputError& e) {
-      EXPECT_EQ(std::string(e.what()), "options.json: " + key + ": unknown field");
-    }
+    ExpectFromJsonError<Options>(with_typo.dump(), "options.json", "options.json: " + key + ": unknown field");
   }
 }
 
