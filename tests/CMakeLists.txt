@@ -192,3 +192,9 @@ add_test(NAME tools/summary_schema
          COMMAND ${DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/summary_schema.py ${CMAKE_BINARY_DIR}/bin
                  $<TARGET_FILE:surface_data> ${PROJECT_SOURCE_DIR}/datasets/rigs ${PROJECT_SOURCE_DIR}/datasets/targets)
 set_tests_properties(tools/summary_schema PROPERTIES TIMEOUT 600 LABELS tools)
+
+# polescan-make-template rebuilds the shipped body template byte for byte; bad options refused.
+add_test(NAME fit/make_template_cli
+         COMMAND ${DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/make_template_cli.py
+                 $<TARGET_FILE:polescan-make-template> ${PROJECT_SOURCE_DIR}/datasets/templates)
+set_tests_properties(fit/make_template_cli PROPERTIES TIMEOUT 300 LABELS fit)

@@ -189,13 +189,15 @@ TriangleMesh ReadPly(const std::string& path) {
   PlyValueReader reader(in, header.ascii, header.big_endian, path);
   for (const PlyElement& e : elements) {
     if (e.name == "vertex") {
-      int ix = -1, iy = -1, iz = -1, ilabel = -1, izone = -1;
+      int ix = -1, iy = -1, iz = -1, ilabel = -1, izone = -1, icurves = -1, isupport = -1;
       for (std::size_t i = 0; i < e.properties.size(); ++i) {
         if (e.properties[i].name == "x") ix = int(i);
         if (e.properties[i].name == "y") iy = int(i);
         if (e.properties[i].name == "z") iz = int(i);
         if (e.properties[i].name == "label") ilabel = int(i);
         if (e.properties[i].name == "zone") izone = int(i);
+        if (e.properties[i].name == "curves") icurves = int(i);
+        if (e.properties[i].name == "support") isupport = int(i);
       }
       if (ix < 0 || iy < 0 || iz < 0) throw InputError::At(path, "header", "element vertex lacks x, y or z");
       mesh.vertices.reserve(e.count);
@@ -216,6 +218,8 @@ TriangleMesh ReadPly(const std::string& path) {
         mesh.vertices.push_back(position);
         if (ilabel >= 0) mesh.vertex_labels.push_back(std::int32_t(values[std::size_t(ilabel)]));
         if (izone >= 0) mesh.vertex_zones.push_back(std::uint8_t(values[std::size_t(izone)]));
+        if (icurves >= 0) mesh.vertex_curves.push_back(std::uint32_t(values[std::size_t(icurves)]));
+        if (isupport >= 0) mesh.vertex_support.push_back(std::uint8_t(values[std::size_t(isupport)]));
       }
     } else if (e.name == "face") {
       int index_property = -1;
@@ -257,6 +261,8 @@ TriangleMesh ReadPly(const std::string& path) {
   }
   if (!mesh.vertex_labels.empty() && mesh.vertex_labels.size() != mesh.vertices.size()) mesh.vertex_labels.clear();
   if (!mesh.vertex_zones.empty() && mesh.vertex_zones.size() != mesh.vertices.size()) mesh.vertex_zones.clear();
+  if (!mesh.vertex_curves.empty() && mesh.vertex_curves.size() != mesh.vertices.size()) mesh.vertex_curves.clear();
+  if (!mesh.vertex_support.empty() && mesh.vertex_support.size() != mesh.vertices.size()) mesh.vertex_support.clear();
   return mesh;
 }
 
@@ -308,6 +314,8 @@ TriangleMesh ReadMesh(const std::string& path) {
 void WritePly(const std::string& path, const TriangleMesh& mesh, const PlyWriteOptions& options) {
   const bool labels = options.write_labels && mesh.vertex_labels.size() == mesh.vertices.size() && !mesh.vertices.empty();
   const bool zones = options.write_labels && mesh.vertex_zones.size() == mesh.vertices.size() && !mesh.vertices.empty();
+  const bool curves = options.write_labels && mesh.vertex_curves.size() == mesh.vertices.size() && !mesh.vertices.empty();
+  const bool support = options.write_labels && mesh.vertex_support.size() == mesh.vertices.size() && !mesh.vertices.empty();
   std::ostringstream header;
   header << "ply\nformat binary_little_endian 1.0\n";
   if (!options.comment.empty()) {
@@ -319,9 +327,11 @@ void WritePly(const std::string& path, const TriangleMesh& mesh, const PlyWriteO
          << "property double x\nproperty double y\nproperty double z\n";
   if (labels) header << "property int label\n";
   if (zones) header << "property uchar zone\n";
+  if (curves) header << "property uint curves\n";
+  if (support) header << "property uchar support\n";
   header << "element face " << mesh.faces.size() << "\nproperty list uchar int vertex_indices\nend_header\n";
   std::string bytes = header.str();
-  const std::size_t vertex_size = 24 + (labels ? 4 : 0) + (zones ? 1 : 0);
+  const std::size_t vertex_size = 24 + (labels ? 4 : 0) + (zones ? 1 : 0) + (curves ? 4 : 0) + (support ? 1 : 0);
   bytes.reserve(bytes.size() + mesh.vertices.size() * vertex_size + mesh.faces.size() * 13);
   auto append = [&bytes](const void* data, std::size_t size) {
     bytes.append(static_cast<const char*>(data), size);  // x86-64 and ARM Linux are little-endian
@@ -330,6 +340,8 @@ void WritePly(const std::string& path, const TriangleMesh& mesh, const PlyWriteO
     append(mesh.vertices[v].data(), 24);
     if (labels) append(&mesh.vertex_labels[v], 4);
     if (zones) append(&mesh.vertex_zones[v], 1);
+    if (curves) append(&mesh.vertex_curves[v], 4);
+    if (support) append(&mesh.vertex_support[v], 1);
   }
   for (const auto& f : mesh.faces) {
     const std::uint8_t three = 3;

@@ -22,7 +22,9 @@ TriangleMesh ReadObj(const std::string& path);
 std::vector<std::string> ReadPlyComments(const std::string& path);
 
 struct PlyWriteOptions {
-  bool write_labels = true;     // per-vertex int "label" and uchar "zone" properties when the mesh has them
+  // Per-vertex int "label", uchar "zone", uint "curves" and uchar "support"
+  // properties, each when the mesh has it.
+  bool write_labels = true;
   std::string comment;          // one "comment" header line (provenance), may be empty
 };
 // Binary little-endian PLY, written atomically (temporary name, then rename).

@@ -51,6 +51,8 @@ TEST(MeshIo, PlyRoundTripWithLabels) {
   TriangleMesh cube = Cube(2.5);
   cube.vertex_labels = {0, 1, 2, 3, 4, 5, 6, 7};
   cube.vertex_zones = {0, 1, 2, 4, 0, 3, 0, 7};
+  cube.vertex_curves = {0, 1, 0x80000000u, 0xfffffu, 0, 6, 0, 1u << 19};
+  cube.vertex_support = {1, 0, 1, 1, 0, 0, 1, 1};
   const std::string path = (fs::path(::testing::TempDir()) / "cube.ply").string();
   WritePly(path, cube, {true, "test"});
   const TriangleMesh back = ReadMesh(path);
@@ -58,6 +60,8 @@ TEST(MeshIo, PlyRoundTripWithLabels) {
   EXPECT_EQ(back.vertices, cube.vertices);
   EXPECT_EQ(back.faces, cube.faces);
   EXPECT_EQ(back.vertex_labels, cube.vertex_labels);
+  EXPECT_EQ(back.vertex_curves, cube.vertex_curves);
+  EXPECT_EQ(back.vertex_support, cube.vertex_support);
 }
 
 TEST(MeshIo, AsciiPlyAndObjWithQuads) {

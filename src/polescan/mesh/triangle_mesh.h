@@ -24,6 +24,12 @@ struct TriangleMesh {
   std::vector<std::int32_t> vertex_labels;
   // Optional per-vertex zone bits (BodyZone: under the chin, armpits, groin); empty or #V long.
   std::vector<std::uint8_t> vertex_zones;
+  // Optional per-vertex feature-curve membership, bit c for curve c (a body
+  // template's and a fitted body's curves); empty or #V long.
+  std::vector<std::uint32_t> vertex_curves;
+  // Optional per-vertex data support (a fitted body: 1 where scan data held the
+  // vertex, 0 where the template bridged a hole); empty or #V long.
+  std::vector<std::uint8_t> vertex_support;
 
   int num_vertices() const { return int(vertices.size()); }
   int num_faces() const { return int(faces.size()); }

@@ -1,5 +1,6 @@
 polescan_add_module(NAME simulate
-  SOURCES acquire.cc simulate_options_json.cc placement.cc plan.cc ray_scene.cc render.cc subject.cc sway.cc
+  SOURCES acquire.cc simulate_options_json.cc mesh_views.cc placement.cc plan.cc ray_scene.cc render.cc subject.cc
+          sway.cc
   DEPS polescan::bundle polescan::rig polescan::mesh polescan::measure polescan::util TBB::tbb
   PRIVATE_DEPS embree opencv_core opencv_aruco opencv_imgcodecs)
 

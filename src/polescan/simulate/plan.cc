@@ -7,10 +7,10 @@
 #include <sstream>
 
 #include <fmt/format.h>
-#include <opencv2/imgcodecs.hpp>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include "polescan/simulate/mesh_views.h"
 #include "polescan/simulate/ray_scene.h"
 #include "polescan/util/atomic_file.h"
 #include "polescan/util/error.h"
@@ -458,45 +458,12 @@ std::string PlanReport::Report(const Rig& rig) const {
 
 void WriteCoverageImage(const std::string& path, const TriangleMesh& body, const std::vector<int>& face_coverage,
                         double pixel_mm) {
-  const RayScene scene(body);
-  const Eigen::Vector3d lo = body.Min(), hi = body.Max();
-  const double margin = 20;
-  const int height = int(std::ceil((hi.z() - lo.z() + 2 * margin) / pixel_mm));
-  // Views: looking along -X (the front), -Y (the left side), +X (the back), +Y (the right side).
-  const Eigen::Vector3d directions[4] = {-Eigen::Vector3d::UnitX(), -Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitX(),
-                                         Eigen::Vector3d::UnitY()};
-  std::vector<cv::Mat> views;
-  for (const Eigen::Vector3d& d : directions) {
-    const Eigen::Vector3d right = d.cross(Eigen::Vector3d::UnitZ()) * -1.0;  // image x axis, seen by the viewer
-    double r0 = 1e300, r1 = -1e300;
-    for (const auto& v : body.vertices) {
-      r0 = std::min(r0, v.dot(right));
-      r1 = std::max(r1, v.dot(right));
-    }
-    const int width = int(std::ceil((r1 - r0 + 2 * margin) / pixel_mm));
-    cv::Mat image(height, width, CV_8UC3, cv::Scalar(255, 255, 255));
-    const Eigen::Vector3d centre = 0.5 * (lo + hi);
-    for (int y = 0; y < height; ++y) {
-      for (int x = 0; x < width; ++x) {
-        const double s = r0 - margin + (x + 0.5) * pixel_mm, z = hi.z() + margin - (y + 0.5) * pixel_mm;
-        const Eigen::Vector3d origin = right * s + Eigen::Vector3d(0, 0, z) - d * 3000.0 +
-                                       (centre - centre.dot(right) * right - centre.z() * Eigen::Vector3d::UnitZ()) * 0.0;
-        const RayHit hit = scene.Intersect(origin, d);
-        if (!hit.hit) continue;
-        const int count = face_coverage[std::size_t(hit.face)];
-        const double shade = 0.35 + 0.65 * std::abs(hit.normal.dot(d));
-        cv::Vec3d bgr = count == 0 ? cv::Vec3d(40, 40, 220) : count == 1 ? cv::Vec3d(40, 180, 250) : cv::Vec3d(60, 180, 60);
-        image.at<cv::Vec3b>(y, x) = cv::Vec3b(cv::saturate_cast<uchar>(bgr[0] * shade), cv::saturate_cast<uchar>(bgr[1] * shade),
-                                              cv::saturate_cast<uchar>(bgr[2] * shade));
-      }
-    }
-    views.push_back(image);
+  std::vector<Rgb> colours(face_coverage.size());
+  for (std::size_t f = 0; f < face_coverage.size(); ++f) {
+    const int count = face_coverage[f];
+    colours[f] = count == 0 ? Rgb{220, 40, 40} : count == 1 ? Rgb{250, 180, 40} : Rgb{60, 180, 60};
   }
-  cv::Mat all;
-  cv::hconcat(views, all);
-  std::vector<uchar> png;
-  if (!cv::imencode(".png", all, png)) throw InternalError(path + ": PNG encoding failed");
-  WriteFileAtomically(path, std::string(png.begin(), png.end()));
+  WriteMeshViewsPng(path, body, colours, pixel_mm);
 }
 
 }  // namespace polescan

@@ -18,6 +18,12 @@ class Stopwatch {
   // Seconds since construction or the last Restart().
   double Seconds() const { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count(); }
   void Restart() { start_ = std::chrono::steady_clock::now(); }
+  // Seconds since construction or the last Restart() or Lap(), and restarts.
+  double Lap() {
+    const double seconds = Seconds();
+    Restart();
+    return seconds;
+  }
 
  private:
   std::chrono::steady_clock::time_point start_;
