@@ -116,8 +116,12 @@ with tempfile.TemporaryDirectory() as work:
         check(calibrate["figures"]["table1"]["bundle_adjusted"]["mean_mm"] == cal["table1"]["bundle_adjusted"]["mean_mm"],
               "calibrate: Table 1 in the summary is the calibration file's")
 
-    every = {"acquire", "body", "calibrate", "decode", "fuse", "import", "inspect", "make-fixtures", "plan",
-             "poisson-mesh"}
+    subprocess.run([surface_data, "cloud", "--body", "male", "--points", "60000", "--out", w("body-cloud.ply")],
+                   check=True, capture_output=True)
+    summarised("fit-model", w("fit.json"), w("body-cloud.ply"), "--out", w("fit.ply"), "--landmarks", w("fit-out.json"))
+    summarised("make-template", w("template.json"), "--out", w("template.ply"))
+
+    every = {t[len("polescan-"):] for t in os.listdir(bin_dir) if t.startswith("polescan-")}
     check(seen_tools == every, f"every tool wrote a valid summary (missing: {sorted(every - seen_tools)})")
 
     # Bad input: exit 2 and nothing at the summary's path.

@@ -22,38 +22,6 @@
 #include "polescan/util/version.h"
 #include "tools/common/cli.h"
 
-namespace polescan {
-namespace {
-
-// Regions in colour (left and right alike), faces on a curve in black.
-void DrawTemplate(const std::string& path, const BodyTemplate& t) {
-  static const Rgb kRegionColours[] = {
-      {230, 190, 160}, {200, 150, 120}, {120, 160, 210}, {240, 170, 90}, {240, 170, 90}, {250, 220, 110},
-      {250, 220, 110}, {190, 130, 190}, {190, 130, 190}, {120, 190, 130}, {120, 190, 130}, {90, 170, 180},
-      {90, 170, 180},  {170, 170, 170}, {170, 170, 170}};
-  std::vector<Rgb> colours;
-  for (const auto& f : t.mesh.faces) {
-    // A face with an edge on a curve: two vertices sharing a curve bit.
-    const std::uint32_t c0 = t.mesh.vertex_curves[std::size_t(f[0])], c1 = t.mesh.vertex_curves[std::size_t(f[1])],
-                        c2 = t.mesh.vertex_curves[std::size_t(f[2])];
-    if ((c0 & c1) | (c1 & c2) | (c2 & c0)) {
-      colours.push_back({25, 25, 25});
-      continue;
-    }
-    int region = kNumBodyParts;
-    for (int v : f) region = std::min(region, int(t.mesh.vertex_labels[std::size_t(v)]));
-    // The face's region: the one of its vertices not on a curve, if any.
-    for (int v : f) {
-      if (t.mesh.vertex_curves[std::size_t(v)] == 0) region = t.mesh.vertex_labels[std::size_t(v)];
-    }
-    colours.push_back(kRegionColours[region]);
-  }
-  WriteMeshViewsPng(path, t.mesh, colours, 3.0);
-}
-
-}  // namespace
-}  // namespace polescan
-
 int main(int argc, char** argv) {
   using namespace polescan;
   cli::Tool tool("make-template", "Build the body template from the generator's median body.");
@@ -90,7 +58,7 @@ int main(int argc, char** argv) {
     WriteBodyTemplate(out_path, result, VersionLine("make-template") + ", body " + body.id);
     run.AddOutput("template", out_path);
     if (!image_path.empty()) {
-      DrawTemplate(image_path, result);
+      WriteMeshViewsPng(image_path, result.mesh, RegionFaceColours(result.mesh), 3.0);
       run.AddOutput("image", image_path);
     }
     run.AddOutput("sidecar", TemplateSidecarPath(out_path));

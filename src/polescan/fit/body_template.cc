@@ -181,6 +181,35 @@ void CheckBodyTemplate(const BodyTemplate& body_template, const std::string& wha
   }
 }
 
+std::vector<std::array<std::uint8_t, 3>> RegionFaceColours(const TriangleMesh& mesh) {
+  static const std::array<std::uint8_t, 3> kRegionColours[kNumBodyParts] = {
+      {230, 190, 160}, {200, 150, 120}, {120, 160, 210}, {240, 170, 90}, {240, 170, 90}, {250, 220, 110},
+      {250, 220, 110}, {190, 130, 190}, {190, 130, 190}, {120, 190, 130}, {120, 190, 130}, {90, 170, 180},
+      {90, 170, 180},  {170, 170, 170}, {170, 170, 170}};
+  const bool curves = mesh.vertex_curves.size() == mesh.vertices.size();
+  const bool support = mesh.vertex_support.size() == mesh.vertices.size();
+  std::vector<std::array<std::uint8_t, 3>> colours;
+  colours.reserve(mesh.faces.size());
+  for (const auto& f : mesh.faces) {
+    const auto bits = [&](int k) { return curves ? mesh.vertex_curves[std::size_t(f[std::size_t(k)])] : 0u; };
+    if ((bits(0) & bits(1)) | (bits(1) & bits(2)) | (bits(2) & bits(0))) {
+      colours.push_back({25, 25, 25});
+      continue;
+    }
+    // The face's region: that of a vertex off the curves if any, else the lowest id.
+    int region = kNumBodyParts - 1;
+    for (int v : f) region = std::min(region, int(mesh.vertex_labels[std::size_t(v)]));
+    for (int v : f) {
+      if (!curves || mesh.vertex_curves[std::size_t(v)] == 0) region = mesh.vertex_labels[std::size_t(v)];
+    }
+    bool held = true;
+    for (int v : f) held = held && (!support || mesh.vertex_support[std::size_t(v)] != 0);
+    colours.push_back(held ? kRegionColours[std::clamp(region, 0, kNumBodyParts - 1)]
+                           : std::array<std::uint8_t, 3>{110, 110, 110});
+  }
+  return colours;
+}
+
 std::string TemplateSidecarPath(const std::string& ply_path) {
   return std::filesystem::path(ply_path).replace_extension(".json").string();
 }

@@ -80,6 +80,12 @@ void CheckBodyTemplate(const BodyTemplate& body_template, const std::string& wha
 BodyTemplate ReadBodyTemplate(const std::string& ply_path);
 void WriteBodyTemplate(const std::string& ply_path, const BodyTemplate& body_template, const std::string& comment);
 
+// Face colours for pictures of a template or fit (simulate/mesh_views.h):
+// each region its colour (left and right alike), faces with an edge on a
+// curve black, and, when the mesh has support flags, faces with an
+// unsupported vertex (the fit bridged a hole) grey.
+std::vector<std::array<std::uint8_t, 3>> RegionFaceColours(const TriangleMesh& mesh);
+
 // The sidecar's path: body_template.ply -> body_template.json.
 std::string TemplateSidecarPath(const std::string& ply_path);
 

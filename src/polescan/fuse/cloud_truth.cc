@@ -180,14 +180,20 @@ TriangleMesh TrueSurfaceFor(const std::string& truth_dir, const std::string& ply
 
 TriangleMesh TrueSurfaceAtSlot(const std::string& truth_dir, int slot) {
   TriangleMesh mesh = ReadMesh((std::filesystem::path(truth_dir) / "subject.ply").string());
+  mesh.Transform(TrueWorldFromSubjectAtSlot(truth_dir, slot));
+  return mesh;
+}
+
+Rigid3d TrueWorldFromSubjectAtSlot(const std::string& truth_dir, int slot) {
   const JsonDocument doc = JsonDocument::Load((std::filesystem::path(truth_dir) / "truth.json").string());
   const JsonField root = doc.root();
+  Rigid3d world_from_subject;  // the identity
   if (root.Has("sway")) {
     for (const JsonField& s : root["sway"]["slots"].Items()) {
-      if (s["slot"].Integer() == slot) mesh.Transform(RigidFromJson(s["poses"].At(0)["world_from_subject"]));
+      if (s["slot"].Integer() == slot) world_from_subject = RigidFromJson(s["poses"].At(0)["world_from_subject"]);
     }
   }
-  return mesh;
+  return world_from_subject;
 }
 
 }  // namespace polescan

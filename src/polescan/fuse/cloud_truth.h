@@ -53,6 +53,8 @@ CloudTruthReport CompareCloudWithTruth(const PointCloud& cloud, const TriangleMe
 // folder's subject.ply moved by that slot's world_from_subject (truth.json's
 // sway; as it is when the truth has none).
 TriangleMesh TrueSurfaceAtSlot(const std::string& truth_dir, int slot);
+// That slot's world_from_subject (the identity when the truth has no sway).
+Rigid3d TrueWorldFromSubjectAtSlot(const std::string& truth_dir, int slot);
 
 // The reference slot a cloud or mesh polescan wrote records in its PLY
 // header (format/cloud.md, "frame"); -1 when it records none.

@@ -41,4 +41,29 @@ double PointGrid::NearestDistance(const Eigen::Vector3d& query, double reach_mm)
   return distance <= reach_mm ? distance : std::numeric_limits<double>::infinity();
 }
 
+int PointGrid::Nearest(const Eigen::Vector3d& query, double reach_mm, double* distance) const {
+  const Eigen::Vector3f q = query.cast<float>();
+  const Eigen::Vector3i centre = Cell(query);
+  const int max_reach = std::max(1, int(std::ceil(reach_mm / cell_)));
+  float best = std::numeric_limits<float>::infinity();
+  int best_index = -1;
+  // A point found within `reach` cells is the nearest once its distance is at
+  // most reach * cell: every point nearer lies within the cube searched.
+  for (int reach = 1;; reach = std::min(2 * reach, max_reach)) {
+    ForEachSlot(centre, reach, [&](std::int32_t slot) {
+      const float d = (position_[std::size_t(slot)] - q).squaredNorm();
+      const int index = int(buckets_.entry(slot));
+      if (d < best || (d == best && index < best_index)) {
+        best = d;
+        best_index = index;
+      }
+    });
+    if ((best_index >= 0 && std::sqrt(double(best)) <= reach * cell_) || reach == max_reach) break;
+  }
+  const double found = std::sqrt(double(best));
+  if (best_index < 0 || found > reach_mm) return -1;
+  if (distance) *distance = found;
+  return best_index;
+}
+
 }  // namespace polescan

@@ -43,6 +43,11 @@ class PointGrid {
   // Distance to the nearest point (computed in float), searching the cells
   // within max(1, ceil(reach_mm / cell)); +infinity when none is within reach_mm.
   double NearestDistance(const Eigen::Vector3d& query, double reach_mm) const;
+  // The index of the nearest point within reach_mm (-1 when none), searching
+  // shells of growing size: cost grows with the distance found, not with
+  // reach_mm. Of equally near points the lowest index wins. *distance (when
+  // given) receives its distance (computed in float).
+  int Nearest(const Eigen::Vector3d& query, double reach_mm, double* distance = nullptr) const;
 
  private:
   void Build(const std::vector<Eigen::Vector3f>& points, const std::vector<int>& indices);

@@ -123,6 +123,34 @@ TEST(PointGrid, NearestDistanceMatchesBruteForce) {
   EXPECT_GT(near, 300);
 }
 
+TEST(PointGrid, NearestMatchesBruteForce) {
+  std::mt19937_64 random(23);
+  const std::vector<Eigen::Vector3f> points = RandomPoints(&random, 2000, 50.0);
+  const PointGrid grid(points, 3.0);
+  int found_count = 0;
+  for (const Eigen::Vector3f& qf : RandomPoints(&random, 400, 90.0)) {
+    const Eigen::Vector3d q = qf.cast<double>();
+    for (const double reach : {1.0, 5.0, 40.0, 200.0}) {
+      float best = std::numeric_limits<float>::infinity();
+      int best_index = -1;
+      for (std::size_t i = 0; i < points.size(); ++i) {
+        const float d = (points[i] - qf).squaredNorm();
+        if (d < best) best = d, best_index = int(i);
+      }
+      double distance = -1;
+      const int index = grid.Nearest(q, reach, &distance);
+      if (std::sqrt(double(best)) <= reach) {
+        ++found_count;
+        EXPECT_EQ(index, best_index);
+        EXPECT_EQ(distance, std::sqrt(double(best)));
+      } else {
+        EXPECT_EQ(index, -1);
+      }
+    }
+  }
+  EXPECT_GT(found_count, 700);
+}
+
 TEST(ClosestPointGrid, MatchesBruteForceOnRandomTriangles) {
   std::mt19937_64 random(19);
   std::uniform_real_distribution<double> uniform(-80, 80), offset(-12, 12);

@@ -28,6 +28,7 @@
 #include <string>
 #include <type_traits>
 #include <utility>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -62,6 +63,17 @@ void FromJsonValue(OptionsJsonTag, const JsonField& field, Integer* value) {
   } else {
     *value = Integer(field.IntegerIn(std::numeric_limits<Integer>::min(), std::numeric_limits<Integer>::max()));
   }
+}
+
+// Lists of numbers (a schedule of stiffnesses, say).
+inline nlohmann::json ToJsonValue(OptionsJsonTag, const std::vector<double>& values) { return values; }
+inline void FromJsonValue(OptionsJsonTag, const JsonField& field, std::vector<double>* values) {
+  *values = field.Numbers();
+}
+// For the round-trip tests (util/options_json_testing.h): another value.
+inline void PerturbValue(OptionsJsonTag, int salt, std::vector<double>* values) {
+  for (double& v : *values) v = v * 1.25 + 0.001 * salt;
+  values->push_back(0.5 + salt);
 }
 
 template <class Enum>

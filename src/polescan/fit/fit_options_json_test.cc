@@ -1,0 +1,13 @@
+#include "polescan/fit/fit_options_json.h"
+
+#include <gtest/gtest.h>
+
+#include "polescan/util/options_json_testing.h"
+
+namespace polescan {
+namespace {
+
+TEST(FitOptionsJson, FitOptionsRoundTrip) { testing::ExpectJsonRoundTrip<FitOptions>(12); }
+
+}  // namespace
+}  // namespace polescan

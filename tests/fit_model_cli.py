@@ -1,0 +1,111 @@
+#!/usr/bin/python3
+"""polescan-fit-model through its command line, on clouds sampled from the
+generator's median woman (0.25 mm noise, soles and armpits unseen): the fit is
+the template (closed, every vertex with its region, curve bits and support),
+lies within 1 mm mean and 3 mm p99 of the true surface over the captured
+area, has the same bytes at 1 and 2 threads, and its JSON carries landmarks
+and per-region residuals. Bad input (an empty cloud, an ellipsoid, two people,
+a person cut off at the knees, a cloud without normals) gives one line naming
+the file, exit 2, and nothing written."""
+import json
+import os
+import struct
+import subprocess
+import sys
+import tempfile
+
+from checks import check, check_refused, finish
+
+tool, surface_data = sys.argv[1:3]
+
+
+def run(*args):
+    return subprocess.run([str(a) for a in args], capture_output=True, text=True)
+
+
+def read_cloud(path):
+    """Header lines and raw vertex records of a binary cloud PLY (float x y z nx ny nz ...)."""
+    with open(path, "rb") as f:
+        data = f.read()
+    end = data.index(b"end_header\n") + len(b"end_header\n")
+    header = data[:end].decode().split("\n")
+    count = int(next(l for l in header if l.startswith("element vertex")).split()[2])
+    props = [l.split()[1:] for l in header if l.startswith("property")]
+    size = sum({"float": 4, "uchar": 1, "double": 8, "int": 4}[t] for t, _ in props)
+    return header, [data[end + i * size:end + (i + 1) * size] for i in range(count)]
+
+
+def write_cloud(path, header, records):
+    lines = [l if not l.startswith("element vertex") else f"element vertex {len(records)}" for l in header]
+    with open(path, "wb") as f:
+        f.write("\n".join(lines).encode())
+        f.write(b"".join(records))
+
+
+def ply_vertex_properties(path):
+    with open(path, "rb") as f:
+        header = []
+        while True:
+            line = f.readline().decode().rstrip("\n")
+            header.append(line)
+            if line == "end_header":
+                return header
+
+
+with tempfile.TemporaryDirectory() as tmp:
+    w = lambda name: os.path.join(tmp, name)
+    made = run(surface_data, "cloud", "--body", "female", "--points", "150000", "--seed", "3", "--out", w("cloud.ply"),
+               "--truth", w("truth.ply"))
+    check(made.returncode == 0, f"surface_data made the cloud {made.stderr}")
+
+    one = run(tool, w("cloud.ply"), "--out", w("fit1.ply"), "--landmarks", w("fit1.json"), "--threads", "1")
+    check(one.returncode == 0, f"fit-model exits 0 {one.stderr[-300:]}")
+    two = run(tool, w("cloud.ply"), "--out", w("fit2.ply"), "--landmarks", w("fit2.json"), "--threads", "2",
+              "--summary", w("summary.json"))
+    check(two.returncode == 0, f"fit-model exits 0 at 2 threads {two.stderr[-300:]}")
+    check(open(w("fit1.ply"), "rb").read() == open(w("fit2.ply"), "rb").read(), "the same fit bytes at 1 and 2 threads")
+
+    header = ply_vertex_properties(w("fit2.ply"))
+    for prop in ("property int label", "property uint curves", "property uchar support"):
+        check(prop in header, f"fit.ply has {prop}")
+    accuracy = run(surface_data, "accuracy", w("fit2.ply"), "--truth", w("truth.ply"), "--cloud", w("cloud.ply"))
+    check(accuracy.returncode == 0, f"surface_data accuracy ran {accuracy.stderr}")
+    if accuracy.returncode == 0:
+        a = json.loads(accuracy.stdout)
+        check(a["closed_manifold"], "the fit is a closed 2-manifold")
+        check(a["mesh_to_truth"]["mean_mm"] <= 1.0, f"fit to truth mean {a['mesh_to_truth']['mean_mm']:.3f} mm <= 1.0")
+        check(a["mesh_to_truth"]["p99_mm"] <= 3.0, f"fit to truth p99 {a['mesh_to_truth']['p99_mm']:.3f} mm <= 3.0")
+    fit = json.load(open(w("fit2.json")))
+    check(fit["format_name"] == "polescan-fit", "fit.json names its format")
+    check(len(fit["regions"]) == 15 and all(r["vertices"] > 0 for r in fit["regions"]), "15 regions with vertices")
+    check(all(r["supported"] > 0.4 * r["vertices"] for r in fit["regions"]), "every region mostly held by data")
+    for name in ("crotch", "axilla_left", "acromion_right", "vertex"):
+        check(name in fit["landmarks_mm"], f"landmark {name} in fit.json")
+    summary = json.load(open(w("summary.json")))
+    check(abs(summary["figures"]["stature_mm"] - fit["stature_mm"]) < 1e-9, "the summary's figures are fit.json's")
+
+    # Bad input.
+    cloud_header, records = read_cloud(w("cloud.ply"))
+    z_of = lambda r: struct.unpack_from("<f", r, 8)[0]
+    write_cloud(w("empty.ply"), cloud_header, [])
+    check_refused(run(tool, w("empty.ply"), "--out", w("o1.ply")), w("o1.ply"), "no points", "an empty cloud")
+    write_cloud(w("knees.ply"), cloud_header, [r for r in records if z_of(r) > 500])
+    check_refused(run(tool, w("knees.ply"), "--out", w("o2.ply")), w("o2.ply"), "misses the feet", "cut off at the knees")
+    shifted = []
+    for r in records:
+        x, y, z = struct.unpack_from("<fff", r, 0)
+        shifted.append(struct.pack("<fff", x, y + 700.0, z) + r[12:])
+    write_cloud(w("two.ply"), cloud_header, records + shifted)
+    check_refused(run(tool, w("two.ply"), "--out", w("o3.ply")), w("o3.ply"), "more than one person", "two people")
+    made = run(surface_data, "cloud", "--ellipsoid", "150", "150", "850", "--points", "50000", "--out", w("egg.ply"))
+    egg_header, egg = read_cloud(w("egg.ply"))
+    lifted = [struct.pack("<fff", *(v + (850.0 if i == 2 else 0.0) for i, v in enumerate(struct.unpack_from("<fff", r, 0))))
+              + r[12:] for r in egg]
+    write_cloud(w("column.ply"), egg_header, lifted)
+    check_refused(run(tool, w("column.ply"), "--out", w("o4.ply")), w("o4.ply"), "not a person", "a column (the cylinder)")
+    bare = [l for l in cloud_header if not l.startswith(("property float n"))]
+    write_cloud(w("bare.ply"), bare, [r[:12] + r[24:] for r in records])
+    check_refused(run(tool, w("bare.ply"), "--out", w("o5.ply")), w("o5.ply"), "no normals", "a cloud without normals")
+    check_refused(run(tool, w("cloud.ply"), "--out", w("o6.ply"), "--template", w("no-such.ply")), w("o6.ply"),
+                  "no-such.ply", "a missing template")
+finish()
