@@ -261,6 +261,8 @@ Girth MeasureGirth(std::vector<Contour> contours, const Plane& plane, const std:
     points.insert(points.end(), kept.begin(), kept.end());
   }
   if (points.size() < 3) throw InputError(what + ": nothing of the selected contour lies on the kept side");
+  girth.kept = points;
+  girth.plane = plane;
   girth.hull = ConvexHull(std::move(points));
   girth.girth_mm = ClosedPolylineLength(girth.hull);
   girth.contours = std::move(contours);

@@ -105,6 +105,8 @@ struct Girth {
   int num_contours = 0;      // closed contours in the whole slice
   std::vector<int> selected; // indices of the selected contours, ascending
   std::vector<Eigen::Vector2d> hull;  // the tape's path, plane coordinates, counter-clockwise
+  std::vector<Eigen::Vector2d> kept;  // the selected contours' points on the kept sides (plane coordinates)
+  Plane plane;                        // the measuring plane
   std::vector<Contour> contours;      // the whole slice
 };
 
