@@ -10,7 +10,7 @@
 // turns the table into a multivariate normal.
 #pragma once
 
-#include "polescan/body/sex.h"
+#include "polescan/measure/sex.h"
 
 namespace polescan {
 

@@ -57,14 +57,6 @@ std::string SexLetter(Sex sex) { return sex == Sex::kMale ? "M" : "F"; }
 
 }  // namespace
 
-std::string ToString(Sex sex) { return sex == Sex::kMale ? "male" : "female"; }
-
-Sex SexFromString(const std::string& text, const std::string& field) {
-  if (text == "male") return Sex::kMale;
-  if (text == "female") return Sex::kFemale;
-  throw InputError::At("", field, "\"" + text + "\" is not one of male, female");
-}
-
 const std::vector<std::string>& TargetKeys() { return BodyMeasurementKeys(); }
 
 const std::vector<std::string>& DriverKeys() {

@@ -25,7 +25,7 @@
 
 #include <Eigen/Core>
 
-#include "polescan/body/sex.h"
+#include "polescan/measure/sex.h"
 #include "polescan/util/json.h"
 #include "polescan/util/random.h"
 

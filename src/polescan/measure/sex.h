@@ -1,6 +1,7 @@
-// The sex of a body: it selects the ANSUR II statistics (men and women were
-// surveyed and summarised separately) and a few shape rules of the generator
-// (bust for women).
+// The sex of a body: it selects which body measurements apply (ISO 8559-1
+// defines some for women only), the ANSUR II statistics (men and women were
+// surveyed and summarised separately) and a few shape rules of the body
+// generator (bust for women).
 #pragma once
 
 #include <string>
