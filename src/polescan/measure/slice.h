@@ -67,6 +67,13 @@ struct SliceStats {
 // the mesh is not a consistently oriented manifold along the cut.
 std::vector<Contour> SliceMesh(const TriangleMesh& mesh, const Plane& plane, SliceStats* stats = nullptr);
 
+// The faces of `mesh` that reach signed distances in [0, depth] from `plane`
+// (every face that a parallel plane at such a distance cuts), in their order,
+// with their vertices numbered in order of first use. Slicing it at a parallel
+// plane in that range gives the contours of SliceMesh(mesh, ...), point for
+// point, at a fraction of the cost when many parallel planes are cut.
+TriangleMesh FacesBetweenPlanes(const TriangleMesh& mesh, const Plane& plane, double depth);
+
 // ---- 2D polygon geometry (plane coordinates, mm) ----
 
 // Length of a closed polyline.

@@ -153,6 +153,27 @@ TEST(Slice, OpenMeshesDropChainsThatLeaveTheMesh) {
   EXPECT_THROW(SliceMesh(flipped, Plane::Horizontal(20)), InputError);
 }
 
+TEST(Slice, ABandBetweenPlanesSlicesLikeTheWholeMesh) {
+  // A tilted cone-like prism stack: 5 rings, planes oblique to them.
+  TriangleMesh mesh = Prism(Ellipse(80, 50, 300), 0, 400, 5);
+  for (int r = 0; r < 5; ++r) {
+    for (int i = 0; i < 300; ++i) mesh.vertices[std::size_t(r * 300 + i)].head<2>() *= 1.0 - 0.1 * r;
+  }
+  const Eigen::Vector3d normal = Eigen::Vector3d(0.2, -0.1, 1).normalized();
+  const Plane begin(Eigen::Vector3d(0, 0, 120), normal);
+  const TriangleMesh band = FacesBetweenPlanes(mesh, begin, 150);
+  EXPECT_LT(band.num_faces(), mesh.num_faces());
+  EXPECT_LT(band.num_vertices(), mesh.num_vertices());
+  for (double d : {0.0, 0.5, 75.0, 149.9, 150.0}) {
+    const Plane plane(begin.point + d * normal, normal);
+    const std::vector<Contour> whole = SliceMesh(mesh, plane), part = SliceMesh(band, plane);
+    ASSERT_EQ(whole.size(), 1u) << d;
+    ASSERT_EQ(part.size(), 1u) << d;
+    EXPECT_EQ(whole[0].points, part[0].points) << d;
+  }
+  EXPECT_EQ(FacesBetweenPlanes(mesh, Plane::Horizontal(500), 10).num_faces(), 0);
+}
+
 TEST(Polygon, HullAndContainment) {
   const std::vector<Eigen::Vector2d> square = {{0, 0}, {1, 0}, {1, 1}, {0, 1}, {0.5, 0.5}, {0.5, 0}};
   const auto hull = ConvexHull(square);
