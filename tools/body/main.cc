@@ -24,9 +24,12 @@ namespace {
 
 nlohmann::json BodyFigures(const GeneratedBody& body) {
   nlohmann::json measurements = nlohmann::json::object();
-  for (const std::string& key : BodyMeasurementKeys()) {
-    measurements[key] = {{"target_mm", body.targets_mm.at(key)}, {"measured_mm", body.measured_mm.at(key)},
-                         {"deviation_mm", body.deviation_mm.at(key)}};
+  for (const std::string& key : BodyMeasurementKeys(body.sex)) {
+    measurements[key] = {{"measured_mm", body.measured_mm.at(key)}};
+    if (body.targets_mm.count(key)) {
+      measurements[key]["target_mm"] = body.targets_mm.at(key);
+      measurements[key]["deviation_mm"] = body.deviation_mm.at(key);
+    }
   }
   return {{"id", body.id}, {"sex", ToString(body.sex)}, {"vertices", body.mesh.num_vertices()},
           {"faces", body.mesh.num_faces()}, {"iterations", body.iterations}, {"converged", body.converged},
@@ -39,9 +42,14 @@ void PrintTable(const GeneratedBody& body, double seconds) {
                            ToString(body.sex), body.mesh.num_vertices(), body.mesh.num_faces(), body.iterations,
                            seconds, body.converged ? "" : "  NOT CONVERGED");
   std::cout << "  measurement        target (mm)   measured (mm)   deviation (mm)\n";
-  for (const std::string& key : BodyMeasurementKeys()) {
-    std::cout << fmt::format("  {:<17} {:>12.1f}   {:>13.2f}   {:>+14.2f}\n", key, body.targets_mm.at(key),
-                             body.measured_mm.at(key), body.deviation_mm.at(key));
+  // The targets, then the measurements the generator takes without fitting them.
+  for (const std::string& key : BodyMeasurementKeys(body.sex)) {
+    if (body.targets_mm.count(key)) {
+      std::cout << fmt::format("  {:<17} {:>12.1f}   {:>13.2f}   {:>+14.2f}\n", key, body.targets_mm.at(key),
+                               body.measured_mm.at(key), body.deviation_mm.at(key));
+    } else {
+      std::cout << fmt::format("  {:<17} {:>12}   {:>13.2f}   {:>14}\n", key, "-", body.measured_mm.at(key), "-");
+    }
   }
   std::cout << fmt::format("  worst |deviation| {:.2f} mm (tolerance {:.2f} mm)\n", body.MaxAbsDeviation(),
                            body.tolerance_mm);

@@ -197,7 +197,7 @@ GeneratedBody GenerateBody(const BodyParameters& parameters, const GenerateBodyO
     }
     const TriangleMesh slabs = MarchTetrahedra(FieldOf(shape), shape.Bounds(), marching,
                                                MeasurementRegions(landmarks, options.grid_mm), seeds);
-    const BodyMeasurements measured = MeasureBody(slabs, landmarks);
+    const BodyMeasurements measured = MeasureBody(slabs, landmarks, TargetKeys());
     const ControlVector r = Residual(measured.values_mm, targets);
     body.iterations = iteration;
     const double error = r.cwiseAbs().maxCoeff();
@@ -248,7 +248,7 @@ GeneratedBody GenerateBody(const BodyParameters& parameters, const GenerateBodyO
                   stopwatch.Seconds(), body.mesh.num_faces());
   }
   stopwatch.Restart();
-  const BodyMeasurements measured = MeasureBody(body.mesh, body.landmarks);
+  const BodyMeasurements measured = MeasureBody(body.mesh, body.landmarks, BodyMeasurementKeys(parameters.sex));
   spdlog::debug("{}: measured in {:.3f} s", parameters.id, stopwatch.Seconds());
   body.measured_mm = measured.values_mm;
   for (const auto& [key, value] : targets) body.deviation_mm[key] = body.measured_mm.at(key) - value;

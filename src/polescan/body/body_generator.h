@@ -19,7 +19,9 @@
 // measuring planes: the lattice is fixed in the world, so those triangles are
 // the full mesh's triangles there, and the measurements are the same. The full
 // mesh then loses its shortest edges away from those regions
-// (collapse_fraction) and is measured once more: measured_mm are those values.
+// (collapse_fraction) and is measured once more, for every measurement of its
+// sex (BodyMeasurementKeys(sex): the nine targets and the others, which it
+// measures without fitting them): measured_mm are those values.
 //
 // World frame: mm, +Z up, feet on z = 0, facing +X, left side towards +Y.
 // Deterministic: the same parameters and options give the same mesh bytes at
@@ -64,12 +66,13 @@ struct GeneratedBody {
   // Per vertex: BodyZone bits (kZoneSubmental | kZoneAxillary | kZoneGroin).
   std::vector<std::uint8_t> zones;
   // Surface landmarks: the ones the measurement definitions use, plus vertex,
-  // cervicale, suprasternale, submental, axilla_*, radiale_*, stylion_*,
-  // knee_*, lateral_malleolus_*, gluteal_furrow_left.
+  // suprasternale, submental, and the left-side mirror images (radiale_left,
+  // stylion_left, knee_left, lateral_femoral_epicondyle_left, lateral_malleolus_left,
+  // gluteal_furrow_left).
   Landmarks landmarks;
-  std::map<std::string, double> targets_mm;   // the nine targets
-  std::map<std::string, double> measured_mm;  // the same keys, measured on `mesh`
-  std::map<std::string, double> deviation_mm; // measured - target
+  std::map<std::string, double> targets_mm;   // the nine targets (TargetKeys())
+  std::map<std::string, double> measured_mm;  // every key of BodyMeasurementKeys(sex), measured on `mesh`
+  std::map<std::string, double> deviation_mm; // measured - target, for the targets' keys
   int iterations = 0;       // measurements made
   bool converged = false;   // every |deviation| <= tolerance
   double grid_mm = 0, tolerance_mm = 0;

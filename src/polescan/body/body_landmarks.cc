@@ -12,6 +12,37 @@ namespace {
 
 constexpr double kNotFound = 1e6;  // the height of a crotch probe that hit nothing, mm
 
+// The inframammary fold below `bust_point`: on the front profile of the body
+// in the sagittal plane through the bust point, between it and the tenth-rib
+// level, the point deepest behind the chord joining the profile's two ends
+// (where a ruler laid from the bust point down to the ribs bridges the
+// crease), by 4 mm steps refined to 0.5 mm.
+Eigen::Vector3d InframammaryFold(const BodyShape& shape, const Eigen::Vector3d& bust_point, double z_rib,
+                                 const std::string& name) {
+  auto front_at = [&](double z) {
+    const auto hit = shape.CastRay({0, bust_point.y(), z}, Eigen::Vector3d::UnitX(), 400);
+    if (!hit) throw InternalError("body generator: landmark " + name + ": no front surface at z = " + std::to_string(z));
+    return *hit;
+  };
+  const Eigen::Vector3d rib = front_at(z_rib);
+  // How far the profile at z lies behind the chord, horizontally.
+  auto depth = [&](const Eigen::Vector3d& p) {
+    const double t = (bust_point.z() - p.z()) / (bust_point.z() - rib.z());
+    return bust_point.x() + t * (rib.x() - bust_point.x()) - p.x();
+  };
+  Eigen::Vector3d best = rib;
+  auto consider = [&](double z) {
+    const Eigen::Vector3d p = front_at(z);
+    if (depth(p) > depth(best)) best = p;
+  };
+  for (double z = bust_point.z() - 4; z > z_rib; z -= 4) consider(z);
+  const double z_best = best.z();
+  for (double z = z_best - 3.5; z <= z_best + 3.5; z += 0.5) {
+    if (z < bust_point.z() && z > z_rib) consider(z);
+  }
+  return best;
+}
+
 }  // namespace
 
 Landmarks FindBodyLandmarks(const BodyShape& shape) {
@@ -37,7 +68,11 @@ Landmarks FindBodyLandmarks(const BodyShape& shape) {
     put("radiale" + suffix, MirrorToSide(anatomy.elbow_left + 0.02 * (anatomy.wrist_left - anatomy.elbow_left), side),
         MirrorToSide(lateral, side));
     put("stylion" + suffix, MirrorToSide(anatomy.wrist_left, side), x);
-    put("chest_point" + suffix, {0, side * anatomy.chest_point_y, anatomy.z_chest}, x);
+    const Eigen::Vector3d chest_point = put("chest_point" + suffix, {0, side * anatomy.chest_point_y, anatomy.z_chest}, x);
+    if (anatomy.bust) {
+      out["inframammary_fold" + suffix] =
+          InframammaryFold(shape, chest_point, anatomy.z_rib, "inframammary_fold" + suffix);
+    }
     // The armpit's apex: the highest point of the gap between the arm and the
     // side of the trunk, where rays cast up from below it stop highest (where
     // the arm touches the trunk, the top of the gap is the bottom of the contact).
@@ -65,6 +100,8 @@ Landmarks FindBodyLandmarks(const BodyShape& shape) {
       out["axilla" + suffix] = *apex;
     }
     put("knee" + suffix, MirrorToSide(anatomy.knee_left, side), x);
+    put("lateral_femoral_epicondyle" + suffix, MirrorToSide(anatomy.knee_left, side),
+        MirrorToSide(Eigen::Vector3d::UnitY(), side));
     put("lateral_malleolus" + suffix, MirrorToSide(anatomy.ankle_left, side),
         MirrorToSide(Eigen::Vector3d::UnitY(), side));
   }

@@ -57,7 +57,11 @@ std::string SexLetter(Sex sex) { return sex == Sex::kMale ? "M" : "F"; }
 
 }  // namespace
 
-const std::vector<std::string>& TargetKeys() { return BodyMeasurementKeys(); }
+const std::vector<std::string>& TargetKeys() {
+  static const std::vector<std::string> keys = {kStature,    kChestGirth,   kWaistGirth, kHipGirth,       kNeckGirth,
+                                                kThighGirth, kCrotchHeight, kArmLength,  kShoulderBreadth};
+  return keys;
+}
 
 const std::vector<std::string>& DriverKeys() {
   static const std::vector<std::string> keys = [] {

@@ -5,10 +5,14 @@
 //   BodyParameters custom = ParseBodyParameters(JsonDocument::Load("PARAMS.json"));
 //
 // Dimensions are keyed by snake_case names. Nine are *targets*, the
-// measurements the generator must reproduce (BodyMeasurementKeys() of
-// measure/body_measurements.h, with their definitions); the others are
-// *drivers*, ANSUR II variables that shape the rest of the body (heights of
-// landmarks, breadths and depths, limb girths, head, hands and feet). Every
+// measurements the generator must reproduce (TargetKeys(), nine of the
+// BodyMeasurementKeys() of measure/body_measurements.h, with their
+// definitions); the others are *drivers*, ANSUR II variables that shape the
+// rest of the body (heights of landmarks, breadths and depths, limb girths,
+// head, hands and feet). Some drivers share their key with a measurement the
+// generator only measures (cervicale_height, waist_height, calf_girth,
+// ankle_girth, wrist_girth): the driver is the ANSUR II value that
+// measurement reproduces, to within how the shape is built. Every
 // dimension except arm_length is one ANSUR II variable (DimensionAnsurName);
 // arm_length is acromionradialelength + radialestylionlength, and the drivers
 // upper_arm_length and forearm_length only set how it divides.
@@ -69,7 +73,10 @@ struct BodyParameters {
   void Check() const;
 };
 
-// The nine measurements the generator reproduces (BodyMeasurementKeys()).
+// The nine measurements the generator reproduces, in BodyMeasurementKeys()
+// order: stature, chest, waist, hip, neck and thigh girths, crotch height, arm
+// length, shoulder breadth. It measures the other BodyMeasurementKeys(sex) on
+// its mesh without fitting them.
 const std::vector<std::string>& TargetKeys();
 // The shape drivers (ANSUR II variables that are not targets), in table order.
 const std::vector<std::string>& DriverKeys();

@@ -263,6 +263,7 @@ void BodyShape::BuildTrunk() {
     const double r = 0.26 * breadth;
     const double bust_x = chest_depth * s - chest.back;
     anatomy_.chest_point_y = 0.34 * breadth;
+    anatomy_.bust = true;
     // A teardrop: from high on the chest wall, inside it, down and forwards to
     // a round lower pole whose front is the bust point.
     const Eigen::Vector3d top(chest.front * 0.50, 0.85 * anatomy_.chest_point_y, anatomy_.z_chest + 1.0 * r);

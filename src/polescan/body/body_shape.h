@@ -63,6 +63,7 @@ struct BodyAnatomy {
   double z_suprasternale = 0, z_menton = 0, z_tragion = 0;
   double furrow_drop = 0;
   double chest_point_y = 0, buttock_point_y = 0;
+  bool bust = false;  // breasts on the chest (women): the inframammary folds exist
   double trunk_bottom_centre_x = 0;
   double head_centre_x = 0, head_length = 0;
   Eigen::Vector3d shoulder_joint_left, hip_joint_left;  // mirrored for the right side

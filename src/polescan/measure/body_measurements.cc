@@ -1,5 +1,6 @@
 #include "polescan/measure/body_measurements.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -30,13 +31,156 @@ Girth HorizontalGirth(const TriangleMesh& mesh, double z, const std::vector<Eige
   return MeasureGirth(SliceMesh(mesh, plane), plane, references, keep, key);
 }
 
+// The trunk under the arms: keep (p - axilla_left) . lateral <= 0 and
+// (p - axilla_right) . lateral >= 0.
+std::vector<KeepSide> UnderTheArms(const Landmarks& landmarks, const Eigen::Vector3d& lateral) {
+  return {{RequireLandmark(landmarks, kLandmarkAxillaLeft), lateral},
+          {RequireLandmark(landmarks, kLandmarkAxillaRight), -lateral}};
+}
+
+// The unit vector from landmark `from` to landmark `to` (a limb axis).
+Eigen::Vector3d LimbAxis(const Landmarks& landmarks, const char* from, const char* to) {
+  const Eigen::Vector3d d = RequireLandmark(landmarks, to) - RequireLandmark(landmarks, from);
+  if (d.norm() < 1) {
+    throw InputError(std::string("landmarks: ") + from + ", " + to + ": they must lie apart (a limb axis)");
+  }
+  return d.normalized();
+}
+
+// The tape in the plane through `at` perpendicular to `axis`, around the contour of `at`.
+Girth PerpendicularGirth(const TriangleMesh& mesh, const Eigen::Vector3d& at, const Eigen::Vector3d& axis,
+                         const std::vector<KeepSide>& keep, const std::string& key) {
+  const Plane plane(at, axis);
+  return MeasureGirth(SliceMesh(mesh, plane), plane, {at}, keep, key);
+}
+
+// The largest (or smallest) girth in the planes perpendicular to to - from
+// through the points from + t (to - from), t in [t_begin, t_end]: at most
+// kGirthSearchStepMm apart along the axis, then at most kGirthSearchRefineMm
+// apart within one step of the best of those (the first of equals). Only the
+// band of faces between the end planes is sliced (the same triangles there,
+// so the same contours).
+Girth ExtremeGirthAlong(const TriangleMesh& mesh, const Eigen::Vector3d& from, const Eigen::Vector3d& to, double t_begin,
+                        double t_end, const std::vector<KeepSide>& keep, bool largest, const std::string& key) {
+  const Eigen::Vector3d axis = (to - from).normalized();
+  const double length = (to - from).norm();
+  const Plane begin(from + t_begin * (to - from), axis);
+  const TriangleMesh band = FacesBetweenPlanes(mesh, begin, (t_end - t_begin) * length);
+  std::optional<Girth> best;
+  double best_t = t_begin;
+  auto consider = [&](double t) {
+    Girth g = PerpendicularGirth(band, from + t * (to - from), axis, keep, key);
+    if (!best || (largest ? g.girth_mm > best->girth_mm : g.girth_mm < best->girth_mm)) {
+      best = std::move(g);
+      best_t = t;
+    }
+  };
+  const int steps = std::max(1, int(std::ceil((t_end - t_begin) * length / kGirthSearchStepMm)));
+  const double dt = (t_end - t_begin) / steps;
+  for (int i = 0; i <= steps; ++i) consider(t_begin + i * dt);
+  const double centre = best_t;
+  const int fine = int(std::ceil(dt * length / kGirthSearchRefineMm));
+  for (int i = -fine; i <= fine; ++i) {
+    const double t = centre + i * (dt / fine);
+    if (i != 0 && t >= t_begin && t <= t_end) consider(t);
+  }
+  return *best;
+}
+
+// The girth `key` of BodyMeasurementKeys(), or nullopt when `key` is not a girth.
+std::optional<Girth> MeasureNamedGirth(const TriangleMesh& mesh, const Landmarks& landmarks, const std::string& key) {
+  auto landmark = [&](const char* name) -> const Eigen::Vector3d& { return RequireLandmark(landmarks, name); };
+  if (key == kChestGirth) {
+    const Eigen::Vector3d &left = landmark(kLandmarkChestPointLeft), &right = landmark(kLandmarkChestPointRight);
+    return HorizontalGirth(mesh, 0.5 * (left.z() + right.z()), {left, right},
+                           UnderTheArms(landmarks, LateralAxis(landmarks)), key);
+  }
+  if (key == kUnderBustGirth) {
+    const Eigen::Vector3d &left = landmark(kLandmarkInframammaryFoldLeft),
+                          &right = landmark(kLandmarkInframammaryFoldRight);
+    return HorizontalGirth(mesh, 0.5 * (left.z() + right.z()), {left, right},
+                           UnderTheArms(landmarks, LateralAxis(landmarks)), key);
+  }
+  if (key == kWaistGirth) {
+    const Eigen::Vector3d& omphalion = landmark(kLandmarkOmphalion);
+    return HorizontalGirth(mesh, omphalion.z(), {omphalion}, {}, key);
+  }
+  if (key == kHipGirth) {
+    const Eigen::Vector3d& buttock = landmark(kLandmarkButtockPoint);
+    const Eigen::Vector3d mirror = MirrorInMidsagittalPlane(buttock, landmark(kLandmarkCrotch), LateralAxis(landmarks));
+    return HorizontalGirth(mesh, buttock.z(), {buttock, mirror}, {}, key);
+  }
+  if (key == kNeckGirth) {
+    const Plane plane = NeckGirthPlane(landmarks);
+    const Eigen::Vector3d centre = 0.5 * (landmark(kLandmarkNeckFront) + landmark(kLandmarkNeckBack));
+    return MeasureGirth(SliceMesh(mesh, plane), plane, {centre}, {}, key);
+  }
+  // The right leg lies on the -lateral side of the midsagittal plane: keep
+  // (p - crotch) . lateral <= 0. The right arm lies beyond the right armpit:
+  // keep (p - axilla_right) . lateral <= 0.
+  const auto right_leg = [&] { return std::vector<KeepSide>{{landmark(kLandmarkCrotch), LateralAxis(landmarks)}}; };
+  const auto right_arm = [&] {
+    return std::vector<KeepSide>{{landmark(kLandmarkAxillaRight), LateralAxis(landmarks)}};
+  };
+  if (key == kThighGirth) {
+    const Eigen::Vector3d& furrow = landmark(kLandmarkGlutealFurrowRight);
+    return HorizontalGirth(mesh, furrow.z(), {furrow}, right_leg(), key);
+  }
+  if (key == kKneeGirth) {
+    return PerpendicularGirth(mesh, landmark(kLandmarkKneeRight),
+                              LimbAxis(landmarks, kLandmarkLateralFemoralEpicondyleRight, kLandmarkLateralMalleolusRight),
+                              right_leg(), key);
+  }
+  if (key == kCalfGirth || key == kAnkleGirth) {
+    LimbAxis(landmarks, kLandmarkLateralFemoralEpicondyleRight, kLandmarkLateralMalleolusRight);  // they lie apart
+    const Eigen::Vector3d &knee = landmark(kLandmarkLateralFemoralEpicondyleRight),
+                          &ankle = landmark(kLandmarkLateralMalleolusRight);
+    return key == kCalfGirth ? ExtremeGirthAlong(mesh, knee, ankle, 0.20, 0.50, right_leg(), true, key)
+                             : ExtremeGirthAlong(mesh, ankle, knee, 0.0, 0.35, right_leg(), false, key);
+  }
+  if (key == kUpperArmGirth) {
+    const Eigen::Vector3d middle = 0.5 * (landmark(kLandmarkAcromionRight) + landmark(kLandmarkRadialeRight));
+    return PerpendicularGirth(mesh, middle, LimbAxis(landmarks, kLandmarkAcromionRight, kLandmarkRadialeRight),
+                              right_arm(), key);
+  }
+  if (key == kWristGirth) {
+    return PerpendicularGirth(mesh, landmark(kLandmarkStylionRight),
+                              LimbAxis(landmarks, kLandmarkRadialeRight, kLandmarkStylionRight), right_arm(), key);
+  }
+  return std::nullopt;
+}
+
+// The length `key` of BodyMeasurementKeys() (a height, breadth or length),
+// or nullopt when `key` is not one.
+std::optional<double> MeasureNamedLength(const TriangleMesh& mesh, const Landmarks& landmarks, const std::string& key) {
+  if (key == kStature) return MeasureStature(mesh);
+  if (key == kCrotchHeight) return MeasureCrotchHeight(mesh, landmarks);
+  if (key == kArmLength) return MeasureArmLength(landmarks);
+  if (key == kShoulderBreadth) return MeasureShoulderBreadth(landmarks);
+  if (key == kCervicaleHeight) return MeasureHeightAboveFloor(mesh, landmarks, kLandmarkCervicale);
+  if (key == kWaistHeight) return MeasureHeightAboveFloor(mesh, landmarks, kLandmarkOmphalion);
+  return std::nullopt;
+}
+
 }  // namespace
 
 const std::vector<std::string>& BodyMeasurementKeys() {
-  static const std::vector<std::string> keys = {kStature,      kChestGirth,   kWaistGirth,
-                                                kHipGirth,     kNeckGirth,    kThighGirth,
-                                                kCrotchHeight, kArmLength,    kShoulderBreadth};
+  static const std::vector<std::string> keys = {
+      kStature,        kChestGirth,  kWaistGirth,    kHipGirth,      kNeckGirth,     kThighGirth,
+      kCrotchHeight,   kArmLength,   kShoulderBreadth, kCervicaleHeight, kWaistHeight, kUnderBustGirth,
+      kKneeGirth,      kCalfGirth,   kAnkleGirth,    kUpperArmGirth, kWristGirth};
   return keys;
+}
+
+const std::vector<std::string>& BodyMeasurementKeys(Sex sex) {
+  static const std::vector<std::string> men = [] {
+    std::vector<std::string> keys;
+    for (const std::string& key : BodyMeasurementKeys()) {
+      if (key != kUnderBustGirth) keys.push_back(key);
+    }
+    return keys;
+  }();
+  return sex == Sex::kFemale ? BodyMeasurementKeys() : men;
 }
 
 const Eigen::Vector3d& RequireLandmark(const Landmarks& landmarks, const std::string& name) {
@@ -98,6 +242,12 @@ double MeasureShoulderBreadth(const Landmarks& landmarks) {
   return (RequireLandmark(landmarks, kLandmarkAcromionLeft) - RequireLandmark(landmarks, kLandmarkAcromionRight)).norm();
 }
 
+double MeasureHeightAboveFloor(const TriangleMesh& mesh, const Landmarks& landmarks, const std::string& name) {
+  const Eigen::Vector3d& point = RequireLandmark(landmarks, name);
+  if (mesh.vertices.empty()) throw InputError("height of " + name + ": the mesh has no vertices");
+  return point.z() - mesh.Min().z();
+}
+
 Plane NeckGirthPlane(const Landmarks& landmarks) {
   const Eigen::Vector3d& front = RequireLandmark(landmarks, kLandmarkNeckFront);
   const Eigen::Vector3d& back = RequireLandmark(landmarks, kLandmarkNeckBack);
@@ -112,47 +262,20 @@ Plane NeckGirthPlane(const Landmarks& landmarks) {
   return Plane(front, normal);
 }
 
-BodyMeasurements MeasureBody(const TriangleMesh& mesh, const Landmarks& landmarks) {
+BodyMeasurements MeasureBody(const TriangleMesh& mesh, const Landmarks& landmarks,
+                             const std::vector<std::string>& keys) {
   BodyMeasurements m;
-  const Eigen::Vector3d lateral = LateralAxis(landmarks);
-  const Eigen::Vector3d& crotch = RequireLandmark(landmarks, kLandmarkCrotch);
-
-  m.values_mm[kStature] = MeasureStature(mesh);
-
-  {
-    const Eigen::Vector3d& left = RequireLandmark(landmarks, kLandmarkChestPointLeft);
-    const Eigen::Vector3d& right = RequireLandmark(landmarks, kLandmarkChestPointRight);
-    // Keep (p - axilla_left) . lateral <= 0 and (p - axilla_right) . lateral >= 0.
-    const std::vector<KeepSide> under_the_arms = {{RequireLandmark(landmarks, kLandmarkAxillaLeft), lateral},
-                                                  {RequireLandmark(landmarks, kLandmarkAxillaRight), -lateral}};
-    m.girths[kChestGirth] = HorizontalGirth(mesh, 0.5 * (left.z() + right.z()), {left, right}, under_the_arms, kChestGirth);
+  for (const std::string& key : keys) {
+    if (m.values_mm.count(key)) throw InputError("measurements: " + key + ": asked for twice");
+    if (std::optional<Girth> girth = MeasureNamedGirth(mesh, landmarks, key)) {
+      m.values_mm[key] = girth->girth_mm;
+      m.girths[key] = std::move(*girth);
+    } else if (const std::optional<double> length = MeasureNamedLength(mesh, landmarks, key)) {
+      m.values_mm[key] = *length;
+    } else {
+      throw InputError("measurements: " + key + ": not a body measurement (BodyMeasurementKeys())");
+    }
   }
-  {
-    const Eigen::Vector3d& omphalion = RequireLandmark(landmarks, kLandmarkOmphalion);
-    m.girths[kWaistGirth] = HorizontalGirth(mesh, omphalion.z(), {omphalion}, {}, kWaistGirth);
-  }
-  {
-    const Eigen::Vector3d& buttock = RequireLandmark(landmarks, kLandmarkButtockPoint);
-    m.girths[kHipGirth] = HorizontalGirth(mesh, buttock.z(), {buttock, MirrorInMidsagittalPlane(buttock, crotch, lateral)},
-                                          {}, kHipGirth);
-  }
-  {
-    const Plane plane = NeckGirthPlane(landmarks);
-    const Eigen::Vector3d centre =
-        0.5 * (RequireLandmark(landmarks, kLandmarkNeckFront) + RequireLandmark(landmarks, kLandmarkNeckBack));
-    m.girths[kNeckGirth] = MeasureGirth(SliceMesh(mesh, plane), plane, {centre}, {}, kNeckGirth);
-  }
-  {
-    // The right thigh lies on the -lateral side of the midsagittal plane: keep
-    // (p - crotch) . lateral <= 0.
-    const Eigen::Vector3d& furrow = RequireLandmark(landmarks, kLandmarkGlutealFurrowRight);
-    m.girths[kThighGirth] = HorizontalGirth(mesh, furrow.z(), {furrow}, {KeepSide{crotch, lateral}}, kThighGirth);
-  }
-  for (const auto& [key, girth] : m.girths) m.values_mm[key] = girth.girth_mm;
-
-  m.values_mm[kCrotchHeight] = MeasureCrotchHeight(mesh, landmarks);
-  m.values_mm[kArmLength] = MeasureArmLength(landmarks);
-  m.values_mm[kShoulderBreadth] = MeasureShoulderBreadth(landmarks);
   return m;
 }
 

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cmath>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -52,6 +53,26 @@ inline std::vector<Eigen::Vector2d> Ellipse(double a, double b, int n, Eigen::Ve
     points.push_back(centre + Eigen::Vector2d(a * std::cos(t), b * std::sin(t)));
   }
   return points;
+}
+
+// A closed surface of revolution about the vertical line through `centre`:
+// ring k at height profile[k].first with radius profile[k].second (heights
+// increasing), n vertices per ring, capped by fans from the axis. Between
+// rings the radius varies linearly; outward counter-clockwise faces.
+inline TriangleMesh Revolution(const std::vector<std::pair<double, double>>& profile, int n,
+                               Eigen::Vector2d centre = Eigen::Vector2d::Zero()) {
+  const Eigen::Vector2d origin = Eigen::Vector2d::Zero();
+  TriangleMesh m = Prism(Ellipse(1, 1, n), 0, 1, int(profile.size()), &origin);
+  for (std::size_t r = 0; r < profile.size(); ++r) {
+    for (int i = 0; i < n; ++i) {
+      Eigen::Vector3d& v = m.vertices[r * std::size_t(n) + std::size_t(i)];
+      v = Eigen::Vector3d(centre.x() + profile[r].second * v.x(), centre.y() + profile[r].second * v.y(),
+                          profile[r].first);
+    }
+  }
+  m.vertices[m.vertices.size() - 2] = Eigen::Vector3d(centre.x(), centre.y(), profile.front().first);
+  m.vertices[m.vertices.size() - 1] = Eigen::Vector3d(centre.x(), centre.y(), profile.back().first);
+  return m;
 }
 
 inline std::vector<Eigen::Vector2d> Rectangle(double x0, double y0, double x1, double y1) {
