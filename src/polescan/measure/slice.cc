@@ -139,25 +139,16 @@ std::vector<Contour> SliceMesh(const TriangleMesh& mesh, const Plane& plane, Sli
 }
 
 TriangleMesh FacesBetweenPlanes(const TriangleMesh& mesh, const Plane& plane, double depth) {
-  TriangleMesh band;
-  std::vector<int> renumbered(mesh.vertices.size(), -1);
   std::vector<double> distance(mesh.vertices.size());
   for (std::size_t v = 0; v < mesh.vertices.size(); ++v) distance[v] = plane.SignedDistance(mesh.vertices[v]);
-  for (const auto& f : mesh.faces) {
-    const double d0 = distance[std::size_t(f[0])], d1 = distance[std::size_t(f[1])], d2 = distance[std::size_t(f[2])];
-    if (std::max({d0, d1, d2}) < 0 || std::min({d0, d1, d2}) > depth) continue;
-    std::array<int, 3> face;
-    for (int k = 0; k < 3; ++k) {
-      int& index = renumbered[std::size_t(f[std::size_t(k)])];
-      if (index < 0) {
-        index = band.num_vertices();
-        band.vertices.push_back(mesh.vertices[std::size_t(f[std::size_t(k)])]);
-      }
-      face[std::size_t(k)] = index;
-    }
-    band.faces.push_back(face);
+  std::vector<char> keep(mesh.faces.size());
+  for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
+    const auto& face = mesh.faces[f];
+    const double d0 = distance[std::size_t(face[0])], d1 = distance[std::size_t(face[1])],
+                 d2 = distance[std::size_t(face[2])];
+    keep[f] = std::max({d0, d1, d2}) >= 0 && std::min({d0, d1, d2}) <= depth;
   }
-  return band;
+  return KeepFaces(mesh, keep);
 }
 
 double ClosedPolylineLength(const std::vector<Eigen::Vector2d>& points) {

@@ -47,6 +47,21 @@ TEST(TriangleMesh, OpenAndFlippedMeshesAreDetected) {
   EXPECT_FALSE(AnalyzeTopology(flipped).IsClosedManifold());
 }
 
+TEST(TriangleMesh, KeepFacesKeepsTheirVerticesInOrderOfUse) {
+  const TriangleMesh cube = Cube(1);
+  std::vector<char> keep(cube.faces.size(), 0);
+  keep[3] = keep[2] = 1;  // the two faces of the top (z = 1: vertices 4 5 7 6)
+  const TriangleMesh top = KeepFaces(cube, keep);
+  ASSERT_EQ(top.num_faces(), 2);
+  EXPECT_EQ(top.num_vertices(), 4);
+  // Face 2 (4 5 7) comes first, then face 3 (4 7 6): vertices 4 5 7 6 become 0 1 2 3.
+  EXPECT_EQ(top.faces[0], (std::array<int, 3>{0, 1, 2}));
+  EXPECT_EQ(top.faces[1], (std::array<int, 3>{0, 2, 3}));
+  EXPECT_EQ(top.vertices[3], cube.vertices[6]);
+  EXPECT_EQ(KeepFaces(cube, std::vector<char>(cube.faces.size(), 0)).num_vertices(), 0);
+  EXPECT_THROW(KeepFaces(cube, {1}), InputError);
+}
+
 TEST(MeshIo, PlyRoundTripWithLabels) {
   TriangleMesh cube = Cube(2.5);
   cube.vertex_labels = {0, 1, 2, 3, 4, 5, 6, 7};

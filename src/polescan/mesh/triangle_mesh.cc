@@ -6,6 +6,8 @@
 
 #include <Eigen/Geometry>
 
+#include "polescan/util/error.h"
+
 namespace polescan {
 
 Eigen::Vector3d TriangleMesh::FaceNormal(int face) const {
@@ -63,6 +65,26 @@ void TriangleMesh::Transform(const Rigid3d& target_from_mesh) {
 
 void TriangleMesh::Scale(double factor) {
   for (auto& v : vertices) v *= factor;
+}
+
+TriangleMesh KeepFaces(const TriangleMesh& mesh, const std::vector<char>& keep) {
+  Require(keep.size() == mesh.faces.size(), "KeepFaces: one keep flag per face");
+  TriangleMesh kept;
+  std::vector<int> renumbered(mesh.vertices.size(), -1);
+  for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
+    if (!keep[f]) continue;
+    std::array<int, 3> face;
+    for (std::size_t k = 0; k < 3; ++k) {
+      int& index = renumbered[std::size_t(mesh.faces[f][k])];
+      if (index < 0) {
+        index = kept.num_vertices();
+        kept.vertices.push_back(mesh.vertices[std::size_t(mesh.faces[f][k])]);
+      }
+      face[k] = index;
+    }
+    kept.faces.push_back(face);
+  }
+  return kept;
 }
 
 std::string MeshTopology::Describe() const {

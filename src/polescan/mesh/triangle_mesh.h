@@ -39,6 +39,11 @@ struct TriangleMesh {
   void Scale(double factor);
 };
 
+// The faces of `mesh` whose entry in `keep` (#F) is non-zero, in their order,
+// with the vertices they use, numbered in order of first use. Labels and zones
+// are not carried over.
+TriangleMesh KeepFaces(const TriangleMesh& mesh, const std::vector<char>& keep);
+
 // Topology of a mesh: a closed 2-manifold has every edge shared by exactly two
 // faces, traversed in opposite directions.
 struct MeshTopology {

@@ -88,23 +88,13 @@ TriangleMesh TrimFarSurface(const TriangleMesh& closed, const PointCloud& cloud,
                             std::optional<double> floor_z_mm) {
   Require(distance_mm > 0, "surface: the trimming distance must be > 0");
   const std::vector<char> near = NearSamples(closed, cloud, distance_mm);
-  TriangleMesh trimmed;
-  std::vector<int> index(closed.vertices.size(), -1);
-  for (const auto& face : closed.faces) {
+  std::vector<char> keep(closed.faces.size());
+  for (std::size_t f = 0; f < closed.faces.size(); ++f) {
+    const auto& face = closed.faces[f];
     const bool measured = near[std::size_t(face[0])] && near[std::size_t(face[1])] && near[std::size_t(face[2])];
-    if (!measured && !(floor_z_mm && OnFloor(closed, face, *floor_z_mm))) continue;
-    std::array<int, 3> kept;
-    for (int k = 0; k < 3; ++k) {
-      int& id = index[std::size_t(face[std::size_t(k)])];
-      if (id < 0) {
-        id = trimmed.num_vertices();
-        trimmed.vertices.push_back(closed.vertices[std::size_t(face[std::size_t(k)])]);
-      }
-      kept[std::size_t(k)] = id;
-    }
-    trimmed.faces.push_back(kept);
+    keep[f] = measured || (floor_z_mm && OnFloor(closed, face, *floor_z_mm));
   }
-  return trimmed;
+  return KeepFaces(closed, keep);
 }
 
 }  // namespace polescan
