@@ -19,11 +19,14 @@ inline std::filesystem::path FreshDir(const std::string& prefix, const std::stri
   return dir;
 }
 
-// The message of the polescan error `f` throws, "(no error)" when it throws none.
-inline std::string ErrorOf(const std::function<void()>& f) {
+// The message of the polescan error `f` throws, "(no error)" when it throws
+// none; ErrorOf<InputError>(f) catches only that kind (any other escapes and
+// fails the test).
+template <typename E = Error>
+std::string ErrorOf(const std::function<void()>& f) {
   try {
     f();
-  } catch (const Error& e) {
+  } catch (const E& e) {
     return e.what();
   }
   return "(no error)";

@@ -7,6 +7,7 @@
 
 #include "polescan/measure/internal/test_shapes.h"
 #include "polescan/util/error.h"
+#include "tests/support/testing.h"
 
 namespace polescan {
 namespace {
@@ -14,6 +15,7 @@ namespace {
 using testing::Append;
 using testing::Ellipse;
 using testing::EllipsePerimeter;
+using testing::ErrorOf;
 using testing::Prism;
 using testing::Rectangle;
 using testing::Revolution;
@@ -146,12 +148,8 @@ TEST(BodyMeasurements, MenHaveNoUnderBustGirth) {
   EXPECT_EQ(m.values_mm.size(), BodyMeasurementKeys().size() - 1);
   EXPECT_FALSE(m.values_mm.count(kUnderBustGirth));
   EXPECT_EQ(BodyMeasurementKeys(Sex::kFemale), BodyMeasurementKeys());
-  try {
-    MeasureBody(body.mesh, body.landmarks, {kUnderBustGirth});
-    FAIL();
-  } catch (const InputError& e) {
-    EXPECT_EQ(std::string(e.what()), "landmarks: inframammary_fold_left: missing");
-  }
+  EXPECT_EQ(ErrorOf<InputError>([&] { MeasureBody(body.mesh, body.landmarks, {kUnderBustGirth}); }),
+            "landmarks: inframammary_fold_left: missing");
 }
 
 TEST(BodyMeasurements, HipGirthBelowTheCrotchGoesAroundBothThighs) {
@@ -216,36 +214,26 @@ TEST(BodyMeasurements, CrotchRayFindsTheFirstSurfaceAbove) {
   EXPECT_FALSE(FirstHitAbove(body.mesh, 500, 0, -10).has_value());
   Landmarks outside = body.landmarks;
   outside[kLandmarkCrotch] = {500, 0, 800};
-  try {
-    MeasureCrotchHeight(body.mesh, outside);
-    FAIL();
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("crotch_height"), std::string::npos) << e.what();
-  }
+  const std::string error = ErrorOf<InputError>([&] { MeasureCrotchHeight(body.mesh, outside); });
+  EXPECT_NE(error.find("crotch_height"), std::string::npos) << error;
 }
 
 TEST(BodyMeasurements, MissingLandmarksAreNamed) {
   BlockBody body;
   body.landmarks.erase(kLandmarkNeckBack);
-  try {
-    MeasureBody(body.mesh, body.landmarks, AllKeys());
-    FAIL();
-  } catch (const InputError& e) {
-    EXPECT_EQ(std::string(e.what()), "landmarks: neck_back: missing");
-  }
+  EXPECT_EQ(ErrorOf<InputError>([&] { MeasureBody(body.mesh, body.landmarks, AllKeys()); }),
+            "landmarks: neck_back: missing");
   body.landmarks.erase(kLandmarkLateralFemoralEpicondyleRight);
-  try {
-    MeasureBody(body.mesh, body.landmarks, {kKneeGirth});
-    FAIL();
-  } catch (const InputError& e) {
-    EXPECT_EQ(std::string(e.what()), "landmarks: lateral_femoral_epicondyle_right: missing");
-  }
+  EXPECT_EQ(ErrorOf<InputError>([&] { MeasureBody(body.mesh, body.landmarks, {kKneeGirth}); }),
+            "landmarks: lateral_femoral_epicondyle_right: missing");
 }
 
 TEST(BodyMeasurements, KeysAreKnownAndAskedForOnce) {
   const BlockBody body;
-  EXPECT_THROW(MeasureBody(body.mesh, body.landmarks, {"inside_leg_length"}), InputError);
-  EXPECT_THROW(MeasureBody(body.mesh, body.landmarks, {kStature, kStature}), InputError);
+  EXPECT_EQ(ErrorOf<InputError>([&] { MeasureBody(body.mesh, body.landmarks, {"inside_leg_length"}); }),
+            "measurements: inside_leg_length: not a body measurement (BodyMeasurementKeys())");
+  EXPECT_EQ(ErrorOf<InputError>([&] { MeasureBody(body.mesh, body.landmarks, {kStature, kStature}); }),
+            "measurements: stature: asked for twice");
   EXPECT_EQ(MeasureBody(body.mesh, body.landmarks, {}).values_mm.size(), 0u);
 }
 
