@@ -57,15 +57,11 @@ std::string SexLetter(Sex sex) { return sex == Sex::kMale ? "M" : "F"; }
 
 }  // namespace
 
-std::string ToString(Sex sex) { return sex == Sex::kMale ? "male" : "female"; }
-
-Sex SexFromString(const std::string& text, const std::string& field) {
-  if (text == "male") return Sex::kMale;
-  if (text == "female") return Sex::kFemale;
-  throw InputError::At("", field, "\"" + text + "\" is not one of male, female");
+const std::vector<std::string>& TargetKeys() {
+  static const std::vector<std::string> keys = {kStature,    kChestGirth,   kWaistGirth, kHipGirth,       kNeckGirth,
+                                                kThighGirth, kCrotchHeight, kArmLength,  kShoulderBreadth};
+  return keys;
 }
-
-const std::vector<std::string>& TargetKeys() { return BodyMeasurementKeys(); }
 
 const std::vector<std::string>& DriverKeys() {
   static const std::vector<std::string> keys = [] {

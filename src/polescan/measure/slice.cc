@@ -138,6 +138,19 @@ std::vector<Contour> SliceMesh(const TriangleMesh& mesh, const Plane& plane, Sli
   return contours;
 }
 
+TriangleMesh FacesBetweenPlanes(const TriangleMesh& mesh, const Plane& plane, double depth) {
+  std::vector<double> distance(mesh.vertices.size());
+  for (std::size_t v = 0; v < mesh.vertices.size(); ++v) distance[v] = plane.SignedDistance(mesh.vertices[v]);
+  std::vector<char> keep(mesh.faces.size());
+  for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
+    const auto& face = mesh.faces[f];
+    const double d0 = distance[std::size_t(face[0])], d1 = distance[std::size_t(face[1])],
+                 d2 = distance[std::size_t(face[2])];
+    keep[f] = std::max({d0, d1, d2}) >= 0 && std::min({d0, d1, d2}) <= depth;
+  }
+  return KeepFaces(mesh, keep);
+}
+
 double ClosedPolylineLength(const std::vector<Eigen::Vector2d>& points) {
   double length = 0;
   for (std::size_t i = 0; i < points.size(); ++i) length += (points[(i + 1) % points.size()] - points[i]).norm();
