@@ -199,9 +199,10 @@ add_test(NAME fit/make_template_cli
                  $<TARGET_FILE:polescan-make-template> ${PROJECT_SOURCE_DIR}/datasets/templates)
 set_tests_properties(fit/make_template_cli PROPERTIES TIMEOUT 300 LABELS fit)
 
-# polescan-fit-model through its command line: the template fitted to a sampled body within 1 mm, same bytes at any
-# thread count; an empty cloud, a column, two people, a person cut off at the knees refused with nothing written.
+# polescan-fit-model and polescan-measure through their command lines: the template fitted to a sampled body within
+# 1 mm, same bytes at any thread count; the measurements as JSON and CSV; an empty cloud, a column, two people, a
+# person cut off at the knees refused with nothing written.
 add_test(NAME fit/fit_model_cli
          COMMAND ${DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/fit_model_cli.py
-                 $<TARGET_FILE:polescan-fit-model> $<TARGET_FILE:surface_data>)
+                 $<TARGET_FILE:polescan-fit-model> $<TARGET_FILE:surface_data> $<TARGET_FILE:polescan-measure>)
 set_tests_properties(fit/fit_model_cli PROPERTIES TIMEOUT 300 LABELS fit)

@@ -16,7 +16,7 @@ import tempfile
 
 from checks import check, check_refused, finish
 
-tool, surface_data = sys.argv[1:3]
+tool, surface_data, measure = sys.argv[1:4]
 
 
 def run(*args):
@@ -83,6 +83,31 @@ with tempfile.TemporaryDirectory() as tmp:
         check(name in fit["landmarks_mm"], f"landmark {name} in fit.json")
     summary = json.load(open(w("summary.json")))
     check(abs(summary["figures"]["stature_mm"] - fit["stature_mm"]) < 1e-9, "the summary's figures are fit.json's")
+
+    # polescan-measure on the fit: every measurement for a woman, girths mostly on the scan, CSV alike.
+    m = run(measure, w("fit2.ply"), "--scan", w("cloud.ply"), "--out", w("m.json"), "--csv", w("m.csv"), "--sex", "female",
+            "--landmarks", w("fit2.json"))
+    check(m.returncode == 0, f"measure exits 0 {m.stderr[-300:]}")
+    if m.returncode == 0:
+        rows = json.load(open(w("m.json")))["measurements"]
+        keys = [r["measurement"] for r in rows]
+        check(len(keys) == 17 and "under_bust_girth" in keys, f"17 measurements for a woman ({len(keys)})")
+        girths = [r for r in rows if r["measurement"].endswith("_girth")]
+        check(all(r["source"] in ("scan", "scan+fit") for r in girths), "every girth taken on the scan")
+        check(all(r["scan_fraction"] > 0.5 for r in girths if r["measurement"] != "wrist_girth"),
+              "girths run mostly over scan points")
+        csv = open(w("m.csv")).read().splitlines()
+        check(csv[0] == "measurement,value_mm,source,scan_fraction" and len(csv) == 18, "the CSV holds the same rows")
+        check(all(abs(float(line.split(",")[1]) - r["value_mm"]) < 0.006 for line, r in zip(csv[1:], rows)),
+              "the CSV's values are the JSON's")
+    man = run(measure, w("fit2.ply"), "--scan", w("cloud.ply"), "--out", w("m2.json"), "--landmarks", w("fit2.json"))
+    check(man.returncode == 0 and "under_bust_girth" not in open(w("m2.json")).read(), "no under-bust girth for a man")
+    with open(w("lonely.ply"), "wb") as f:
+        f.write(open(w("fit2.ply"), "rb").read())
+    check_refused(run(measure, w("lonely.ply"), "--scan", w("cloud.ply"), "--out", w("m3.json")), w("m3.json"),
+                  "lonely.json", "no landmarks beside the fit")
+    check_refused(run(measure, w("cloud.ply"), "--scan", w("cloud.ply"), "--out", w("m4.json"), "--landmarks",
+                      w("fit2.json")), w("m4.json"), "label", "a cloud given as the fit")
 
     # Bad input.
     cloud_header, records = read_cloud(w("cloud.ply"))

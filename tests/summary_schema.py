@@ -119,6 +119,8 @@ with tempfile.TemporaryDirectory() as work:
     subprocess.run([surface_data, "cloud", "--body", "male", "--points", "60000", "--out", w("body-cloud.ply")],
                    check=True, capture_output=True)
     summarised("fit-model", w("fit.json"), w("body-cloud.ply"), "--out", w("fit.ply"), "--landmarks", w("fit-out.json"))
+    summarised("measure", w("measure.json"), w("fit.ply"), "--scan", w("body-cloud.ply"), "--landmarks",
+               w("fit-out.json"), "--out", w("measurements.json"), "--csv", w("measurements.csv"))
     summarised("make-template", w("template.json"), "--out", w("template.ply"))
 
     every = {t[len("polescan-"):] for t in os.listdir(bin_dir) if t.startswith("polescan-")}
