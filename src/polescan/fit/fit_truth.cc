@@ -97,7 +97,10 @@ FitTruthReport CompareFitWithTruth(const FitResult& fit, const TriangleMesh& tru
         const int nearest = truth_grid.Nearest(m.vertices[std::size_t(v)], kCapMm);
         if (nearest < 0) continue;
         const int label = truth.vertex_labels[std::size_t(nearest)];
-        on += (label == expected.first || label == expected.second) ? 1 : 0;
+        // The hip level runs through the buttocks, whose lower half the
+        // generator labels as thigh (its part whose field is lowest there).
+        const bool thigh_at_hip = c == kCurveHip && (label == kPartThighLeft || label == kPartThighRight);
+        on += (label == expected.first || label == expected.second || thigh_at_hip) ? 1 : 0;
       }
       report.curves.push_back({FeatureCurveNames()[std::size_t(c)], total > 0 ? double(on) / total : 0.0});
     }

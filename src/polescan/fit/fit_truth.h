@@ -28,7 +28,10 @@ struct FitTruthReport {
   std::vector<FitDistance> regions;     // captured, by region id
   struct Curve {
     std::string name;
-    double on_regions = 0;   // fraction of its vertices whose nearest true vertex is in one of the curve's regions
+    // Fraction of its vertices whose nearest true vertex is in one of the
+    // curve's regions (for the hip level also the thighs: the generator
+    // labels the lower buttocks as thigh).
+    double on_regions = 0;
   };
   std::vector<Curve> curves;            // empty when the truth has no part labels
   struct Landmark {
