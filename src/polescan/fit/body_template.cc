@@ -6,6 +6,7 @@
 #include <unordered_map>
 #include <utility>
 
+#include "polescan/mesh/face_components.h"
 #include "polescan/mesh/mesh_io.h"
 #include "polescan/util/atomic_file.h"
 #include "polescan/util/error.h"
@@ -16,11 +17,6 @@ namespace {
 
 constexpr char kFormatName[] = "polescan-body-template";
 constexpr char kFormatVersion[] = "1.0.0";
-
-std::uint64_t EdgeKey(int a, int b) {
-  if (a > b) std::swap(a, b);
-  return (std::uint64_t(std::uint32_t(a)) << 32) | std::uint32_t(b);
-}
 
 // For every undirected edge, the faces on it (two on a closed manifold).
 std::unordered_map<std::uint64_t, std::vector<int>> EdgeFaces(const TriangleMesh& mesh) {
@@ -51,30 +47,8 @@ std::array<std::set<int>, 2> CheckLoop(const TriangleMesh& mesh,
     }
     cut.insert(EdgeKey(a, b));
   }
-  // Flood the faces without crossing the loop.
-  std::vector<int> component(mesh.faces.size(), -1);
   int components = 0;
-  for (int start = 0; start < mesh.num_faces(); ++start) {
-    if (component[std::size_t(start)] >= 0) continue;
-    std::vector<int> stack = {start};
-    component[std::size_t(start)] = components;
-    while (!stack.empty()) {
-      const int f = stack.back();
-      stack.pop_back();
-      const auto& t = mesh.faces[std::size_t(f)];
-      for (int k = 0; k < 3; ++k) {
-        const std::uint64_t key = EdgeKey(t[std::size_t(k)], t[std::size_t((k + 1) % 3)]);
-        if (cut.count(key)) continue;
-        for (int g : edge_faces.at(key)) {
-          if (component[std::size_t(g)] < 0) {
-            component[std::size_t(g)] = components;
-            stack.push_back(g);
-          }
-        }
-      }
-    }
-    ++components;
-  }
+  const std::vector<int> component = FaceComponents(mesh, cut, &components);
   if (components != 2) {
     throw InputError(what + ": splits the surface into " + std::to_string(components) + " parts, not 2");
   }

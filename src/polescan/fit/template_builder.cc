@@ -9,6 +9,7 @@
 #include <string>
 #include <unordered_map>
 
+#include "polescan/mesh/face_components.h"
 #include "polescan/util/error.h"
 
 namespace polescan {
@@ -23,11 +24,6 @@ Eigen::Vector3d Frontal(Eigen::Vector3d d) {
   d.x() = 0;
   if (d.norm() < 1e-9) throw InputError("landmarks: a limb axis has no frontal component");
   return d.normalized();
-}
-
-std::uint64_t EdgeKey(int a, int b) {
-  if (a > b) std::swap(a, b);
-  return (std::uint64_t(std::uint32_t(a)) << 32) | std::uint32_t(b);
 }
 
 // One closed loop of the plane section: the crossed edges in order (each as
@@ -130,39 +126,6 @@ std::vector<int> CutLoop(TriangleMesh* mesh, const SectionLoop& loop, const std:
   }
   if (!mesh->vertex_zones.empty()) mesh->vertex_zones.resize(mesh->vertices.size(), 0);
   return chain;
-}
-
-// Face components of the mesh, not crossing any edge in `cut`.
-std::vector<int> FaceComponents(const TriangleMesh& mesh, const std::set<std::uint64_t>& cut, int* count) {
-  std::unordered_map<std::uint64_t, std::vector<int>> edge_faces;
-  for (int f = 0; f < mesh.num_faces(); ++f) {
-    const auto& t = mesh.faces[std::size_t(f)];
-    for (int k = 0; k < 3; ++k) edge_faces[EdgeKey(t[std::size_t(k)], t[std::size_t((k + 1) % 3)])].push_back(f);
-  }
-  std::vector<int> component(mesh.faces.size(), -1);
-  *count = 0;
-  for (int start = 0; start < mesh.num_faces(); ++start) {
-    if (component[std::size_t(start)] >= 0) continue;
-    std::vector<int> stack = {start};
-    component[std::size_t(start)] = *count;
-    while (!stack.empty()) {
-      const int f = stack.back();
-      stack.pop_back();
-      const auto& t = mesh.faces[std::size_t(f)];
-      for (int k = 0; k < 3; ++k) {
-        const std::uint64_t key = EdgeKey(t[std::size_t(k)], t[std::size_t((k + 1) % 3)]);
-        if (cut.count(key)) continue;
-        for (int g : edge_faces.at(key)) {
-          if (component[std::size_t(g)] < 0) {
-            component[std::size_t(g)] = *count;
-            stack.push_back(g);
-          }
-        }
-      }
-    }
-    ++*count;
-  }
-  return component;
 }
 
 }  // namespace

@@ -1,5 +1,6 @@
 polescan_add_module(NAME mesh
-  SOURCES cell_map.cc closest_point.cc edge_collapse.cc marching_tetrahedra.cc mesh_io.cc mesh_options_json.cc point_grid.cc primitives.cc
+  SOURCES cell_map.cc closest_point.cc edge_collapse.cc face_components.cc marching_tetrahedra.cc mesh_io.cc
+          mesh_options_json.cc point_grid.cc primitives.cc
           triangle_mesh.cc
   DEPS polescan::geometry polescan::util)
 
