@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """polescan-fit-model through its command line, on clouds sampled from the
-generator's median woman (0.25 mm noise, soles and armpits unseen): the fit is
-the template (closed, every vertex with its region, curve bits and support),
+generator's median woman (500,000 points, about the paper's rig's density;
+0.25 mm noise, soles and armpits unseen): the fit is the template (closed, every vertex with its region, curve bits and support),
 lies within 1 mm mean and 3 mm p99 of the true surface over the captured
 area, has the same bytes at 1 and 2 threads, and its JSON carries landmarks
 and per-region residuals. Bad input (an empty cloud, an ellipsoid, two people,
@@ -54,7 +54,7 @@ def ply_vertex_properties(path):
 
 with tempfile.TemporaryDirectory() as tmp:
     w = lambda name: os.path.join(tmp, name)
-    made = run(surface_data, "cloud", "--body", "female", "--points", "150000", "--seed", "3", "--out", w("cloud.ply"),
+    made = run(surface_data, "cloud", "--body", "female", "--points", "500000", "--seed", "3", "--out", w("cloud.ply"),
                "--truth", w("truth.ply"))
     check(made.returncode == 0, f"surface_data made the cloud {made.stderr}")
 

@@ -33,6 +33,7 @@ struct Measurement {
   double value_mm = 0;
   std::string source;        // "scan", "fit" or "scan+fit"
   double scan_fraction = 0;  // girths: share of the tape over scan points; others: 1 scan, 0 fit
+  double fit_mm = 0;         // the same definition on the fitted body alone
   bool has_truth = false;
   double truth_mm = 0;
 };
@@ -79,6 +80,7 @@ std::vector<Measurement> Measure(const TriangleMesh& fit, const Landmarks& landm
     Measurement m;
     m.key = key;
     m.value_mm = on_fit.values_mm.at(key);
+    m.fit_mm = m.value_mm;
     m.source = "fit";
     const auto girth = on_fit.girths.find(key);
     if (girth != on_fit.girths.end()) {
@@ -139,7 +141,14 @@ int main(int argc, char** argv) {
     const TriangleMesh fit = ReadPly(fit_path);
     if (fit.vertex_labels.size() != fit.vertices.size()) throw InputError::At(fit_path, "label", "missing (not a fit)");
     Landmarks landmarks = ReadFitLandmarks(landmarks_path);
-    if (sex == Sex::kFemale) AddFoldsFromCurve(fit, landmarks, &landmarks);
+    if (sex == Sex::kFemale) {
+      AddFoldsFromCurve(fit, landmarks, &landmarks);
+      // A woman's chest (bust) girth passes over her bust points, which the fit finds on the surface.
+      for (const char* side : {"left", "right"}) {
+        const auto bust = landmarks.find(std::string("bust_point_") + side);
+        if (bust != landmarks.end()) landmarks[std::string("chest_point_") + side] = bust->second;
+      }
+    }
     const PointCloud scan = ReadCloudPly(scan_path);
     std::vector<Measurement> measurements = Measure(fit, landmarks, scan, sex);
     const double seconds = stopwatch.Seconds();
@@ -165,7 +174,7 @@ int main(int argc, char** argv) {
       if (m.has_truth) std::cout << fmt::format("   {:>10.1f}  {:>+10.2f}", m.truth_mm, m.value_mm - m.truth_mm);
       std::cout << "\n";
       nlohmann::json row = {{"measurement", m.key}, {"value_mm", m.value_mm}, {"source", m.source},
-                            {"scan_fraction", m.scan_fraction}};
+                            {"scan_fraction", m.scan_fraction}, {"fit_mm", m.fit_mm}};
       if (m.has_truth) row["truth_mm"] = m.truth_mm, row["error_mm"] = m.value_mm - m.truth_mm;
       rows.push_back(row);
     }

@@ -271,6 +271,31 @@ Landmarks FitLandmarks(const BodyTemplate& body_template, const Positions& shape
   put(kLandmarkAxillaLeft, found.axilla_left);
   put(kLandmarkAxillaRight, found.axilla_right);
   put("submental", found.submental);
+  // The buttock point: the most posterior point of the right buttock, between
+  // the crotch and a tenth of the stature above it.
+  if (found.crotch) {
+    const double z0 = found.crotch->z() + 10, z1 = found.crotch->z() + 0.1 * found.stature_mm;
+    std::optional<Eigen::Vector3d> back;
+    for (const Eigen::Vector3d& p : own.vertices) {
+      if (p.z() < z0 || p.z() > z1 || p.y() > -15 || p.y() < -150) continue;
+      if (!back || p.x() < back->x()) back = p;
+    }
+    put(kLandmarkButtockPoint, back);
+  }
+  // The bust points: the most anterior point of the chest on either side,
+  // between 20 and 250 mm below the armpits (a woman's chest points; on a man
+  // the belly or the chest's lower edge may lie further forward).
+  if (found.axilla_left && found.axilla_right) {
+    const double top = std::min(found.axilla_left->z(), found.axilla_right->z()) - 20, bottom = top - 230;
+    for (int side : {+1, -1}) {
+      std::optional<Eigen::Vector3d> front;
+      for (const Eigen::Vector3d& p : own.vertices) {
+        if (p.z() < bottom || p.z() > top || side * p.y() < 40 || side * p.y() > 150) continue;
+        if (!front || p.x() > front->x()) front = p;
+      }
+      put(side > 0 ? "bust_point_left" : "bust_point_right", front);
+    }
+  }
   return out;
 }
 

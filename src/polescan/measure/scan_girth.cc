@@ -2,47 +2,51 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
 
 namespace polescan {
 
 ScanGirth GirthOnScan(const Girth& on_fit, const PointCloud& scan, const ScanGirthOptions& options) {
   const Plane& plane = on_fit.plane;
-  const double reach_sq = options.reach_mm * options.reach_mm, gap_sq = options.gap_mm * options.gap_mm;
-  // Scan points in the band near the fit's section; per fit point, whether a scan point is near.
-  std::vector<Eigen::Vector2d> taken;
-  std::vector<char> covered(on_fit.kept.size(), 0);
+  const double radius_sq = options.radius_mm * options.radius_mm;
+  // Per point of the fit's section: the scan points in the band near it.
+  std::vector<Eigen::Vector2d> sum(on_fit.kept.size(), Eigen::Vector2d::Zero());
+  std::vector<int> count(on_fit.kept.size(), 0);
   for (const Eigen::Vector3f& pf : scan.positions) {
     const Eigen::Vector3d p = pf.cast<double>();
     if (std::abs(plane.SignedDistance(p)) > options.band_mm) continue;
     const Eigen::Vector2d q = plane.ToPlane(p);
-    double best = std::numeric_limits<double>::infinity();
     for (std::size_t i = 0; i < on_fit.kept.size(); ++i) {
-      const double d = (on_fit.kept[i] - q).squaredNorm();
-      best = std::min(best, d);
-      if (d <= gap_sq) covered[i] = 1;
+      if ((on_fit.kept[i] - q).squaredNorm() <= radius_sq) {
+        sum[i] += q;
+        ++count[i];
+      }
     }
-    if (best <= reach_sq) taken.push_back(q);
   }
   ScanGirth out;
-  out.scan_points = int(taken.size());
-  std::vector<Eigen::Vector2d> points = taken;
+  std::vector<Eigen::Vector2d> points;
+  std::vector<char> from_scan;
   for (std::size_t i = 0; i < on_fit.kept.size(); ++i) {
-    if (!covered[i]) points.push_back(on_fit.kept[i]);
+    const bool scanned = count[i] >= options.min_points;
+    points.push_back(scanned ? Eigen::Vector2d(sum[i] / count[i]) : on_fit.kept[i]);
+    from_scan.push_back(scanned ? 1 : 0);
+    out.scan_points += scanned ? 1 : 0;
   }
-  out.fit_points = int(points.size() - taken.size());
+  out.fit_points = int(points.size()) - out.scan_points;
   if (points.size() < 3) return out;
-  const std::vector<Eigen::Vector2d> hull = ConvexHull(points);
+  std::vector<Eigen::Vector2d> hull = ConvexHull(points);
   out.girth_mm = ClosedPolylineLength(hull);
-  // The hull's points are input points; those among the scan's mark its scan stretches.
-  auto is_scan = [&](const Eigen::Vector2d& h) {
-    return std::find(taken.begin(), taken.end(), h) != taken.end();
+  // Which hull corners came from the scan (the hull's points are input points).
+  auto scanned_at = [&](const Eigen::Vector2d& h) {
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      if (points[i] == h) return from_scan[i] != 0;
+    }
+    return false;
   };
   double on_scan = 0;
   for (std::size_t i = 0; i < hull.size(); ++i) {
     const Eigen::Vector2d& a = hull[i];
     const Eigen::Vector2d& b = hull[(i + 1) % hull.size()];
-    if (is_scan(a) && is_scan(b)) on_scan += (b - a).norm();
+    if (scanned_at(a) && scanned_at(b)) on_scan += (b - a).norm();
   }
   out.scan_fraction = out.girth_mm > 0 ? on_scan / out.girth_mm : 0;
   return out;

@@ -6,10 +6,13 @@
 //   tape.girth_mm        // convex hull of scan points in the plane, fit points in the holes
 //   tape.scan_fraction   // share of the tape's length that runs over scan points
 //
-// The scan points taken are those within band_mm of the measuring plane and
-// within reach_mm (in the plane) of the fitted body's section there (its
-// kept part: the same contours and cuts as on the fit); a point of the fit's
-// section with no such scan point within gap_mm marks a hole, and stays.
+// Each point of the fitted body's section there (its kept part: the same
+// contours and cuts as on the fit) is replaced by the mean of the scan points
+// within band_mm of the plane and radius_mm of it, when there are at least
+// min_points of them: the scanned surface at that point with its noise
+// averaged (a hull of the raw points would take the outermost noise, about
+// +3 to +5 mm on a 350 mm girth at the paper's rig's noise). A section point
+// without them marks a hole, and stays as the fit has it.
 #pragma once
 
 #include "polescan/measure/slice.h"
@@ -19,15 +22,15 @@ namespace polescan {
 
 struct ScanGirthOptions {
   double band_mm = 1.5;
-  double reach_mm = 12;
-  double gap_mm = 6;
+  double radius_mm = 4;
+  int min_points = 3;
 };
 
 struct ScanGirth {
   double girth_mm = 0;
   double scan_fraction = 0;   // of the hull's length, between two scan points
-  int scan_points = 0;        // scan points taken
-  int fit_points = 0;         // fit section points kept for holes
+  int scan_points = 0;        // section points the scan gave
+  int fit_points = 0;         // section points the fit gave (holes)
 };
 
 ScanGirth GirthOnScan(const Girth& on_fit, const PointCloud& scan, const ScanGirthOptions& options = {});
