@@ -1,8 +1,8 @@
 #!/usr/bin/python3
 """polescan-fit-model through its command line, on clouds sampled from the
 generator's median woman (500,000 points, about the paper's rig's density;
-0.25 mm noise, soles and armpits unseen): the fit is the template (closed, every vertex with its region, curve bits and support),
-lies within 1 mm mean and 3 mm p99 of the true surface over the captured
+0.25 mm noise, soles and armpits unseen): the fit is the template (closed,
+every vertex with its region, curve bits and support), lies within 1 mm mean and 3 mm p99 of the true surface over the captured
 area, has the same bytes at 1 and 2 threads, and its JSON carries landmarks
 and per-region residuals. Bad input (an empty cloud, an ellipsoid, two people,
 a person cut off at the knees, a cloud without normals) gives one line naming
