@@ -43,6 +43,16 @@ def check_refused(result, target, needle, what):
     check(nothing_written(target), f"{what}: nothing written")
 
 
+def read_ply_header(f):
+    """The header lines of a PLY file open for binary reading, through end_header; f is left at the body."""
+    header = []
+    while True:
+        line = f.readline().decode().rstrip("\n")
+        header.append(line)
+        if line == "end_header" or not line and f.peek(1) == b"":
+            return header
+
+
 def finish():
     """Prints the failure count and exits non-zero when there is any."""
     print(f"{len(failures)} failure(s)")

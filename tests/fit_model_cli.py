@@ -14,7 +14,7 @@ import subprocess
 import sys
 import tempfile
 
-from checks import check, check_refused, finish
+from checks import check, check_refused, finish, read_ply_header
 
 tool, surface_data, measure = sys.argv[1:4]
 
@@ -44,12 +44,7 @@ def write_cloud(path, header, records):
 
 def ply_vertex_properties(path):
     with open(path, "rb") as f:
-        header = []
-        while True:
-            line = f.readline().decode().rstrip("\n")
-            header.append(line)
-            if line == "end_header":
-                return header
+        return read_ply_header(f)
 
 
 with tempfile.TemporaryDirectory() as tmp:

@@ -14,7 +14,7 @@ import tempfile
 
 import numpy as np
 
-from checks import check, check_refused, finish, sha
+from checks import check, check_refused, finish, read_ply_header, sha
 
 tool, surface_data = sys.argv[1:3]
 
@@ -26,12 +26,7 @@ def run(*args):
 def read_ply(path):
     """Header lines, vertices (#V x 3) and faces (#F x 3) of polescan's binary mesh PLY."""
     with open(path, "rb") as f:
-        header = []
-        while True:
-            line = f.readline().decode().rstrip("\n")
-            header.append(line)
-            if line == "end_header":
-                break
+        header = read_ply_header(f)
         counts = {l.split()[1]: int(l.split()[2]) for l in header if l.startswith("element")}
         labels = any(l == "property int label" for l in header)
         vertex_type = np.dtype([("xyz", "<f8", 3)] + ([("label", "<i4")] if labels else []))

@@ -8,6 +8,7 @@
 
 #include "polescan/measure/slice.h"
 #include "polescan/util/error.h"
+#include "tests/support/testing.h"
 
 namespace polescan {
 namespace {
@@ -17,17 +18,6 @@ const std::string kShipped = std::string(POLESCAN_SOURCE_DIR) + "/datasets/templ
 const BodyTemplate& Shipped() {
   static const BodyTemplate t = ReadBodyTemplate(kShipped);
   return t;
-}
-
-// The message of the InputError `f` throws ("" when it throws none).
-template <class F>
-std::string ErrorOf(F f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
 }
 
 TEST(BodyTemplate, ShippedTemplateIsWhatTheSpecPromises) {
@@ -81,32 +71,32 @@ TEST(BodyTemplate, LevelCurvesAreHorizontalAndInOrder) {
 
 TEST(BodyTemplate, CheckNamesWhatIsWrong) {
   BodyTemplate t = Shipped();
-  EXPECT_EQ(ErrorOf([&] { CheckBodyTemplate(t, "t.ply"); }), "");
+  EXPECT_EQ(testing::ErrorOf<InputError>([&] { CheckBodyTemplate(t, "t.ply"); }), "(no error)");
 
   BodyTemplate bad_bits = t;
   bad_bits.mesh.vertex_curves[std::size_t(t.curve_loops[kCurveWaist][0])] = 0;
-  EXPECT_EQ(ErrorOf([&] { CheckBodyTemplate(bad_bits, "t.ply"); }),
+  EXPECT_EQ(testing::ErrorOf<InputError>([&] { CheckBodyTemplate(bad_bits, "t.ply"); }),
             "t.ply: curves: vertex " + std::to_string(t.curve_loops[kCurveWaist][0]) +
                 " bits disagree with the curve loops");
 
   BodyTemplate open_loop = t;
   open_loop.curve_loops[kCurveKneeLeft].erase(open_loop.curve_loops[kCurveKneeLeft].begin() + 3);
-  EXPECT_NE(ErrorOf([&] { CheckBodyTemplate(open_loop, "t.ply"); }).find("t.ply: curve knee_left: "), std::string::npos);
+  EXPECT_NE(testing::ErrorOf<InputError>([&] { CheckBodyTemplate(open_loop, "t.ply"); }).find("t.ply: curve knee_left: "), std::string::npos);
 
   BodyTemplate swapped = t;
   std::swap(swapped.curve_loops[kCurveElbowLeft], swapped.curve_loops[kCurveWristLeft]);
-  const std::string swapped_error = ErrorOf([&] { CheckBodyTemplate(swapped, "t.ply"); });
+  const std::string swapped_error = testing::ErrorOf<InputError>([&] { CheckBodyTemplate(swapped, "t.ply"); });
   EXPECT_EQ(swapped_error.rfind("t.ply: curve elbow_left: lies between ", 0), 0u) << swapped_error;
 
   BodyTemplate relabelled = t;
   for (auto& label : relabelled.mesh.vertex_labels) {
     if (label == kPartHandLeft) label = kPartForearmLeft;
   }
-  EXPECT_EQ(ErrorOf([&] { CheckBodyTemplate(relabelled, "t.ply"); }), "t.ply: label: 14 regions, expected 15");
+  EXPECT_EQ(testing::ErrorOf<InputError>([&] { CheckBodyTemplate(relabelled, "t.ply"); }), "t.ply: label: 14 regions, expected 15");
 
   BodyTemplate no_curves = t;
   no_curves.mesh.vertex_curves.clear();
-  EXPECT_EQ(ErrorOf([&] { CheckBodyTemplate(no_curves, "t.ply"); }), "t.ply: curves: missing (curve bits per vertex)");
+  EXPECT_EQ(testing::ErrorOf<InputError>([&] { CheckBodyTemplate(no_curves, "t.ply"); }), "t.ply: curves: missing (curve bits per vertex)");
 }
 
 TEST(BodyTemplate, WriteThenReadGivesTheSameTemplate) {
@@ -135,7 +125,7 @@ TEST(BodyTemplate, SidecarErrorsNameTheField) {
   ASSERT_NE(at, std::string::npos);
   text.replace(at, version.size(), "\"format_version\": \"2.0.0\"");
   std::ofstream(TemplateSidecarPath(path)) << text;
-  EXPECT_EQ(ErrorOf([&] { ReadBodyTemplate(path); }),
+  EXPECT_EQ(testing::ErrorOf<InputError>([&] { ReadBodyTemplate(path); }),
             (dir / "t.json").string() + ": format_version: unsupported major version 2.0.0");
 }
 
