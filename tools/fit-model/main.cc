@@ -12,6 +12,7 @@
 #include "polescan/fit/fit_options_json.h"
 #include "polescan/fit/fit_truth.h"
 #include "polescan/fuse/cloud_truth.h"
+#include "polescan/measure/landmarks_json.h"
 #include "polescan/mesh/mesh_io.h"
 #include "polescan/mesh/point_cloud.h"
 #include "polescan/simulate/mesh_views.h"
@@ -33,11 +34,7 @@ Landmarks TrueLandmarks(const std::string& truth_dir, int slot) {
   const JsonField subject = doc.root()["subject"];
   if (!subject.Has("landmarks_mm")) return out;
   const Rigid3d world_from_subject = TrueWorldFromSubjectAtSlot(truth_dir, slot);
-  const JsonField landmarks = subject["landmarks_mm"];
-  for (const std::string& name : landmarks.Keys()) {
-    const std::vector<double> p = landmarks[name].Numbers(3);
-    out[name] = world_from_subject * Eigen::Vector3d(p[0], p[1], p[2]);
-  }
+  for (const auto& [name, p] : LandmarksFromJson(subject["landmarks_mm"])) out[name] = world_from_subject * p;
   return out;
 }
 

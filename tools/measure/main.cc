@@ -15,6 +15,7 @@
 
 #include "polescan/fit/body_template.h"
 #include "polescan/measure/body_measurements.h"
+#include "polescan/measure/landmarks_json.h"
 #include "polescan/measure/scan_girth.h"
 #include "polescan/mesh/mesh_io.h"
 #include "polescan/mesh/point_cloud.h"
@@ -42,13 +43,7 @@ Landmarks ReadFitLandmarks(const std::string& path) {
   const JsonDocument doc = JsonDocument::Load(path);
   const JsonField root = doc.root();
   if (root["format_name"].String() != "polescan-fit") root["format_name"].Fail("expected \"polescan-fit\"");
-  Landmarks out;
-  const JsonField landmarks = root["landmarks_mm"];
-  for (const std::string& name : landmarks.Keys()) {
-    const std::vector<double> p = landmarks[name].Numbers(3);
-    out[name] = Eigen::Vector3d(p[0], p[1], p[2]);
-  }
-  return out;
+  return LandmarksFromJson(root["landmarks_mm"]);
 }
 
 // The inframammary folds of a fit (women's under-bust level): the front-most

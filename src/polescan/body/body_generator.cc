@@ -15,6 +15,7 @@
 #include "polescan/util/error.h"
 #include "polescan/util/logging.h"
 #include "polescan/util/timer.h"
+#include "polescan/measure/landmarks_json.h"
 
 namespace polescan {
 namespace {
@@ -292,9 +293,7 @@ nlohmann::json GeneratedBody::ToTruthJson() const {
   out["dimensions_mm"] = parameters.dimensions_mm;
   out["arm_abduction_deg"] = parameters.arm_abduction_deg;
   out["leg_spread_deg"] = parameters.leg_spread_deg;
-  nlohmann::json marks = nlohmann::json::object();
-  for (const auto& [name, p] : landmarks) marks[name] = {p.x(), p.y(), p.z()};
-  out["landmarks_mm"] = marks;
+  out["landmarks_mm"] = LandmarksToJson(landmarks);
   out["fit"] = {{"iterations", iterations}, {"converged", converged}, {"tolerance_mm", tolerance_mm},
                 {"grid_mm", grid_mm}};
   const MeshTopology topology = AnalyzeTopology(mesh);

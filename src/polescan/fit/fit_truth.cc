@@ -5,6 +5,7 @@
 
 #include <fmt/format.h>
 
+#include "polescan/measure/landmarks_json.h"
 #include "polescan/mesh/closest_point.h"
 #include "polescan/mesh/point_grid.h"
 #include "polescan/util/statistics.h"
@@ -38,8 +39,6 @@ nlohmann::json FitFiguresJson(const FitResult& fit) {
   for (const RegionResidual& r : fit.regions) {
     regions.push_back({{"region", r.region}, {"vertices", r.vertices}, {"supported", r.supported}, {"rms_mm", r.rms_mm}});
   }
-  nlohmann::json landmarks = nlohmann::json::object();
-  for (const auto& [name, p] : fit.landmarks) landmarks[name] = Point(p);
   int supported = 0;
   for (std::uint8_t s : fit.mesh.vertex_support) supported += s;
   return {{"vertices", fit.mesh.num_vertices()},
@@ -47,7 +46,7 @@ nlohmann::json FitFiguresJson(const FitResult& fit) {
           {"stature_mm", fit.frame.stature_mm},
           {"forward", Point(fit.frame.forward)},
           {"regions", regions},
-          {"landmarks_mm", landmarks}};
+          {"landmarks_mm", LandmarksToJson(fit.landmarks)}};
 }
 
 FitTruthReport CompareFitWithTruth(const FitResult& fit, const TriangleMesh& truth, const Landmarks& true_landmarks) {
