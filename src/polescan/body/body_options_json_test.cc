@@ -7,7 +7,7 @@
 namespace polescan {
 namespace {
 
-TEST(BodyOptionsJson, GenerateBodyOptionsRoundTrip) { testing::ExpectJsonRoundTrip<GenerateBodyOptions>(4); }
+TEST(BodyOptionsJson, EveryStructRoundTrips) { testing::ExpectJsonRoundTrips<GenerateBodyOptions>({4}); }
 
 }  // namespace
 }  // namespace polescan

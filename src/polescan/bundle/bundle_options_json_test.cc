@@ -7,9 +7,9 @@
 namespace polescan {
 namespace {
 
-TEST(BundleOptionsJson, CaptureWriterOptionsRoundTrip) { testing::ExpectJsonRoundTrip<CaptureWriterOptions>(2); }
-TEST(BundleOptionsJson, RangeWriterOptionsRoundTrip) { testing::ExpectJsonRoundTrip<RangeWriterOptions>(2); }
-TEST(BundleOptionsJson, TestCardOptionsRoundTrip) { testing::ExpectJsonRoundTrip<TestCardOptions>(3); }
+TEST(BundleOptionsJson, EveryStructRoundTrips) {
+  testing::ExpectJsonRoundTrips<CaptureWriterOptions, RangeWriterOptions, TestCardOptions>({2, 2, 3});
+}
 
 }  // namespace
 }  // namespace polescan

@@ -18,6 +18,7 @@
 #include "polescan/bundle/internal/shared_layout.h"
 #include "polescan/bundle/test_card.h"
 #include "polescan/util/error.h"
+#include "polescan/util/expect_fields.h"
 #include "polescan/util/sha256.h"
 #include "tests/support/testing.h"
 #include "tests/support/tiny_capture.h"
@@ -149,35 +150,16 @@ TEST(RangeBundle, RoundTripIsExactNaNsIncluded) {
 
   const RangeBundle read = ReadRangeBundle(path);
   EXPECT_EQ(read.format_version, "1.1.0");
-  EXPECT_EQ(read.created_utc, written.created_utc);
-  EXPECT_EQ(read.writer, written.writer);
-  EXPECT_EQ(read.subject_id, written.subject_id);
-  EXPECT_EQ(read.session_id, written.session_id);
-  EXPECT_EQ(read.rig_id, written.rig_id);
-  EXPECT_EQ(read.kind, written.kind);
-  EXPECT_EQ(read.source_capture, written.source_capture);
-  EXPECT_EQ(read.source_capture_sha256, written.source_capture_sha256);
-  EXPECT_EQ(read.provenance.ToJson(), written.provenance.ToJson());
+  POLESCAN_EXPECT_FIELDS_EQ(read, written, created_utc, writer, subject_id, session_id, rig_id, kind, source_capture,
+                            source_capture_sha256, provenance.ToJson());
   ASSERT_EQ(read.rangefinders.size(), written.rangefinders.size());
   for (std::size_t k = 0; k < written.rangefinders.size(); ++k) {
     const RangeImage& a = written.rangefinders[k];
     const RangeImage& b = read.rangefinders[k];
-    EXPECT_EQ(a.id, b.id);
-    EXPECT_EQ(a.pole, b.pole);
-    EXPECT_EQ(a.time_slot, b.time_slot);
-    EXPECT_EQ(a.width, b.width);
-    EXPECT_EQ(a.height, b.height);
-    EXPECT_EQ(a.camera.K(), b.camera.K());
-    EXPECT_EQ(a.camera.distortion, b.camera.distortion);
-    EXPECT_EQ(a.projector.kind, b.projector.kind);
-    EXPECT_EQ(a.projector.coded_axes, b.projector.coded_axes);
-    EXPECT_EQ(a.projector.lens.K(), b.projector.lens.K());
-    EXPECT_EQ(a.projector.lens.width, b.projector.lens.width);
-    EXPECT_EQ(a.camera_from_projector.ToMatrix(), b.camera_from_projector.ToMatrix());
-    EXPECT_EQ(a.nominal_world_from_camera.ToMatrix(), b.nominal_world_from_camera.ToMatrix());
-    EXPECT_EQ(a.coded_axes, b.coded_axes);
-    EXPECT_EQ(a.bit_depth, b.bit_depth);
-    EXPECT_EQ(a.texture_channels, b.texture_channels);
+    POLESCAN_EXPECT_FIELDS_EQ(a, b, id, pole, time_slot, width, height, camera.K(), camera.distortion, projector.kind,
+                              projector.coded_axes, projector.lens.K(), projector.lens.width,
+                              camera_from_projector.ToMatrix(), nominal_world_from_camera.ToMatrix(), coded_axes,
+                              bit_depth, texture_channels);
     EXPECT_TRUE(SameBits(a.xyz_mm, b.xyz_mm)) << a.id;
     ASSERT_EQ(a.projector_px.size(), b.projector_px.size());
     for (std::size_t axis = 0; axis < a.projector_px.size(); ++axis) {

@@ -22,14 +22,9 @@ POLESCAN_OPTIONS_FIELDS(SurfacePointOptions, radius_px, min_points, min_per_quad
 
 POLESCAN_OPTIONS_FIELDS(RobustFitOptions, inlier_mm, refine_sigmas, min_inlier_mm, iterations, seed)
 
-template <class Visitor>
-void VisitFields(Visitor& visit, RigCalibrationOptions& options) {
-  visit.Object("corners", options.corners);
-  visit.Object("surface", options.surface);
-  visit.Object("fit", options.fit);
-  POLESCAN_VISIT_FIELDS(min_corners, sigma_px, sigma_point_mm, sigma_shared_mm, sigma_surface_mm, surface_stride_px,
-                        surface_band_mm, huber_sigmas, max_residual_sigmas, max_solves, bundle_adjust);
-}
+POLESCAN_OPTIONS_OBJECTS_FIELDS(RigCalibrationOptions, (corners, surface, fit), min_corners, sigma_px, sigma_point_mm,
+                                sigma_shared_mm, sigma_surface_mm, surface_stride_px, surface_band_mm, huber_sigmas,
+                                max_residual_sigmas, max_solves, bundle_adjust)
 
 POLESCAN_OPTIONS_FIELDS(BoardCalibrationOptions, window_px, min_window_pixels, max_window_residual_px, estimate_k3,
                         min_view_corners)

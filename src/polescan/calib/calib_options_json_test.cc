@@ -7,11 +7,10 @@
 namespace polescan {
 namespace {
 
-TEST(CalibOptionsJson, CornerDetectionOptionsRoundTrip) { testing::ExpectJsonRoundTrip<CornerDetectionOptions>(7); }
-TEST(CalibOptionsJson, SurfacePointOptionsRoundTrip) { testing::ExpectJsonRoundTrip<SurfacePointOptions>(4); }
-TEST(CalibOptionsJson, RobustFitOptionsRoundTrip) { testing::ExpectJsonRoundTrip<RobustFitOptions>(5); }
-TEST(CalibOptionsJson, RigCalibrationOptionsRoundTrip) { testing::ExpectJsonRoundTrip<RigCalibrationOptions>(7 + 4 + 5 + 11); }
-TEST(CalibOptionsJson, BoardCalibrationOptionsRoundTrip) { testing::ExpectJsonRoundTrip<BoardCalibrationOptions>(5); }
+TEST(CalibOptionsJson, EveryStructRoundTrips) {
+  testing::ExpectJsonRoundTrips<CornerDetectionOptions, SurfacePointOptions, RobustFitOptions, RigCalibrationOptions,
+                                BoardCalibrationOptions>({7, 4, 5, 7 + 4 + 5 + 11, 5});
+}
 
 }  // namespace
 }  // namespace polescan

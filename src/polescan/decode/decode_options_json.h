@@ -24,12 +24,8 @@ void VisitFields(Visitor& visit, SpaceCodeOptions& options) {
                         certain_bit_sigmas, systematic_fraction, max_block_bits, stripe_average_px, sub_stripe);
 }
 
-template <class Visitor>
-void VisitFields(Visitor& visit, DecodeOptions& options) {
-  visit.Object("space_code", options.space_code);
-  POLESCAN_VISIT_FIELDS(scan_distance_mm, min_depth_mm, max_depth_mm, max_ray_gap_mm, foreign_code_tolerance_mm,
-                        floating_fragment_max_px, floating_jump_mm);
-}
+POLESCAN_OPTIONS_OBJECTS_FIELDS(DecodeOptions, (space_code), scan_distance_mm, min_depth_mm, max_depth_mm,
+                                max_ray_gap_mm, foreign_code_tolerance_mm, floating_fragment_max_px, floating_jump_mm)
 
 POLESCAN_DECLARE_OPTIONS_JSON(SpaceCodeOptions)
 POLESCAN_DECLARE_OPTIONS_JSON(DecodeOptions)

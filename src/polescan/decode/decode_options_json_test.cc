@@ -7,8 +7,9 @@
 namespace polescan {
 namespace {
 
-TEST(DecodeOptionsJson, SpaceCodeOptionsRoundTrip) { testing::ExpectJsonRoundTrip<SpaceCodeOptions>(27); }
-TEST(DecodeOptionsJson, DecodeOptionsRoundTrip) { testing::ExpectJsonRoundTrip<DecodeOptions>(27 + 7); }
+TEST(DecodeOptionsJson, EveryStructRoundTrips) {
+  testing::ExpectJsonRoundTrips<SpaceCodeOptions, DecodeOptions>({27, 27 + 7});
+}
 
 TEST(DecodeOptionsJson, WrongTypeNamesTheField) {
   testing::ExpectFromJsonError<DecodeOptions>(R"({"space_code": {"window_px": "three"}})", "decode.json",

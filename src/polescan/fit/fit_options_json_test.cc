@@ -7,7 +7,7 @@
 namespace polescan {
 namespace {
 
-TEST(FitOptionsJson, FitOptionsRoundTrip) { testing::ExpectJsonRoundTrip<FitOptions>(12); }
+TEST(FitOptionsJson, EveryStructRoundTrips) { testing::ExpectJsonRoundTrips<FitOptions>({12}); }
 
 }  // namespace
 }  // namespace polescan

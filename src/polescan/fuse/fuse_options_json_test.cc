@@ -7,9 +7,9 @@
 namespace polescan {
 namespace {
 
-TEST(FuseOptionsJson, FuseOptionsRoundTrip) { testing::ExpectJsonRoundTrip<FuseOptions>(14); }
-TEST(FuseOptionsJson, SlotAlignmentOptionsRoundTrip) { testing::ExpectJsonRoundTrip<SlotAlignmentOptions>(8); }
-TEST(FuseOptionsJson, CloudTruthOptionsRoundTrip) { testing::ExpectJsonRoundTrip<CloudTruthOptions>(4); }
+TEST(FuseOptionsJson, EveryStructRoundTrips) {
+  testing::ExpectJsonRoundTrips<FuseOptions, SlotAlignmentOptions, CloudTruthOptions>({14, 8, 4});
+}
 
 }  // namespace
 }  // namespace polescan

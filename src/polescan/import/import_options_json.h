@@ -19,11 +19,7 @@ namespace polescan {
 POLESCAN_OPTIONS_FIELDS(CalibrationKeys, camera_matrix, camera_distortion, projector_matrix, projector_distortion,
                         rotation, translation)
 
-template <class Visitor>
-void VisitFields(Visitor& visit, ProcamCalibrationOptions& options) {
-  visit.Object("keys", options.keys);
-  POLESCAN_VISIT_FIELDS(translation_unit, rt_direction);
-}
+POLESCAN_OPTIONS_OBJECTS_FIELDS(ProcamCalibrationOptions, (keys), translation_unit, rt_direction)
 
 template <class Visitor>
 void VisitFields(Visitor& visit, ImportOptions& options) {

@@ -7,9 +7,9 @@
 namespace polescan {
 namespace {
 
-TEST(ImportOptionsJson, CalibrationKeysRoundTrip) { testing::ExpectJsonRoundTrip<CalibrationKeys>(6); }
-TEST(ImportOptionsJson, ProcamCalibrationOptionsRoundTrip) { testing::ExpectJsonRoundTrip<ProcamCalibrationOptions>(8); }
-TEST(ImportOptionsJson, ImportOptionsRoundTrip) { testing::ExpectJsonRoundTrip<ImportOptions>(18 + 8 + 2); }
+TEST(ImportOptionsJson, EveryStructRoundTrips) {
+  testing::ExpectJsonRoundTrips<CalibrationKeys, ProcamCalibrationOptions, ImportOptions>({6, 8, 18 + 8 + 2});
+}
 
 TEST(ImportOptionsJson, UnknownEnumNameIsAnError) {
   testing::ExpectFromJsonError<ImportOptions>(R"({"color": "average"})", "import.json",

@@ -7,7 +7,7 @@
 namespace polescan {
 namespace {
 
-TEST(MeshOptionsJson, MarchingOptionsRoundTrip) { testing::ExpectJsonRoundTrip<MarchingOptions>(4); }
+TEST(MeshOptionsJson, EveryStructRoundTrips) { testing::ExpectJsonRoundTrips<MarchingOptions>({4}); }
 
 }  // namespace
 }  // namespace polescan

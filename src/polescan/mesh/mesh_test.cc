@@ -10,6 +10,7 @@
 #include "polescan/mesh/point_cloud.h"
 #include "polescan/mesh/triangle_mesh.h"
 #include "polescan/util/error.h"
+#include "polescan/util/expect_fields.h"
 
 namespace polescan {
 namespace {
@@ -71,12 +72,7 @@ TEST(MeshIo, PlyRoundTripWithLabels) {
   const std::string path = (fs::path(::testing::TempDir()) / "cube.ply").string();
   WritePly(path, cube, {true, "test"});
   const TriangleMesh back = ReadMesh(path);
-  EXPECT_EQ(back.vertex_zones, cube.vertex_zones);
-  EXPECT_EQ(back.vertices, cube.vertices);
-  EXPECT_EQ(back.faces, cube.faces);
-  EXPECT_EQ(back.vertex_labels, cube.vertex_labels);
-  EXPECT_EQ(back.vertex_curves, cube.vertex_curves);
-  EXPECT_EQ(back.vertex_support, cube.vertex_support);
+  POLESCAN_EXPECT_FIELDS_EQ(back, cube, vertex_zones, vertices, faces, vertex_labels, vertex_curves, vertex_support);
 }
 
 TEST(MeshIo, AsciiPlyAndObjWithQuads) {
@@ -109,11 +105,7 @@ TEST(PointCloud, PlyRoundTripWithAndWithoutAttributes) {
   const std::string path = (fs::path(::testing::TempDir()) / "cloud.ply").string();
   WriteCloudPly(path, cloud, "test");
   const PointCloud back = ReadCloudPly(path);
-  EXPECT_EQ(back.positions, cloud.positions);
-  EXPECT_EQ(back.normals, cloud.normals);
-  EXPECT_EQ(back.colors, cloud.colors);
-  EXPECT_EQ(back.views, cloud.views);
-  EXPECT_EQ(back.quality, cloud.quality);
+  POLESCAN_EXPECT_FIELDS_EQ(back, cloud, positions, normals, colors, views, quality);
   // 100 points of 32 bytes after the header.
   EXPECT_GT(fs::file_size(path), 3200u);
   EXPECT_LT(fs::file_size(path), 3600u);

@@ -25,6 +25,23 @@ std::vector<Eigen::Vector3f> RandomPoints(std::mt19937_64* random, int count, do
   return points;
 }
 
+// The nearest of the points to q by looking at every one: its index and
+// distance (the first of equals, as the grid breaks ties).
+struct Brute {
+  int index = -1;
+  double distance = 0;
+};
+
+Brute BruteNearest(const std::vector<Eigen::Vector3f>& points, const Eigen::Vector3f& q) {
+  float best = std::numeric_limits<float>::infinity();
+  int best_index = -1;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const float d = (points[i] - q).squaredNorm();
+    if (d < best) best = d, best_index = int(i);
+  }
+  return {best_index, std::sqrt(double(best))};
+}
+
 TEST(CellMap, PacksMonotonicallyAndFindsWhatWasInserted) {
   EXPECT_LT(PackCell(-1, 5, 5), PackCell(0, -5, -5));
   EXPECT_LT(PackCell(3, -1, 9), PackCell(3, 0, -9));
@@ -107,10 +124,8 @@ TEST(PointGrid, NearestDistanceMatchesBruteForce) {
   int near = 0;
   for (const Eigen::Vector3f& qf : RandomPoints(&random, 500, 55.0)) {
     const Eigen::Vector3d q = qf.cast<double>();
+    const double brute = BruteNearest(points, qf).distance;
     for (const double reach : {2.0, 4.0, 9.0}) {
-      float best = std::numeric_limits<float>::infinity();
-      for (const Eigen::Vector3f& p : points) best = std::min(best, (p - qf).squaredNorm());
-      const double brute = std::sqrt(double(best));
       const double found = grid.NearestDistance(q, reach);
       if (brute <= reach) {
         ++near;
@@ -130,19 +145,14 @@ TEST(PointGrid, NearestMatchesBruteForce) {
   int found_count = 0;
   for (const Eigen::Vector3f& qf : RandomPoints(&random, 400, 90.0)) {
     const Eigen::Vector3d q = qf.cast<double>();
+    const Brute brute = BruteNearest(points, qf);
     for (const double reach : {1.0, 5.0, 40.0, 200.0}) {
-      float best = std::numeric_limits<float>::infinity();
-      int best_index = -1;
-      for (std::size_t i = 0; i < points.size(); ++i) {
-        const float d = (points[i] - qf).squaredNorm();
-        if (d < best) best = d, best_index = int(i);
-      }
       double distance = -1;
       const int index = grid.Nearest(q, reach, &distance);
-      if (std::sqrt(double(best)) <= reach) {
+      if (brute.distance <= reach) {
         ++found_count;
-        EXPECT_EQ(index, best_index);
-        EXPECT_EQ(distance, std::sqrt(double(best)));
+        EXPECT_EQ(index, brute.index);
+        EXPECT_EQ(distance, brute.distance);
       } else {
         EXPECT_EQ(index, -1);
       }

@@ -26,27 +26,15 @@ POLESCAN_OPTIONS_FIELDS(LightOptions, pattern_white_level, ambient_level, textur
 POLESCAN_OPTIONS_FIELDS(BlurOptions, slit_blur_px, projector_blur_px, camera_psf_px, aperture_mm, subsurface_mm,
                         subsurface_fraction, glare_fraction, glare_sigma_fraction)
 
-template <class Visitor>
-void VisitFields(Visitor& visit, RenderOptions& options) {
-  visit.Object("sensor", options.sensor);
-  visit.Object("light", options.light);
-  visit.Object("blur", options.blur);
-  POLESCAN_VISIT_FIELDS(noise);
-}
+POLESCAN_OPTIONS_OBJECTS_FIELDS(RenderOptions, (sensor, light, blur), noise)
 
 POLESCAN_OPTIONS_FIELDS(SwayOptions, ap_rms_mm, ml_rms_mm, yaw_rms_deg, correlation_time_s, pivot_height_mm, scale,
                         within_slot)
 
 POLESCAN_OPTIONS_FIELDS(RigErrorOptions, pole_position_mm, pole_heading_deg, mount_angle_deg, mount_position_mm, scale)
 
-template <class Visitor>
-void VisitFields(Visitor& visit, AcquireOptions& options) {
-  visit.Object("render", options.render);
-  visit.Object("sway", options.sway);
-  visit.Object("rig_error", options.rig_error);
-  visit.Object("writer", options.writer);
-  POLESCAN_VISIT_FIELDS(seed, subject_id, session_id, created_utc);
-}
+POLESCAN_OPTIONS_OBJECTS_FIELDS(AcquireOptions, (render, sway, rig_error, writer), seed, subject_id, session_id,
+                                created_utc)
 
 POLESCAN_OPTIONS_FIELDS(PlanOptions, sample_spacing_mm, max_view_angle_deg, max_incidence_deg, conflict_area_mm2,
                         floor_contact_mm, plan_slots)

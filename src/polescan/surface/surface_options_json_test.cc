@@ -7,8 +7,9 @@
 namespace polescan {
 namespace {
 
-TEST(SurfaceOptionsJson, SurfaceOptionsRoundTrip) { testing::ExpectJsonRoundTrip<SurfaceOptions>(11); }
-TEST(SurfaceOptionsJson, AccuracyOptionsRoundTrip) { testing::ExpectJsonRoundTrip<AccuracyOptions>(4); }
+TEST(SurfaceOptionsJson, EveryStructRoundTrips) {
+  testing::ExpectJsonRoundTrips<SurfaceOptions, AccuracyOptions>({11, 4});
+}
 
 }  // namespace
 }  // namespace polescan

@@ -7,7 +7,7 @@
 //   template <class Visitor>
 //   void VisitFields(Visitor& visit, FuseOptions& options) {
 //     POLESCAN_VISIT_FIELDS(merge_cell_mm, max_step_mm);  // plain fields, each under its own name
-//     visit.Object("slots", options.slots);          // a nested options struct (its own ToJson/FromJson)
+//     POLESCAN_VISIT_OBJECTS(slots);                  // nested options structs (their own ToJson/FromJson)
 //     visit.Enum("color", options.color, {{ColorToGrey::kLuma, "luma"}, {ColorToGrey::kRefuse, "refuse"}});
 //   }
 //   POLESCAN_DECLARE_OPTIONS_JSON(FuseOptions)   // in the header: ToJson and FromJson
@@ -187,6 +187,20 @@ void OptionsFromJson(const JsonField& object, Options* options) {
   template <class Visitor>                               \
   void VisitFields(Visitor& visit, Options& options) {   \
     POLESCAN_VISIT_FIELDS(__VA_ARGS__)                   \
+  }
+
+// visit.Object("name", options.name) for each nested options struct named.
+#define POLESCAN_VISIT_ONE_OBJECT(field) visit.Object(#field, options.field);
+#define POLESCAN_VISIT_OBJECTS(...) NLOHMANN_JSON_EXPAND(NLOHMANN_JSON_PASTE(POLESCAN_VISIT_ONE_OBJECT, __VA_ARGS__))
+
+// The whole VisitFields of a struct of nested options structs (named in
+// parentheses) and plain fields:
+//   POLESCAN_OPTIONS_OBJECTS_FIELDS(DecodeOptions, (space_code), scan_distance_mm, min_depth_mm)
+#define POLESCAN_OPTIONS_OBJECTS_FIELDS(Options, objects, ...) \
+  template <class Visitor>                                     \
+  void VisitFields(Visitor& visit, Options& options) {         \
+    POLESCAN_VISIT_OBJECTS objects                             \
+    POLESCAN_VISIT_FIELDS(__VA_ARGS__)                         \
   }
 
 // Declares ToJson and FromJson of an options struct in its module's

@@ -9,6 +9,7 @@
 // (at the top and in each nested struct) is an error naming it.
 #pragma once
 
+#include <array>
 #include <string>
 #include <type_traits>
 #include <vector>
@@ -150,6 +151,24 @@ void ExpectJsonRoundTrip(int expected_fields) {
     const std::string key = path.empty() ? "no_such_option" : path + ".no_such_option";
     ExpectFromJsonError<Options>(with_typo.dump(), "options.json", "options.json: " + key + ": unknown field");
   }
+}
+
+template <class T>
+struct TypeTag {
+  using type = T;
+};
+
+// ExpectJsonRoundTrip of each struct listed, with its count of leaf fields:
+//   ExpectJsonRoundTrips<FuseOptions, SlotAlignmentOptions>({14, 8});
+template <class... Options>
+void ExpectJsonRoundTrips(const std::array<int, sizeof...(Options)>& expected_fields) {
+  std::size_t k = 0;
+  const auto one = [&](auto tag) {
+    using Struct = typename decltype(tag)::type;
+    SCOPED_TRACE(::testing::internal::GetTypeName<Struct>());
+    ExpectJsonRoundTrip<Struct>(expected_fields[k++]);
+  };
+  (one(TypeTag<Options>()), ...);
 }
 
 }  // namespace polescan::testing
