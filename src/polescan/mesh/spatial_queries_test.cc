@@ -117,28 +117,7 @@ TEST(PointGrid, AnIndexSubsetHoldsOnlyThosePoints) {
   }
 }
 
-TEST(PointGrid, NearestDistanceMatchesBruteForce) {
-  std::mt19937_64 random(17);
-  const std::vector<Eigen::Vector3f> points = RandomPoints(&random, 3000, 50.0);
-  const PointGrid grid(points, 4.0);
-  int near = 0;
-  for (const Eigen::Vector3f& qf : RandomPoints(&random, 500, 55.0)) {
-    const Eigen::Vector3d q = qf.cast<double>();
-    const double brute = BruteNearest(points, qf).distance;
-    for (const double reach : {2.0, 4.0, 9.0}) {
-      const double found = grid.NearestDistance(q, reach);
-      if (brute <= reach) {
-        ++near;
-        EXPECT_EQ(found, brute);
-      } else {
-        EXPECT_TRUE(std::isinf(found));
-      }
-    }
-  }
-  EXPECT_GT(near, 300);
-}
-
-TEST(PointGrid, NearestMatchesBruteForce) {
+TEST(PointGrid, NearestAndNearestDistanceMatchBruteForce) {
   std::mt19937_64 random(23);
   const std::vector<Eigen::Vector3f> points = RandomPoints(&random, 2000, 50.0);
   const PointGrid grid(points, 3.0);
@@ -146,15 +125,19 @@ TEST(PointGrid, NearestMatchesBruteForce) {
   for (const Eigen::Vector3f& qf : RandomPoints(&random, 400, 90.0)) {
     const Eigen::Vector3d q = qf.cast<double>();
     const Brute brute = BruteNearest(points, qf);
-    for (const double reach : {1.0, 5.0, 40.0, 200.0}) {
+    for (const double reach : {1.0, 2.0, 5.0, 9.0, 40.0, 200.0}) {
       double distance = -1;
       const int index = grid.Nearest(q, reach, &distance);
+      // NearestDistance visits every cell within reach: it serves reaches of a few cells.
+      const double found = reach < 10 ? grid.NearestDistance(q, reach) : distance;
       if (brute.distance <= reach) {
         ++found_count;
         EXPECT_EQ(index, brute.index);
         EXPECT_EQ(distance, brute.distance);
+        EXPECT_EQ(found, brute.distance);
       } else {
         EXPECT_EQ(index, -1);
+        EXPECT_TRUE(reach >= 10 || std::isinf(found));
       }
     }
   }
