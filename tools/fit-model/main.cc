@@ -39,9 +39,10 @@ Landmarks TrueLandmarks(const std::string& truth_dir, int slot) {
 }
 
 void PrintFit(const FitResult& fit, double seconds) {
-  std::cout << fmt::format("fit: {} vertices, stature {:.1f} mm, facing ({:.3f}, {:.3f}); shape space {:.2f} s, "
-                           "non-rigid {:.2f} s, in all {:.2f} s\n",
-                           fit.mesh.num_vertices(), fit.frame.stature_mm, fit.frame.forward.x(), fit.frame.forward.y(),
+  std::cout << fmt::format("fit: {} vertices, scan top {:.1f} mm, placed at stature {:.1f} mm, facing ({:.3f}, {:.3f}); "
+                           "shape space {:.2f} s, non-rigid {:.2f} s, in all {:.2f} s\n",
+                           fit.mesh.num_vertices(), fit.frame.stature_mm, fit.stature_estimate_mm, fit.frame.forward.x(),
+                           fit.frame.forward.y(),
                            fit.shape_seconds, fit.nonrigid_seconds, seconds);
   std::cout << "  region            vertices  supported  rms to scan (mm)\n";
   for (const RegionResidual& r : fit.regions) {

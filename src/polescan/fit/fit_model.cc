@@ -304,6 +304,8 @@ Landmarks FitLandmarks(const BodyTemplate& body_template, const Positions& shape
 void FitOptions::Check() const {
   auto fail = [](const std::string& field, const std::string& why) { throw InputError("fit: " + field + ": " + why); };
   if (scan_samples < 1000) fail("scan_samples", "must be at least 1000");
+  if (stature_passes < 0) fail("stature_passes", "must be at least 0");
+  if (stature_iterations < 1) fail("stature_iterations", "must be at least 1");
   if (shape_iterations < 1) fail("shape_iterations", "must be at least 1");
   if (!(shape_start_mm >= shape_end_mm && shape_end_mm > 0)) fail("shape_start_mm", "must be >= shape_end_mm > 0");
   if (!(shape_smoothness >= 0)) fail("shape_smoothness", "must be >= 0");
@@ -343,17 +345,20 @@ FitResult FitTemplate(const BodyTemplate& body_template, const PointCloud& cloud
     if (p.z() >= 0.6 * template_top && p.z() < 0.7 * template_top) template_centre += p.head<2>(), ++trunk;
   }
   template_centre /= std::max(trunk, 1);
-  const double scale = result.frame.stature_mm / template_top;
   Eigen::Matrix3d turn;
   turn.col(0) = result.frame.forward;
   turn.col(1) = result.frame.left;
   turn.col(2) = Eigen::Vector3d::UnitZ();
-  Positions x0(static_cast<std::size_t>(n));
-  for (int v = 0; v < n; ++v) {
-    const Eigen::Vector3d& p = t.vertices[std::size_t(v)];
-    const Eigen::Vector3d local(p.x() - template_centre.x(), p.y() - template_centre.y(), p.z());
-    x0[std::size_t(v)] = turn * (scale * local) + result.frame.trunk_centre;
-  }
+  const auto place = [&](double stature_mm) {
+    const double scale = stature_mm / template_top;
+    Positions placed(static_cast<std::size_t>(n));
+    for (int v = 0; v < n; ++v) {
+      const Eigen::Vector3d& p = t.vertices[std::size_t(v)];
+      const Eigen::Vector3d local(p.x() - template_centre.x(), p.y() - template_centre.y(), p.z());
+      placed[std::size_t(v)] = turn * (scale * local) + result.frame.trunk_centre;
+    }
+    return placed;
+  };
 
   // 2. Shape space: affine maps per region, closest points both ways, shrinking radii.
   std::vector<std::pair<int, int>> adjacent;
@@ -362,26 +367,43 @@ FitResult FitTemplate(const BodyTemplate& body_template, const PointCloud& cloud
     if (r.first != r.second) adjacent.emplace_back(r.first, r.second);
   }
   const PointGrid coarse_grid(scan.positions, 20.0);
-  std::vector<Eigen::Matrix<double, 3, 4>> maps(kNumBodyParts, Eigen::Matrix<double, 3, 4>::Identity());
-  Positions x = x0;
   const Eigen::Vector3d centre = result.frame.trunk_centre + Eigen::Vector3d(0, 0, 0.55 * result.frame.stature_mm);
-  for (int it = 0; it < options.shape_iterations; ++it) {
-    const double f = options.shape_iterations == 1 ? 1.0 : double(it) / double(options.shape_iterations - 1);
-    const double radius = options.shape_start_mm * std::pow(options.shape_end_mm / options.shape_start_mm, f);
-    const Positions normals = VertexNormals(t, x);
-    std::vector<Pull> pulls = ForwardPulls(x, normals, scan, coarse_grid, radius, min_cos, false);
-    const std::vector<Pull> reverse = ReversePulls(x, normals, scan, radius, min_cos, 4);
-    for (int v = 0; v < n; ++v) {
-      const Pull& r = reverse[std::size_t(v)];
-      if (r.weight <= 0) continue;
-      Pull& p = pulls[std::size_t(v)];
-      // Equal say for both directions.
-      p.target = p.weight > 0 ? 0.5 * (p.target + r.target) : r.target;
-      p.weight = 1;
+  const auto shape_fit = [&](const Positions& x0, int iterations) {
+    Positions x = x0;
+    for (int it = 0; it < iterations; ++it) {
+      const double f = iterations == 1 ? 1.0 : double(it) / double(iterations - 1);
+      const double radius = options.shape_start_mm * std::pow(options.shape_end_mm / options.shape_start_mm, f);
+      const Positions normals = VertexNormals(t, x);
+      std::vector<Pull> pulls = ForwardPulls(x, normals, scan, coarse_grid, radius, min_cos, false);
+      const std::vector<Pull> reverse = ReversePulls(x, normals, scan, radius, min_cos, 4);
+      for (int v = 0; v < n; ++v) {
+        const Pull& r = reverse[std::size_t(v)];
+        if (r.weight <= 0) continue;
+        Pull& p = pulls[std::size_t(v)];
+        // Equal say for both directions.
+        p.target = p.weight > 0 ? 0.5 * (p.target + r.target) : r.target;
+        p.weight = 1;
+      }
+      const auto maps = SolveRegionMaps(x0, weights, pulls, options.shape_smoothness, adjacent, options.shape_alike, centre);
+      x = ApplyRegionMaps(x0, weights, maps);
     }
-    maps = SolveRegionMaps(x0, weights, pulls, options.shape_smoothness, adjacent, options.shape_alike, centre);
-    x = ApplyRegionMaps(x0, weights, maps);
+    return x;
+  };
+  // The cloud's top is not the vertex where the crown is unseen (the paper's
+  // rig misses its top 45-90 mm), and a template placed that much too small
+  // keeps its landmarks slid down its limbs and trunk after the shape fit (a
+  // cylinder fits as well anywhere along its axis). So short shape fits first
+  // estimate the stature (the head completed from its sides), and the
+  // template is placed again at each estimate.
+  result.stature_estimate_mm = result.frame.stature_mm;
+  for (int pass = 0; pass < options.stature_passes; ++pass) {
+    double top = -1e300;
+    for (const Eigen::Vector3d& p : shape_fit(place(result.stature_estimate_mm), options.stature_iterations)) {
+      top = std::max(top, p.z());
+    }
+    result.stature_estimate_mm = std::max(top, result.frame.stature_mm);
   }
+  Positions x = shape_fit(place(result.stature_estimate_mm), options.shape_iterations);
   result.shape_seconds = stopwatch.Seconds();
 
   // 3. Non-rigid: data on the tangent planes, Laplacian stiffness relative to the shape fit.

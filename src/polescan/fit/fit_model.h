@@ -5,7 +5,9 @@
 //   WritePly("fit.ply", fit.mesh);   // label: region, curves: curve bits, support: 1 where data held it
 //
 // 1. Frame (scan_frame.h): floor, stature, facing and trunk centre found on
-//    the cloud; the template is turned, moved and scaled onto them.
+//    the cloud; the template is turned, moved and scaled onto them. A crown
+//    the scan misses makes the cloud's top too low, so short shape
+//    fits estimate the stature, and the template is placed again at each.
 // 2. Shape space: one affine map per region (15 x 12 parameters: length,
 //    girth, pose), blended smoothly across the region boundaries, fitted to
 //    closest points both ways (template to scan and scan to template, with
@@ -37,6 +39,8 @@ namespace polescan {
 
 struct FitOptions {
   int scan_samples = 200000;            // scan points used (an even subset when there are more)
+  int stature_passes = 2;               // short shape fits that estimate the stature (0: place at the cloud's top)
+  int stature_iterations = 6;           // rounds of each
   int shape_iterations = 12;            // rounds of the shape-space fit
   double shape_start_mm = 120;          // its first closest-point search radius, shrinking to shape_end_mm
   double shape_end_mm = 25;
@@ -61,6 +65,7 @@ struct FitResult {
   TriangleMesh mesh;                    // the fitted template: labels, curves, support
   Landmarks landmarks;                  // the template's landmarks where the fit put them
   ScanFrame frame;
+  double stature_estimate_mm = 0;       // the stature the template was placed at (>= frame.stature_mm)
   std::vector<RegionResidual> regions;  // by BodyPart id
   double shape_seconds = 0, nonrigid_seconds = 0;
 };

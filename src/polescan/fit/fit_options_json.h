@@ -10,9 +10,9 @@
 
 namespace polescan {
 
-POLESCAN_OPTIONS_FIELDS(FitOptions, scan_samples, shape_iterations, shape_start_mm, shape_end_mm, shape_smoothness,
-                        shape_alike, stiffness, rounds_per_stiffness, max_distance_mm, max_normal_angle_deg, support_mm,
-                        rim_mm)
+POLESCAN_OPTIONS_FIELDS(FitOptions, scan_samples, stature_passes, stature_iterations, shape_iterations, shape_start_mm,
+                        shape_end_mm, shape_smoothness, shape_alike, stiffness, rounds_per_stiffness, max_distance_mm,
+                        max_normal_angle_deg, support_mm, rim_mm)
 
 POLESCAN_DECLARE_OPTIONS_JSON(FitOptions)
 

@@ -7,7 +7,7 @@
 namespace polescan {
 namespace {
 
-TEST(FitOptionsJson, EveryStructRoundTrips) { testing::ExpectJsonRoundTrips<FitOptions>({12}); }
+TEST(FitOptionsJson, EveryStructRoundTrips) { testing::ExpectJsonRoundTrips<FitOptions>({14}); }
 
 }  // namespace
 }  // namespace polescan

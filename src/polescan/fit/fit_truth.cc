@@ -44,6 +44,7 @@ nlohmann::json FitFiguresJson(const FitResult& fit) {
   return {{"vertices", fit.mesh.num_vertices()},
           {"supported_vertices", supported},
           {"stature_mm", fit.frame.stature_mm},
+          {"stature_estimate_mm", fit.stature_estimate_mm},
           {"forward", Point(fit.frame.forward)},
           {"regions", regions},
           {"landmarks_mm", LandmarksToJson(fit.landmarks)}};
