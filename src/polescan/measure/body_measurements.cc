@@ -157,8 +157,8 @@ std::optional<double> MeasureNamedLength(const TriangleMesh& mesh, const Landmar
   if (key == kCrotchHeight) return MeasureCrotchHeight(mesh, landmarks);
   if (key == kArmLength) return MeasureArmLength(landmarks);
   if (key == kShoulderBreadth) return MeasureShoulderBreadth(landmarks);
-  if (key == kCervicaleHeight) return MeasureHeightAboveFloor(mesh, landmarks, kLandmarkCervicale);
-  if (key == kWaistHeight) return MeasureHeightAboveFloor(mesh, landmarks, kLandmarkOmphalion);
+  if (key == kCervicaleHeight) return MeasureHeightAboveFloor(landmarks, kLandmarkCervicale);
+  if (key == kWaistHeight) return MeasureHeightAboveFloor(landmarks, kLandmarkOmphalion);
   return std::nullopt;
 }
 
@@ -242,10 +242,8 @@ double MeasureShoulderBreadth(const Landmarks& landmarks) {
   return (RequireLandmark(landmarks, kLandmarkAcromionLeft) - RequireLandmark(landmarks, kLandmarkAcromionRight)).norm();
 }
 
-double MeasureHeightAboveFloor(const TriangleMesh& mesh, const Landmarks& landmarks, const std::string& name) {
-  const Eigen::Vector3d& point = RequireLandmark(landmarks, name);
-  if (mesh.vertices.empty()) throw InputError("height of " + name + ": the mesh has no vertices");
-  return point.z() - mesh.Min().z();
+double MeasureHeightAboveFloor(const Landmarks& landmarks, const std::string& name) {
+  return RequireLandmark(landmarks, name).z();
 }
 
 Plane NeckGirthPlane(const Landmarks& landmarks) {

@@ -212,8 +212,10 @@ std::optional<double> FirstHitAbove(const TriangleMesh& mesh, double x, double y
 double MeasureCrotchHeight(const TriangleMesh& mesh, const Landmarks& landmarks);
 double MeasureArmLength(const Landmarks& landmarks);
 double MeasureShoulderBreadth(const Landmarks& landmarks);
-// The height of a landmark above the lowest point of the mesh.
-double MeasureHeightAboveFloor(const TriangleMesh& mesh, const Landmarks& landmarks, const std::string& name);
+// The height of a landmark above the floor: its z (the world's floor is z = 0,
+// as for stature and crotch height; not the mesh's lowest point, which on a
+// fit may dip below the floor where the soles were unseen).
+double MeasureHeightAboveFloor(const Landmarks& landmarks, const std::string& name);
 // The measuring plane of neck_girth (through neck_front, containing neck_back
 // and the lateral axis).
 Plane NeckGirthPlane(const Landmarks& landmarks);

@@ -111,10 +111,12 @@ TEST(BodyMeasurements, BlockBodyHasItsAnalyticMeasurements) {
   }
 }
 
-TEST(BodyMeasurements, HeightsAreAboveTheLowestPointOfTheMesh) {
+TEST(BodyMeasurements, HeightsAreAboveTheFloorNotTheMeshBottom) {
   BlockBody body;
-  for (auto& v : body.mesh.vertices) v.z() += 25;  // standing on a 25 mm platform
-  for (auto& [name, p] : body.landmarks) p.z() += 25;
+  // A fit whose unseen soles dip 4 mm through the floor.
+  for (auto& v : body.mesh.vertices) {
+    if (v.z() < 1) v.z() -= 4;
+  }
   const BodyMeasurements m = MeasureBody(body.mesh, body.landmarks, {kCervicaleHeight, kWaistHeight});
   EXPECT_NEAR(m.values_mm.at(kCervicaleHeight), 1520, 1e-9);
   EXPECT_NEAR(m.values_mm.at(kWaistHeight), 1050, 1e-9);
