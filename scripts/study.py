@@ -1,15 +1,20 @@
 """The study benchmark behind `scripts/bench study` (not a test): N subjects
 drawn by the ANSUR II sampler (alternating male and female), the paper's rig
 with default noise and sway, one calibration session from the cylinder; each
-subject through acquire, decode, fuse, poisson-mesh, fit-model and measure
-against the generator's truth. Writes the ISO 20685-1 table (per
+subject through acquire, decode, fuse, fit-model and measure against the
+generator's truth (fit-model takes the cloud; poisson-mesh has its own
+benchmarks). Writes the ISO 20685-1 table (per
 measurement: N, mean error, SD, 95 % confidence interval of the mean, the
 maximum allowable error, pass or fail), the fit-accuracy table per region,
 and per-subject times, to stdout and build/bench/study.md; the subjects'
-files stay in build/bench/study/.
+files stay in build/bench/study/ (POLESCAN_STUDY_DIR: elsewhere; the table
+then goes to DIR.md). A subject's capture, truth, range bundle and cloud are
+kept and reused while their files exist (per stage); fit-model and measure
+run again every time (seconds per subject), so a changed fit is measured on
+the same scans.
 
     scripts/bench study                  74 subjects, seed 1
-    POLESCAN_STUDY_COUNT=6 POLESCAN_STUDY_SEED=2 scripts/bench study
+    POLESCAN_STUDY_COUNT=6 POLESCAN_STUDY_SEED=2 POLESCAN_STUDY_DIR=/tmp/s2 scripts/bench study
 """
 import json
 import math
@@ -22,7 +27,7 @@ root = sys.argv[1]
 count = int(os.environ.get("POLESCAN_STUDY_COUNT", "74"))
 seed = os.environ.get("POLESCAN_STUDY_SEED", "1")
 bin_dir = os.path.join(root, "build", "bin")
-work = os.path.join(root, "build", "bench", "study")
+work = os.environ.get("POLESCAN_STUDY_DIR", os.path.join(root, "build", "bench", "study")).rstrip("/")
 rig = os.path.join(root, "datasets", "rigs", "yamauchi2007.json")
 os.makedirs(work, exist_ok=True)
 lines = []
@@ -85,19 +90,20 @@ for i in range(count):
     d = os.path.join(work, sid)
     os.makedirs(d, exist_ok=True)
     p = lambda name: os.path.join(d, name)
-    if not os.path.exists(p("m.json")):
+    if not os.path.exists(p("capture.h5")) or not os.path.exists(p("truth/truth.json")):
         timed([tool("acquire"), "--rig", rig, "--sample", str(i), "--seed", seed, "--sex", sex, "--session-id", "study",
                "--subject-id", sid, "--out", p("capture.h5"), "--truth", p("truth")], p("acquire.log"))
+    if not os.path.exists(p("range.h5")):
         timed([tool("decode"), p("capture.h5"), "--out", p("range.h5")], p("decode.log"))
+    if not os.path.exists(p("cloud.ply")):
         timed([tool("fuse"), p("range.h5"), "--calibration", os.path.join(cal, "cal.json"), "--out", p("cloud.ply")],
               p("fuse.log"))
-        timed([tool("poisson-mesh"), p("cloud.ply"), "--out", p("mesh.ply")], p("poisson.log"))
-        fit_s, fit_mb = timed([tool("fit-model"), p("cloud.ply"), "--out", p("fit.ply"), "--landmarks", p("fit.json"),
-                               "--truth", p("truth")], p("fit.log"))
-        m_s, m_mb = timed([tool("measure"), p("fit.ply"), "--scan", p("cloud.ply"), "--sex", sex, "--out", p("m.json"),
-                           "--truth", p("truth")], p("measure.log"))
-        with open(p("times.json"), "w") as f:
-            json.dump({"fit_s": fit_s, "fit_mb": fit_mb, "measure_s": m_s, "measure_mb": m_mb}, f)
+    fit_s, fit_mb = timed([tool("fit-model"), p("cloud.ply"), "--out", p("fit.ply"), "--landmarks", p("fit.json"),
+                           "--truth", p("truth")], p("fit.log"))
+    m_s, m_mb = timed([tool("measure"), p("fit.ply"), "--scan", p("cloud.ply"), "--sex", sex, "--out", p("m.json"),
+                       "--truth", p("truth")], p("measure.log"))
+    with open(p("times.json"), "w") as f:
+        json.dump({"fit_s": fit_s, "fit_mb": fit_mb, "measure_s": m_s, "measure_mb": m_mb}, f)
     times.append(json.load(open(p("times.json"))))
     for row in json.load(open(p("m.json")))["measurements"]:
         if "error_mm" in row:
@@ -154,5 +160,5 @@ both = sorted(t["fit_s"] + t["measure_s"] for t in times)
 report(f"fit-model + measure per subject: median {both[len(both) // 2]:.2f} s, worst {both[-1]:.2f} s "
        f"(fit-model alone median {fit_s[len(fit_s) // 2]:.2f} s); peak memory {max(t['fit_mb'] for t in times):.0f} MB "
        f"(fit-model), {max(t['measure_mb'] for t in times):.0f} MB (measure).")
-with open(os.path.join(root, "build", "bench", "study.md"), "w") as f:
+with open(work + ".md", "w") as f:
     f.write("\n".join(lines) + "\n")

@@ -11,7 +11,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
-#include "polescan/measure/landmarks.h"
+#include "polescan/fit/fit_landmarks.h"
 #include "polescan/mesh/closest_point.h"
 #include "polescan/mesh/point_grid.h"
 #include "polescan/util/error.h"
@@ -239,64 +239,6 @@ Eigen::SparseMatrix<double> Laplacian(const std::vector<std::vector<int>>& neigh
   Eigen::SparseMatrix<double> l(int(neighbours.size()), int(neighbours.size()));
   l.setFromTriplets(t.begin(), t.end());
   return l;
-}
-
-// The template's landmarks on the fitted surface: where the shape-space fit
-// put each (it moves whole regions, so a landmark keeps its place in its
-// region), dropped onto the final surface; then those a surface defines by
-// itself found on it again: the vertex (the highest point), the crotch, the
-// axillae and the submental point (measure/landmarks.h), in the subject's
-// own frame (facing +X).
-Landmarks FitLandmarks(const BodyTemplate& body_template, const Positions& shaped, const TriangleMesh& fitted,
-                       const Eigen::Matrix3d& turn, const Eigen::Vector3d& centre) {
-  Landmarks out;
-  const ClosestPointGrid grid(fitted, 15.0);
-  for (const auto& [name, v] : body_template.landmark_vertices) {
-    MeshPoint m;
-    out[name] = grid.Closest(shaped[std::size_t(v)], 100.0, &m) ? m.point : fitted.vertices[std::size_t(v)];
-  }
-  const auto top = std::max_element(fitted.vertices.begin(), fitted.vertices.end(),
-                                    [](const Eigen::Vector3d& a, const Eigen::Vector3d& b) { return a.z() < b.z(); });
-  out["vertex"] = *top;
-  TriangleMesh own = fitted;
-  own.vertex_labels.clear();
-  own.vertex_curves.clear();
-  own.vertex_support.clear();
-  for (Eigen::Vector3d& p : own.vertices) p = turn.transpose() * (p - centre);
-  const SurfaceLandmarks found = FindSurfaceLandmarks(own);
-  auto put = [&](const char* name, const std::optional<Eigen::Vector3d>& p) {
-    if (p) out[name] = turn * *p + centre;
-  };
-  put(kLandmarkCrotch, found.crotch);
-  put(kLandmarkAxillaLeft, found.axilla_left);
-  put(kLandmarkAxillaRight, found.axilla_right);
-  put("submental", found.submental);
-  // The buttock point: the most posterior point of the right buttock, between
-  // the crotch and a tenth of the stature above it.
-  if (found.crotch) {
-    const double z0 = found.crotch->z() + 10, z1 = found.crotch->z() + 0.1 * found.stature_mm;
-    std::optional<Eigen::Vector3d> back;
-    for (const Eigen::Vector3d& p : own.vertices) {
-      if (p.z() < z0 || p.z() > z1 || p.y() > -15 || p.y() < -150) continue;
-      if (!back || p.x() < back->x()) back = p;
-    }
-    put(kLandmarkButtockPoint, back);
-  }
-  // The bust points: the most anterior point of the chest on either side,
-  // between 20 and 250 mm below the armpits (a woman's chest points; on a man
-  // the belly or the chest's lower edge may lie further forward).
-  if (found.axilla_left && found.axilla_right) {
-    const double top = std::min(found.axilla_left->z(), found.axilla_right->z()) - 20, bottom = top - 230;
-    for (int side : {+1, -1}) {
-      std::optional<Eigen::Vector3d> front;
-      for (const Eigen::Vector3d& p : own.vertices) {
-        if (p.z() < bottom || p.z() > top || side * p.y() < 40 || side * p.y() > 150) continue;
-        if (!front || p.x() > front->x()) front = p;
-      }
-      put(side > 0 ? "bust_point_left" : "bust_point_right", front);
-    }
-  }
-  return out;
 }
 
 }  // namespace

@@ -197,8 +197,8 @@ double MeasureStature(const TriangleMesh& mesh) {
   return top;
 }
 
-std::optional<double> FirstHitAbove(const TriangleMesh& mesh, double x, double y, double z_from) {
-  std::optional<double> best;
+std::vector<double> VerticalLineHits(const TriangleMesh& mesh, double x, double y) {
+  std::vector<double> hits;
   for (const auto& f : mesh.faces) {
     const Eigen::Vector3d& a = mesh.vertices[std::size_t(f[0])];
     const Eigen::Vector3d& b = mesh.vertices[std::size_t(f[1])];
@@ -208,18 +208,25 @@ std::optional<double> FirstHitAbove(const TriangleMesh& mesh, double x, double y
         y < std::min({a.y(), b.y(), c.y()}) || y > std::max({a.y(), b.y(), c.y()})) {
       continue;
     }
-    // Barycentric coordinates of (x, y) in the face's projection; points on an
-    // edge count for both faces, which is harmless for the first hit.
+    // Barycentric coordinates of (x, y) in the face's projection; a point on an
+    // edge counts for both faces, which is harmless for the first or last hit.
     const double det = (b.x() - a.x()) * (c.y() - a.y()) - (c.x() - a.x()) * (b.y() - a.y());
     if (det == 0) continue;  // a vertical face: the line grazes it, its neighbours decide
     const double wb = ((x - a.x()) * (c.y() - a.y()) - (c.x() - a.x()) * (y - a.y())) / det;
     const double wc = ((b.x() - a.x()) * (y - a.y()) - (x - a.x()) * (b.y() - a.y())) / det;
     const double wa = 1.0 - wb - wc;
     if (wa < 0 || wb < 0 || wc < 0) continue;
-    const double z = wa * a.z() + wb * b.z() + wc * c.z();
-    if (z >= z_from && (!best || z < *best)) best = z;
+    hits.push_back(wa * a.z() + wb * b.z() + wc * c.z());
   }
-  return best;
+  std::sort(hits.begin(), hits.end());
+  return hits;
+}
+
+std::optional<double> FirstHitAbove(const TriangleMesh& mesh, double x, double y, double z_from) {
+  for (const double z : VerticalLineHits(mesh, x, y)) {
+    if (z >= z_from) return z;
+  }
+  return std::nullopt;
 }
 
 double MeasureCrotchHeight(const TriangleMesh& mesh, const Landmarks& landmarks) {

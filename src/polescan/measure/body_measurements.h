@@ -207,6 +207,8 @@ BodyMeasurements MeasureBody(const TriangleMesh& mesh, const Landmarks& landmark
 
 // The single definitions, for other tools and tests.
 double MeasureStature(const TriangleMesh& mesh);
+// Where the vertical line through (x, y) meets the mesh's faces: z, ascending.
+std::vector<double> VerticalLineHits(const TriangleMesh& mesh, double x, double y);
 // The lowest z >= z_from where the vertical line through (x, y) meets a face, if any.
 std::optional<double> FirstHitAbove(const TriangleMesh& mesh, double x, double y, double z_from);
 double MeasureCrotchHeight(const TriangleMesh& mesh, const Landmarks& landmarks);

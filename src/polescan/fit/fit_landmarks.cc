@@ -1,0 +1,149 @@
+#include "polescan/fit/fit_landmarks.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <Eigen/Dense>
+
+#include "polescan/body/body_parts.h"
+#include "polescan/measure/landmarks.h"
+#include "polescan/mesh/closest_point.h"
+
+namespace polescan {
+namespace {
+
+// Centroids of thin slabs across the points of one region, along its
+// principal axis, between fractions lo and hi of its length (from the end
+// nearer the shoulder: the higher one).
+void AddSlabCentroids(const std::vector<Eigen::Vector3d>& points, double lo, double hi, int slabs,
+                      std::vector<Eigen::Vector3d>* centroids) {
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const Eigen::Vector3d& p : points) mean += p;
+  mean /= double(points.size());
+  Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
+  for (const Eigen::Vector3d& p : points) scatter += (p - mean) * (p - mean).transpose();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(scatter);
+  Eigen::Vector3d d = eigen.eigenvectors().col(2);
+  if (d.z() > 0) d = -d;
+  std::vector<double> t;
+  for (const Eigen::Vector3d& p : points) t.push_back((p - mean).dot(d));
+  std::vector<double> sorted = t;
+  std::sort(sorted.begin(), sorted.end());
+  const double t0 = sorted[sorted.size() / 100], t1 = sorted[sorted.size() - 1 - sorted.size() / 100];
+  const double half = 0.015 * (t1 - t0);
+  for (int k = 0; k < slabs; ++k) {
+    const double at = t0 + (lo + (hi - lo) * k / (slabs - 1)) * (t1 - t0);
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    int count = 0;
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      if (std::abs(t[i] - at) <= half) sum += points[i], ++count;
+    }
+    if (count > 0) centroids->push_back(sum / count);
+  }
+}
+
+}  // namespace
+
+std::optional<AxisLine> ArmAxis(const TriangleMesh& mesh, int upper_arm_label, int forearm_label) {
+  std::vector<Eigen::Vector3d> upper, fore;
+  for (int v = 0; v < mesh.num_vertices(); ++v) {
+    const int label = mesh.vertex_labels[std::size_t(v)];
+    if (label == upper_arm_label) upper.push_back(mesh.vertices[std::size_t(v)]);
+    if (label == forearm_label) fore.push_back(mesh.vertices[std::size_t(v)]);
+  }
+  if (upper.size() < 50 || fore.size() < 50) return std::nullopt;
+  std::vector<Eigen::Vector3d> centroids;
+  AddSlabCentroids(upper, 0.35, 0.85, 8, &centroids);
+  AddSlabCentroids(fore, 0.10, 0.80, 8, &centroids);
+  if (centroids.size() < 4) return std::nullopt;
+  AxisLine axis;
+  for (const Eigen::Vector3d& c : centroids) axis.point += c;
+  axis.point /= double(centroids.size());
+  Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
+  for (const Eigen::Vector3d& c : centroids) scatter += (c - axis.point) * (c - axis.point).transpose();
+  axis.direction = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(scatter).eigenvectors().col(2);
+  if (axis.direction.z() > 0) axis.direction = -axis.direction;
+  return axis;
+}
+
+std::optional<Eigen::Vector3d> AcromionFromArm(const TriangleMesh& mesh, const AxisLine& axis, int side,
+                                               const Eigen::Vector3d& start) {
+  constexpr double kJointBelowMm = 40, kBeyondJointMm = 14;
+  const Eigen::Vector3d& d = axis.direction;
+  if (d.z() > -0.1) return std::nullopt;  // an arm raised to the horizontal: no shoulder top above the joint
+  const Eigen::Vector3d outwards = Eigen::Vector3d(0, side, 0);
+  double z = start.z();
+  std::optional<Eigen::Vector3d> found;
+  for (int round = 0; round < 4; ++round) {
+    // The joint's point of the axis, kJointBelowMm under the acromion's height.
+    const Eigen::Vector3d joint = axis.point + (z - kJointBelowMm - axis.point.z()) / d.z() * d;
+    const Eigen::Vector3d at = joint + kBeyondJointMm * outwards;
+    const std::vector<double> hits = VerticalLineHits(mesh, at.x(), at.y());
+    if (hits.empty()) return found;
+    found = Eigen::Vector3d(at.x(), at.y(), hits.back());
+    z = hits.back();
+  }
+  return found;
+}
+
+Landmarks FitLandmarks(const BodyTemplate& body_template, const std::vector<Eigen::Vector3d>& shaped,
+                       const TriangleMesh& fitted, const Eigen::Matrix3d& turn, const Eigen::Vector3d& centre) {
+  Landmarks out;
+  const ClosestPointGrid grid(fitted, 15.0);
+  for (const auto& [name, v] : body_template.landmark_vertices) {
+    MeshPoint m;
+    out[name] = grid.Closest(shaped[std::size_t(v)], 100.0, &m) ? m.point : fitted.vertices[std::size_t(v)];
+  }
+  const auto top = std::max_element(fitted.vertices.begin(), fitted.vertices.end(),
+                                    [](const Eigen::Vector3d& a, const Eigen::Vector3d& b) { return a.z() < b.z(); });
+  out["vertex"] = *top;
+  TriangleMesh own = fitted;
+  own.vertex_labels.clear();
+  own.vertex_curves.clear();
+  own.vertex_support.clear();
+  for (Eigen::Vector3d& p : own.vertices) p = turn.transpose() * (p - centre);
+  const SurfaceLandmarks found = FindSurfaceLandmarks(own);
+  auto put = [&](const char* name, const std::optional<Eigen::Vector3d>& p) {
+    if (p) out[name] = turn * *p + centre;
+  };
+  own.vertex_labels = fitted.vertex_labels;
+  for (int side : {+1, -1}) {
+    const std::optional<AxisLine> axis = ArmAxis(own, side > 0 ? kPartUpperArmLeft : kPartUpperArmRight,
+                                                 side > 0 ? kPartForearmLeft : kPartForearmRight);
+    const char* name = side > 0 ? kLandmarkAcromionLeft : kLandmarkAcromionRight;
+    if (axis) put(name, AcromionFromArm(own, *axis, side, turn.transpose() * (out.at(name) - centre)));
+  }
+  put(kLandmarkCrotch, found.crotch);
+  put(kLandmarkAxillaLeft, found.axilla_left);
+  put(kLandmarkAxillaRight, found.axilla_right);
+  put("submental", found.submental);
+  // The buttock point: the most posterior point of the right buttock, between
+  // the crotch and a tenth of the stature above it.
+  if (found.crotch) {
+    const double z0 = found.crotch->z() + 10, z1 = found.crotch->z() + 0.1 * found.stature_mm;
+    std::optional<Eigen::Vector3d> back;
+    for (const Eigen::Vector3d& p : own.vertices) {
+      if (p.z() < z0 || p.z() > z1 || p.y() > -15 || p.y() < -150) continue;
+      if (!back || p.x() < back->x()) back = p;
+    }
+    put(kLandmarkButtockPoint, back);
+  }
+  // The bust points: the most anterior point of the chest on either side,
+  // between 20 and 250 mm below the armpits (a woman's chest points; on a man
+  // the belly or the chest's lower edge may lie further forward).
+  if (found.axilla_left && found.axilla_right) {
+    const double top = std::min(found.axilla_left->z(), found.axilla_right->z()) - 20, bottom = top - 230;
+    for (int side : {+1, -1}) {
+      std::optional<Eigen::Vector3d> front;
+      for (const Eigen::Vector3d& p : own.vertices) {
+        if (p.z() < bottom || p.z() > top || side * p.y() < 40 || side * p.y() > 150) continue;
+        if (!front || p.x() > front->x()) front = p;
+      }
+      put(side > 0 ? "bust_point_left" : "bust_point_right", front);
+    }
+  }
+  return out;
+}
+
+
+}  // namespace polescan
