@@ -7,6 +7,7 @@
 
 #include "polescan/body/body_parts.h"
 #include "polescan/measure/landmarks.h"
+#include "polescan/measure/slice.h"
 #include "polescan/mesh/closest_point.h"
 
 namespace polescan {
@@ -42,7 +43,49 @@ void AddSlabCentroids(const std::vector<Eigen::Vector3d>& points, double lo, dou
   }
 }
 
+// Where the segments of closed contours cross the level signed_distance = 0
+// of `f` (linear along each segment).
+template <class F>
+std::vector<Eigen::Vector3d> Crossings(const std::vector<Contour>& contours, F f) {
+  std::vector<Eigen::Vector3d> out;
+  for (const Contour& c : contours) {
+    for (std::size_t i = 0; i < c.points.size(); ++i) {
+      const Eigen::Vector3d& a = c.points[i];
+      const Eigen::Vector3d& b = c.points[(i + 1) % c.points.size()];
+      const double fa = f(a), fb = f(b);
+      if ((fa < 0) != (fb < 0)) out.push_back(a + fa / (fa - fb) * (b - a));
+    }
+  }
+  return out;
+}
+
 }  // namespace
+
+std::optional<NeckTape> FindNeckTape(const TriangleMesh& mesh, const Eigen::Vector3d& cervicale,
+                                     const Eigen::Vector3d& submental, double neck_depth_mm) {
+  constexpr double kBackAboveCervicaleMm = 14.5, kMinTiltDeg = 12, kMaxTiltDeg = 30;
+  const std::vector<Contour> midline = SliceMesh(mesh, Plane(cervicale, Eigen::Vector3d::UnitY()));
+  // The back: the most posterior point of the midline at its height, near the cervicale.
+  const double z_back = cervicale.z() + kBackAboveCervicaleMm;
+  std::optional<Eigen::Vector3d> back;
+  for (const Eigen::Vector3d& p : Crossings(midline, [&](const Eigen::Vector3d& q) { return q.z() - z_back; })) {
+    if (std::abs(p.x() - cervicale.x()) < 60 && (!back || p.x() < back->x())) back = p;
+  }
+  if (!back) return std::nullopt;
+  // The lean: the plane passes under the chin in front and above the cervicale behind.
+  const double rise = (cervicale.z() + 15) - (submental.z() - 15) + 12;
+  const double tilt = std::clamp(std::atan2(rise, neck_depth_mm), kMinTiltDeg * M_PI / 180, kMaxTiltDeg * M_PI / 180);
+  const Eigen::Vector3d axis(std::sin(tilt), 0, std::cos(tilt));
+  const Eigen::Vector3d forwards(std::cos(tilt), 0, -std::sin(tilt));
+  // The front: the nearest crossing of the tape plane with the midline, at least 40 mm in front of the back.
+  std::optional<Eigen::Vector3d> front;
+  for (const Eigen::Vector3d& p : Crossings(midline, [&](const Eigen::Vector3d& q) { return axis.dot(q - *back); })) {
+    const double ahead = forwards.dot(p - *back);
+    if (ahead > 40 && ahead < 250 && (!front || ahead < forwards.dot(*front - *back))) front = p;
+  }
+  if (!front) return std::nullopt;
+  return NeckTape{*front, *back, tilt * 180 / M_PI};
+}
 
 std::optional<AxisLine> ArmAxis(const TriangleMesh& mesh, int upper_arm_label, int forearm_label) {
   std::vector<Eigen::Vector3d> upper, fore;
@@ -114,6 +157,14 @@ Landmarks FitLandmarks(const BodyTemplate& body_template, const std::vector<Eige
     if (axis) put(name, AcromionFromArm(own, *axis, side, turn.transpose() * (out.at(name) - centre)));
   }
   put(kLandmarkCrotch, found.crotch);
+  if (found.submental) {
+    const Eigen::Vector3d cervicale = turn.transpose() * (out.at(kLandmarkCervicale) - centre);
+    const double depth = (out.at(kLandmarkNeckFront) - out.at(kLandmarkNeckBack)).norm();
+    if (const std::optional<NeckTape> tape = FindNeckTape(own, cervicale, *found.submental, depth)) {
+      put(kLandmarkNeckFront, tape->front);
+      put(kLandmarkNeckBack, tape->back);
+    }
+  }
   put(kLandmarkAxillaLeft, found.axilla_left);
   put(kLandmarkAxillaRight, found.axilla_right);
   put("submental", found.submental);

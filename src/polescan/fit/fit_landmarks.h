@@ -53,4 +53,21 @@ std::optional<AxisLine> ArmAxis(const TriangleMesh& mesh, int upper_arm_label, i
 std::optional<Eigen::Vector3d> AcromionFromArm(const TriangleMesh& mesh, const AxisLine& axis, int side,
                                                const Eigen::Vector3d& start);
 
+struct NeckTape {
+  Eigen::Vector3d front, back;  // the tape plane's midline points (neck_front, neck_back)
+  double tilt_deg = 0;          // the neck axis's lean forwards from the vertical
+};
+
+// The neck girth's tape on a standing body (facing +X), as polescan's body
+// generator lays it: perpendicular to the neck's axis, passing 14.5 mm above
+// the cervicale behind (the generator's rule: 13.6 mm mean, 2.1 SD, over 20
+// subjects, its neck_back where the window it keeps the tape in does not
+// clamp it) and under the chin in front. The axis leans forwards by
+// atan(rise / depth), within 12-30 degrees, where rise is the cervicale's
+// height over the submental point plus 42 mm (the generator's menton lies
+// about 12 mm below the submental point) and depth the neck's depth.
+// Nothing when the midline section has no back at that height or no front.
+std::optional<NeckTape> FindNeckTape(const TriangleMesh& mesh, const Eigen::Vector3d& cervicale,
+                                     const Eigen::Vector3d& submental, double neck_depth_mm);
+
 }  // namespace polescan

@@ -39,6 +39,28 @@ TEST(FitLandmarks, AcromionFromTheArmAxisOfTheMedianMan) {
   }
 }
 
+// The neck tape on the median man, from his cervicale and submental point,
+// against the tape the generator put on him.
+TEST(FitLandmarks, NeckTapeOfTheMedianMan) {
+  const BodyTemplate& t = Shipped();
+  auto at = [&](const char* name) { return t.mesh.vertices[std::size_t(t.landmark_vertices.at(name))]; };
+  const Eigen::Vector3d front = at("neck_front"), back = at("neck_back");
+  const std::optional<NeckTape> tape = FindNeckTape(t.mesh, at("cervicale"), at("submental"), (front - back).norm());
+  ASSERT_TRUE(tape.has_value());
+  std::printf("neck tape: front %+.1f %+.1f %+.1f, back %+.1f %+.1f %+.1f mm from the template's; lean %.1f deg\n",
+              tape->front.x() - front.x(), tape->front.y() - front.y(), tape->front.z() - front.z(),
+              tape->back.x() - back.x(), tape->back.y() - back.y(), tape->back.z() - back.z(), tape->tilt_deg);
+  // The template's landmark vertices are the nearest vertices (11 mm apart) to
+  // the generator's landmarks: its neck_front and neck_back lie 4 and 5 mm
+  // below them.
+  EXPECT_LT((tape->front - front).norm(), 10.0);
+  EXPECT_LT((tape->back - back).norm(), 10.0);
+  EXPECT_GE(tape->tilt_deg, 12.0);
+  EXPECT_LE(tape->tilt_deg, 30.0);
+  // No neck there: a cervicale in the air above the head.
+  EXPECT_FALSE(FindNeckTape(t.mesh, at("cervicale") + Eigen::Vector3d(0, 0, 600), at("submental"), 100).has_value());
+}
+
 TEST(FitLandmarks, NoAcromionWithoutAnArmOrAboveARaisedOne) {
   TriangleMesh mesh = Shipped().mesh;
   EXPECT_FALSE(ArmAxis(mesh, kPartUpperArmLeft, kPartHead + 100).has_value());  // no such region
