@@ -6,6 +6,7 @@
 #include <Eigen/Dense>
 
 #include "polescan/body/body_parts.h"
+#include "polescan/geometry/principal_axis.h"
 #include "polescan/measure/landmarks.h"
 #include "polescan/measure/slice.h"
 #include "polescan/mesh/closest_point.h"
@@ -18,14 +19,9 @@ namespace {
 // nearer the shoulder: the higher one).
 void AddSlabCentroids(const std::vector<Eigen::Vector3d>& points, double lo, double hi, int slabs,
                       std::vector<Eigen::Vector3d>* centroids) {
-  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-  for (const Eigen::Vector3d& p : points) mean += p;
-  mean /= double(points.size());
-  Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
-  for (const Eigen::Vector3d& p : points) scatter += (p - mean) * (p - mean).transpose();
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(scatter);
-  Eigen::Vector3d d = eigen.eigenvectors().col(2);
-  if (d.z() > 0) d = -d;
+  const PrincipalAxis<3> principal = FindPrincipalAxis(points);
+  const Eigen::Vector3d mean = principal.mean;
+  const Eigen::Vector3d d = principal.direction.z() > 0 ? Eigen::Vector3d(-principal.direction) : principal.direction;
   std::vector<double> t;
   for (const Eigen::Vector3d& p : points) t.push_back((p - mean).dot(d));
   std::vector<double> sorted = t;
@@ -99,13 +95,10 @@ std::optional<AxisLine> ArmAxis(const TriangleMesh& mesh, int upper_arm_label, i
   AddSlabCentroids(upper, 0.35, 0.85, 8, &centroids);
   AddSlabCentroids(fore, 0.10, 0.80, 8, &centroids);
   if (centroids.size() < 4) return std::nullopt;
+  const PrincipalAxis<3> principal = FindPrincipalAxis(centroids);
   AxisLine axis;
-  for (const Eigen::Vector3d& c : centroids) axis.point += c;
-  axis.point /= double(centroids.size());
-  Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
-  for (const Eigen::Vector3d& c : centroids) scatter += (c - axis.point) * (c - axis.point).transpose();
-  axis.direction = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(scatter).eigenvectors().col(2);
-  if (axis.direction.z() > 0) axis.direction = -axis.direction;
+  axis.point = principal.mean;
+  axis.direction = principal.direction.z() > 0 ? Eigen::Vector3d(-principal.direction) : principal.direction;
   return axis;
 }
 

@@ -5,9 +5,10 @@
 #include <map>
 #include <vector>
 
-#include <Eigen/Eigenvalues>
+#include <Eigen/Core>
 #include <fmt/format.h>
 
+#include "polescan/geometry/principal_axis.h"
 #include "polescan/util/error.h"
 
 namespace polescan {
@@ -84,13 +85,7 @@ ScanFrame FindScanFrame(const PointCloud& cloud, const std::string& what) {
   const std::vector<Eigen::Vector2d> shoulders = Band(cloud, 0.78 * top, 0.82 * top);
   const std::vector<Eigen::Vector2d> trunk = Band(cloud, 0.60 * top, 0.70 * top);
   if (shoulders.size() < 50 || trunk.size() < 50) throw InputError(what + ": too few points at the shoulders or trunk");
-  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
-  for (const Eigen::Vector2d& p : shoulders) mean += p;
-  mean /= double(shoulders.size());
-  Eigen::Matrix2d covariance = Eigen::Matrix2d::Zero();
-  for (const Eigen::Vector2d& p : shoulders) covariance += (p - mean) * (p - mean).transpose();
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eigen(covariance);
-  const Eigen::Vector2d lateral = eigen.eigenvectors().col(1);  // largest eigenvalue
+  const Eigen::Vector2d lateral = FindPrincipalAxis(shoulders).direction;
   Eigen::Vector2d forward(-lateral.y(), lateral.x());
   // Front or back: the feet reach forwards of the shins.
   const std::vector<Eigen::Vector2d> feet = Band(cloud, -1e9, 30.0), shins = Band(cloud, 150.0, 300.0);
