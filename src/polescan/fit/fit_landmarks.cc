@@ -55,6 +55,10 @@ std::vector<Eigen::Vector3d> Crossings(const std::vector<Contour>& contours, F f
   return out;
 }
 
+// How far the acromion found from the arm may lie from the template's guess
+// (the guesses lay up to 37 mm from the true acromia on 20 study subjects).
+constexpr double kMaxAcromionMoveMm = 60;
+
 }  // namespace
 
 std::optional<NeckTape> FindNeckTape(const TriangleMesh& mesh, const Eigen::Vector3d& cervicale,
@@ -147,7 +151,13 @@ Landmarks FitLandmarks(const BodyTemplate& body_template, const std::vector<Eige
     const std::optional<AxisLine> axis = ArmAxis(own, side > 0 ? kPartUpperArmLeft : kPartUpperArmRight,
                                                  side > 0 ? kPartForearmLeft : kPartForearmRight);
     const char* name = side > 0 ? kLandmarkAcromionLeft : kLandmarkAcromionRight;
-    if (axis) put(name, AcromionFromArm(own, *axis, side, turn.transpose() * (out.at(name) - centre)));
+    if (!axis) continue;
+    // Kept only near the template's guess: an arm whose axis misses the
+    // shoulder (a pose the shape fit did not follow) would send the search
+    // down onto the hip or the hand.
+    const Eigen::Vector3d guess = turn.transpose() * (out.at(name) - centre);
+    const std::optional<Eigen::Vector3d> acromion = AcromionFromArm(own, *axis, side, guess);
+    if (acromion && (*acromion - guess).norm() <= kMaxAcromionMoveMm) put(name, acromion);
   }
   put(kLandmarkCrotch, found.crotch);
   if (found.submental) {
