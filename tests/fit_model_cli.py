@@ -8,6 +8,7 @@ and per-region residuals. Bad input (an empty cloud, an ellipsoid, two people,
 a person cut off at the knees, a cloud without normals) gives one line naming
 the file, exit 2, and nothing written."""
 import json
+import math
 import os
 import struct
 import subprocess
@@ -103,6 +104,26 @@ with tempfile.TemporaryDirectory() as tmp:
                   "lonely.json", "no landmarks beside the fit")
     check_refused(run(measure, w("cloud.ply"), "--scan", w("cloud.ply"), "--out", w("m4.json"), "--landmarks",
                       w("fit2.json")), w("m4.json"), "label", "a cloud given as the fit")
+
+    # Poses a booth sees: arms 25 and 45 degrees from the body, feet apart, a turn about the vertical.
+    for name, sex, pose in (("arms25-legs15-yaw12", "male", ["--arms", "25", "--legs", "15", "--yaw", "12"]),
+                            ("arms45-yaw-10", "female", ["--arms", "45", "--yaw", "-10"])):
+        made = run(surface_data, "cloud", "--body", sex, "--points", "500000", "--seed", "5", *pose,
+                   "--out", w(name + ".ply"), "--truth", w(name + "-truth.ply"))
+        check(made.returncode == 0, f"surface_data made the {name} cloud {made.stderr}")
+        posed = run(tool, w(name + ".ply"), "--out", w(name + "-fit.ply"), "--landmarks", w(name + "-fit.json"))
+        check(posed.returncode == 0, f"fit-model fits the {name} pose {posed.stderr[-300:]}")
+        if posed.returncode != 0:
+            continue
+        a = json.loads(run(surface_data, "accuracy", w(name + "-fit.ply"), "--truth", w(name + "-truth.ply"),
+                           "--cloud", w(name + ".ply")).stdout)
+        print(f"{name}: fit to truth mean {a['mesh_to_truth']['mean_mm']:.3f} mm, p99 {a['mesh_to_truth']['p99_mm']:.3f} mm")
+        check(a["closed_manifold"], f"{name}: the fit is a closed 2-manifold")
+        check(a["mesh_to_truth"]["mean_mm"] <= 1.0, f"{name}: fit to truth mean <= 1.0 mm")
+        check(a["mesh_to_truth"]["p99_mm"] <= 3.0, f"{name}: fit to truth p99 <= 3.0 mm")
+        forward = json.load(open(w(name + "-fit.json")))["forward"]
+        yaw = float(pose[pose.index("--yaw") + 1])
+        check(abs(math.degrees(math.atan2(forward[1], forward[0])) - yaw) < 5, f"{name}: facing found within 5 degrees")
 
     # Bad input.
     cloud_header, records = read_cloud(w("cloud.ply"))

@@ -1,17 +1,21 @@
 // Test and benchmark data of the surface stage (not a polescan tool):
 //
 //   surface_data cloud (--body male|female | --ellipsoid A B C) --points N [--noise-mm S] [--seed K]
-//                [--no-holes] --out CLOUD.ply [--truth TRUE.ply]
+//                [--arms DEG] [--legs DEG] [--yaw DEG] [--no-holes] --out CLOUD.ply [--truth TRUE.ply]
 //       an oriented cloud sampled from the median body (with the soles and
-//       armpits left out, as a rig leaves them) or an ellipsoid, and the true surface
+//       armpits left out, as a rig leaves them) or an ellipsoid, and the true
+//       surface; the body's pose: arms and legs from the vertical (format/body.md),
+//       and a turn about the vertical
 //   surface_data accuracy MESH.ply --truth TRUE.ply --cloud CLOUD.ply [--captured-mm R]
 //       one JSON line: distances mesh -> truth and truth -> mesh over the captured area, and the mesh's topology
+#include <cmath>
 #include <cstdlib>
 #include <iostream>
 #include <map>
 #include <string>
 #include <vector>
 
+#include <Eigen/Geometry>
 #include <nlohmann/json.hpp>
 
 #include "polescan/body/body_generator.h"
@@ -66,8 +70,14 @@ int main(int argc, char** argv) {
         cloud = SampleOrientedCloud(truth, sampling);
       } else {
         const std::string sex = get("--body", "male");
-        const GeneratedBody body = GenerateBody(MedianBody(SexFromString(sex, "--body")));
+        BodyParameters parameters = MedianBody(SexFromString(sex, "--body"));
+        parameters.arm_abduction_deg = std::atof(get("--arms", "40").c_str());
+        parameters.leg_spread_deg = std::atof(get("--legs", "8").c_str());
+        const GeneratedBody body = GenerateBody(parameters);
         truth = body.mesh;
+        const double yaw = std::atof(get("--yaw", "0").c_str()) * M_PI / 180;
+        const Eigen::Matrix3d turn = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+        for (Eigen::Vector3d& v : truth.vertices) v = turn * v;
         cloud = SampleOrientedCloud(truth, sampling, args.count("--no-holes") ? std::vector<char>() : UnseenBodyFaces(body.mesh, body.zones));
       }
       WriteCloudPly(out, cloud, "surface_data test cloud");
