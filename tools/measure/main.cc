@@ -4,8 +4,8 @@
 //       [--landmarks work/S1/fit.json] [--sex female] [--truth truth/S1]
 //
 // Girths are taken around the scan's own points in the measuring plane, over
-// the fitted body only where the scan has a hole (measure/scan_girth.h); the
-// planes, contours and landmarks come from the fit (polescan-fit-model).
+// the fitted body only where the scan has a hole (fit/fit_measurements.h);
+// the planes, contours and landmarks come from the fit (polescan-fit-model).
 #include <algorithm>
 #include <filesystem>
 #include <iostream>
@@ -13,10 +13,9 @@
 
 #include <fmt/format.h>
 
-#include "polescan/fit/body_template.h"
+#include "polescan/fit/fit_measurements.h"
 #include "polescan/measure/body_measurements.h"
 #include "polescan/measure/landmarks_json.h"
-#include "polescan/measure/scan_girth.h"
 #include "polescan/mesh/mesh_io.h"
 #include "polescan/mesh/point_cloud.h"
 #include "polescan/util/atomic_file.h"
@@ -29,12 +28,8 @@
 namespace polescan {
 namespace {
 
-struct Measurement {
-  std::string key;
-  double value_mm = 0;
-  std::string source;        // "scan", "fit" or "scan+fit"
-  double scan_fraction = 0;  // girths: share of the tape over scan points; others: 1 scan, 0 fit
-  double fit_mm = 0;         // the same definition on the fitted body alone
+// A measurement row of the output, with its truth when one was given.
+struct Measurement : ScanMeasurement {
   bool has_truth = false;
   double truth_mm = 0;
 };
@@ -44,60 +39,6 @@ Landmarks ReadFitLandmarks(const std::string& path) {
   const JsonField root = doc.root();
   if (root["format_name"].String() != "polescan-fit") root["format_name"].Fail("expected \"polescan-fit\"");
   return LandmarksFromJson(root["landmarks_mm"]);
-}
-
-// The inframammary folds of a fit (women's under-bust level): the front-most
-// points of its under_bust curve on either side of the midline.
-void AddFoldsFromCurve(const TriangleMesh& fit, const Landmarks& landmarks, Landmarks* out) {
-  if (fit.vertex_curves.size() != fit.vertices.size()) throw InputError("fit: curves: missing (not a fitted template)");
-  const Eigen::Vector3d left_axis = (RequireLandmark(landmarks, kLandmarkAcromionLeft) -
-                                     RequireLandmark(landmarks, kLandmarkAcromionRight)).normalized();
-  const Eigen::Vector3d forward = left_axis.cross(Eigen::Vector3d::UnitZ()) * -1.0;
-  const Eigen::Vector3d mid = RequireLandmark(landmarks, kLandmarkCrotch);
-  std::optional<Eigen::Vector3d> best[2];
-  for (int v = 0; v < fit.num_vertices(); ++v) {
-    if (!(fit.vertex_curves[std::size_t(v)] >> kCurveUnderBust & 1u)) continue;
-    const Eigen::Vector3d& p = fit.vertices[std::size_t(v)];
-    const int side = (p - mid).dot(left_axis) > 0 ? 0 : 1;
-    // In front of the chest point's side: the most forward point at least 40 mm off the midline.
-    if (std::abs((p - mid).dot(left_axis)) < 40) continue;
-    if (!best[side] || p.dot(forward) > best[side]->dot(forward)) best[side] = p;
-  }
-  if (!best[0] || !best[1]) throw InputError("fit: curve under_bust: no front points on both sides");
-  (*out)[kLandmarkInframammaryFoldLeft] = *best[0];
-  (*out)[kLandmarkInframammaryFoldRight] = *best[1];
-}
-
-std::vector<Measurement> Measure(const TriangleMesh& fit, const Landmarks& landmarks, const PointCloud& scan, Sex sex) {
-  const BodyMeasurements on_fit = MeasureBody(fit, landmarks, BodyMeasurementKeys(sex));
-  std::vector<Measurement> out;
-  for (const std::string& key : BodyMeasurementKeys(sex)) {
-    Measurement m;
-    m.key = key;
-    m.value_mm = on_fit.values_mm.at(key);
-    m.fit_mm = m.value_mm;
-    m.source = "fit";
-    const auto girth = on_fit.girths.find(key);
-    if (girth != on_fit.girths.end()) {
-      const ScanGirth tape = GirthOnScan(girth->second, scan);
-      if (tape.scan_points > 0) {
-        m.value_mm = tape.girth_mm;
-        m.scan_fraction = tape.scan_fraction;
-        m.source = tape.fit_points > 0 ? "scan+fit" : "scan";
-      }
-    } else if (key == kStature) {
-      // The scan's highest point when the scan reaches as high as the fit.
-      double top = -1e300;
-      for (const Eigen::Vector3f& p : scan.positions) top = std::max(top, double(p.z()));
-      if (top >= m.value_mm - 2.0) {
-        m.value_mm = top;
-        m.source = "scan";
-        m.scan_fraction = 1;
-      }
-    }
-    out.push_back(m);
-  }
-  return out;
 }
 
 std::string Csv(const std::vector<Measurement>& ms) {
@@ -136,16 +77,10 @@ int main(int argc, char** argv) {
     const TriangleMesh fit = ReadPly(fit_path);
     if (fit.vertex_labels.size() != fit.vertices.size()) throw InputError::At(fit_path, "label", "missing (not a fit)");
     Landmarks landmarks = ReadFitLandmarks(landmarks_path);
-    if (sex == Sex::kFemale) {
-      AddFoldsFromCurve(fit, landmarks, &landmarks);
-      // A woman's chest (bust) girth passes over her bust points, which the fit finds on the surface.
-      for (const char* side : {"left", "right"}) {
-        const auto bust = landmarks.find(std::string("bust_point_") + side);
-        if (bust != landmarks.end()) landmarks[std::string("chest_point_") + side] = bust->second;
-      }
-    }
+    if (sex == Sex::kFemale) AddWomansLandmarks(fit, &landmarks);
     const PointCloud scan = ReadCloudPly(scan_path);
-    std::vector<Measurement> measurements = Measure(fit, landmarks, scan, sex);
+    std::vector<Measurement> measurements;
+    for (ScanMeasurement& m : MeasureFittedScan(fit, landmarks, scan, sex)) measurements.push_back({std::move(m)});
     const double seconds = stopwatch.Seconds();
     if (!truth_dir.empty()) {
       const std::string truth_path = (std::filesystem::path(truth_dir) / "truth.json").string();

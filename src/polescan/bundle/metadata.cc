@@ -38,10 +38,8 @@ CaptureMetadata MakeCaptureMetadata(const Rig& rig, const CaptureHeader& header,
     c.id = rf.id;
     c.pole = rf.pole;
     c.time_slot = rf.time_slot;
-    c.camera = rf.camera;
+    CopyRangefinderOptics(rf, &c);
     c.bit_depth = rf.bit_depth;
-    c.projector = rf.projector;
-    c.camera_from_projector = rf.camera_from_projector;
     c.nominal_world_from_camera = rf.world_from_camera;
     c.sequence = rig.sequence;
     c.texture_channels = texture_channels;

@@ -6,6 +6,7 @@
 #include "polescan/bundle/range_bundle.h"
 #include "polescan/bundle/internal/range_check.h"
 #include "polescan/bundle/internal/shared_layout.h"
+#include "polescan/rig/rig.h"
 #include "polescan/util/time.h"
 
 namespace polescan {
@@ -134,9 +135,7 @@ RangeBundle MakeRangeBundleHeader(const CaptureMetadata& capture, const std::str
     image.time_slot = rf.time_slot;
     image.width = rf.camera.width;
     image.height = rf.camera.height;
-    image.camera = rf.camera;
-    image.projector = rf.projector;
-    image.camera_from_projector = rf.camera_from_projector;
+    CopyRangefinderOptics(rf, &image);
     image.nominal_world_from_camera = rf.nominal_world_from_camera;
     for (const AxisCoding& axis : rf.sequence.axes) image.coded_axes.push_back(axis.axis);
     image.bit_depth = rf.bit_depth;

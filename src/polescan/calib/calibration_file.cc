@@ -2,6 +2,7 @@
 
 #include <map>
 
+#include "polescan/rig/rig.h"
 #include "polescan/util/error.h"
 #include "polescan/util/json.h"
 
@@ -24,9 +25,7 @@ CalibrationRecord MakeCalibrationRecord(const RigCalibration& c, const RangeBund
     out.world_from_camera = r.world_from_camera;
     out.least_squares_world_from_camera = r.least_squares_world_from_camera;
     out.nominal_world_from_camera = r.nominal_world_from_camera;
-    out.camera = image.camera;
-    out.projector = image.projector;
-    out.camera_from_projector = image.camera_from_projector;
+    CopyRangefinderOptics(image, &out);
     out.detection = {r.markers_found,          r.markers_rejected,
                      r.corners_from_markers,   r.corners_detected,
                      r.corners_rejected_pattern, r.corners_rejected_disagreement,

@@ -56,6 +56,17 @@ struct Rangefinder {
   Rigid3d world_from_camera;     // nominal, from the mounting above
 };
 
+// The optics every rangefinder record carries (the rig's Rangefinder, the
+// capture bundle's RangefinderCapture, the range bundle's RangeImage, the
+// calibration file's record): camera and projector models, and the
+// projector's pose in the camera's frame. Copied from one record to the next.
+template <class To, class From>
+void CopyRangefinderOptics(const From& from, To* to) {
+  to->camera = from.camera;
+  to->projector = from.projector;
+  to->camera_from_projector = from.camera_from_projector;
+}
+
 struct Timing {
   double frame_period_s = 0.5 / 22;  // time from one frame of a sequence to the next
   double exposure_s = 0.02;          // camera exposure per frame
