@@ -9,7 +9,8 @@ maximum allowable error, pass or fail), the fit-accuracy table per region,
 and per-subject times, to stdout and build/bench/study.md; the subjects'
 files stay in build/bench/study/ (POLESCAN_STUDY_DIR: elsewhere; the table
 then goes to DIR.md). A subject's capture, truth, range bundle and cloud are
-kept and reused while their files exist (per stage); fit-model and measure
+kept and reused while their files exist (a stage runs again when its output
+is missing or a stage before it ran); fit-model and measure
 run again every time (seconds per subject), so a changed fit is measured on
 the same scans.
 
@@ -90,21 +91,23 @@ for i in range(count):
     d = os.path.join(work, sid)
     os.makedirs(d, exist_ok=True)
     p = lambda name: os.path.join(d, name)
-    if not os.path.exists(p("capture.h5")) or not os.path.exists(p("truth/truth.json")):
+    # A stage runs when its output is missing or a stage before it ran.
+    rerun = not os.path.exists(p("capture.h5")) or not os.path.exists(p("truth/truth.json"))
+    if rerun:
         timed([tool("acquire"), "--rig", rig, "--sample", str(i), "--seed", seed, "--sex", sex, "--session-id", "study",
                "--subject-id", sid, "--out", p("capture.h5"), "--truth", p("truth")], p("acquire.log"))
-    if not os.path.exists(p("range.h5")):
+    rerun = rerun or not os.path.exists(p("range.h5"))
+    if rerun:
         timed([tool("decode"), p("capture.h5"), "--out", p("range.h5")], p("decode.log"))
-    if not os.path.exists(p("cloud.ply")):
+    rerun = rerun or not os.path.exists(p("cloud.ply"))
+    if rerun:
         timed([tool("fuse"), p("range.h5"), "--calibration", os.path.join(cal, "cal.json"), "--out", p("cloud.ply")],
               p("fuse.log"))
     fit_s, fit_mb = timed([tool("fit-model"), p("cloud.ply"), "--out", p("fit.ply"), "--landmarks", p("fit.json"),
                            "--truth", p("truth")], p("fit.log"))
     m_s, m_mb = timed([tool("measure"), p("fit.ply"), "--scan", p("cloud.ply"), "--sex", sex, "--out", p("m.json"),
                        "--truth", p("truth")], p("measure.log"))
-    with open(p("times.json"), "w") as f:
-        json.dump({"fit_s": fit_s, "fit_mb": fit_mb, "measure_s": m_s, "measure_mb": m_mb}, f)
-    times.append(json.load(open(p("times.json"))))
+    times.append({"fit_s": fit_s, "fit_mb": fit_mb, "measure_s": m_s, "measure_mb": m_mb})
     for row in json.load(open(p("m.json")))["measurements"]:
         if "error_mm" in row:
             errors.setdefault(row["measurement"], []).append(row["error_mm"])

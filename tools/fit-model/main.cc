@@ -51,7 +51,6 @@ void PrintFit(const FitResult& fit, double seconds) {
   }
 }
 
-
 }  // namespace
 }  // namespace polescan
 

@@ -14,16 +14,23 @@
 namespace polescan {
 namespace {
 
+// The points' principal axis, through their mean, pointing down.
+AxisLine DownwardAxis(const std::vector<Eigen::Vector3d>& points) {
+  const PrincipalAxis<3> principal = FindPrincipalAxis(points);
+  AxisLine axis;
+  axis.point = principal.mean;
+  axis.direction = principal.direction.z() > 0 ? Eigen::Vector3d(-principal.direction) : principal.direction;
+  return axis;
+}
+
 // Centroids of thin slabs across the points of one region, along its
 // principal axis, between fractions lo and hi of its length (from the end
 // nearer the shoulder: the higher one).
 void AddSlabCentroids(const std::vector<Eigen::Vector3d>& points, double lo, double hi, int slabs,
                       std::vector<Eigen::Vector3d>* centroids) {
-  const PrincipalAxis<3> principal = FindPrincipalAxis(points);
-  const Eigen::Vector3d mean = principal.mean;
-  const Eigen::Vector3d d = principal.direction.z() > 0 ? Eigen::Vector3d(-principal.direction) : principal.direction;
+  const AxisLine axis = DownwardAxis(points);
   std::vector<double> t;
-  for (const Eigen::Vector3d& p : points) t.push_back((p - mean).dot(d));
+  for (const Eigen::Vector3d& p : points) t.push_back((p - axis.point).dot(axis.direction));
   std::vector<double> sorted = t;
   std::sort(sorted.begin(), sorted.end());
   const double t0 = sorted[sorted.size() / 100], t1 = sorted[sorted.size() - 1 - sorted.size() / 100];
@@ -99,11 +106,7 @@ std::optional<AxisLine> ArmAxis(const TriangleMesh& mesh, int upper_arm_label, i
   AddSlabCentroids(upper, 0.35, 0.85, 8, &centroids);
   AddSlabCentroids(fore, 0.10, 0.80, 8, &centroids);
   if (centroids.size() < 4) return std::nullopt;
-  const PrincipalAxis<3> principal = FindPrincipalAxis(centroids);
-  AxisLine axis;
-  axis.point = principal.mean;
-  axis.direction = principal.direction.z() > 0 ? Eigen::Vector3d(-principal.direction) : principal.direction;
-  return axis;
+  return DownwardAxis(centroids);
 }
 
 std::optional<Eigen::Vector3d> AcromionFromArm(const TriangleMesh& mesh, const AxisLine& axis, int side,
@@ -137,16 +140,14 @@ Landmarks FitLandmarks(const BodyTemplate& body_template, const std::vector<Eige
   const auto top = std::max_element(fitted.vertices.begin(), fitted.vertices.end(),
                                     [](const Eigen::Vector3d& a, const Eigen::Vector3d& b) { return a.z() < b.z(); });
   out["vertex"] = *top;
+  // The fit in the subject's own frame (labels kept: the arms are found by them).
+  const auto to_own = [&](const Eigen::Vector3d& p) -> Eigen::Vector3d { return turn.transpose() * (p - centre); };
   TriangleMesh own = fitted;
-  own.vertex_labels.clear();
-  own.vertex_curves.clear();
-  own.vertex_support.clear();
-  for (Eigen::Vector3d& p : own.vertices) p = turn.transpose() * (p - centre);
+  for (Eigen::Vector3d& p : own.vertices) p = to_own(p);
   const SurfaceLandmarks found = FindSurfaceLandmarks(own);
   auto put = [&](const char* name, const std::optional<Eigen::Vector3d>& p) {
     if (p) out[name] = turn * *p + centre;
   };
-  own.vertex_labels = fitted.vertex_labels;
   for (int side : {+1, -1}) {
     const std::optional<AxisLine> axis = ArmAxis(own, side > 0 ? kPartUpperArmLeft : kPartUpperArmRight,
                                                  side > 0 ? kPartForearmLeft : kPartForearmRight);
@@ -155,13 +156,13 @@ Landmarks FitLandmarks(const BodyTemplate& body_template, const std::vector<Eige
     // Kept only near the template's guess: an arm whose axis misses the
     // shoulder (a pose the shape fit did not follow) would send the search
     // down onto the hip or the hand.
-    const Eigen::Vector3d guess = turn.transpose() * (out.at(name) - centre);
+    const Eigen::Vector3d guess = to_own(out.at(name));
     const std::optional<Eigen::Vector3d> acromion = AcromionFromArm(own, *axis, side, guess);
     if (acromion && (*acromion - guess).norm() <= kMaxAcromionMoveMm) put(name, acromion);
   }
   put(kLandmarkCrotch, found.crotch);
   if (found.submental) {
-    const Eigen::Vector3d cervicale = turn.transpose() * (out.at(kLandmarkCervicale) - centre);
+    const Eigen::Vector3d cervicale = to_own(out.at(kLandmarkCervicale));
     const double depth = (out.at(kLandmarkNeckFront) - out.at(kLandmarkNeckBack)).norm();
     if (const std::optional<NeckTape> tape = FindNeckTape(own, cervicale, *found.submental, depth)) {
       put(kLandmarkNeckFront, tape->front);
@@ -198,6 +199,5 @@ Landmarks FitLandmarks(const BodyTemplate& body_template, const std::vector<Eige
   }
   return out;
 }
-
 
 }  // namespace polescan
