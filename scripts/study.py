@@ -24,6 +24,9 @@ import subprocess
 import sys
 import time
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from study_rig_limits import rig_limits  # noqa: E402
+
 root = sys.argv[1]
 count = int(os.environ.get("POLESCAN_STUDY_COUNT", "74"))
 seed = os.environ.get("POLESCAN_STUDY_SEED", "1")
@@ -163,5 +166,12 @@ both = sorted(t["fit_s"] + t["measure_s"] for t in times)
 report(f"fit-model + measure per subject: median {both[len(both) // 2]:.2f} s, worst {both[-1]:.2f} s "
        f"(fit-model alone median {fit_s[len(fit_s) // 2]:.2f} s); peak memory {max(t['fit_mb'] for t in times):.0f} MB "
        f"(fit-model), {max(t['measure_mb'] for t in times):.0f} MB (measure).")
+limits = rig_limits(work)
+if limits:
+    report("")
+    report("### What the rig's clouds cannot show (measurements there come from the template's extrapolation)")
+    report("")
+    for line in limits:
+        report(line)
 with open(work + ".md", "w") as f:
     f.write("\n".join(lines) + "\n")

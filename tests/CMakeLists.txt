@@ -206,3 +206,9 @@ add_test(NAME fit/fit_model_cli
          COMMAND ${DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/fit_model_cli.py
                  $<TARGET_FILE:polescan-fit-model> $<TARGET_FILE:surface_data> $<TARGET_FILE:polescan-measure>)
 set_tests_properties(fit/fit_model_cli PROPERTIES TIMEOUT 300 LABELS fit)
+
+# The farm (docs/farm.md): a small simulated study through make, incremental by
+# content, byte-identical across -j, threads, folders, kill -9 and Slurm.
+add_test(NAME farm/farm_study
+         COMMAND ${DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/farm_study.py ${CMAKE_BINARY_DIR}/bin ${PROJECT_SOURCE_DIR})
+set_tests_properties(farm/farm_study PROPERTIES TIMEOUT 900 LABELS farm)

@@ -17,7 +17,7 @@ LAYERS = [
     ["util", "geometry"],            # base (in order)
     ["rig", "bundle", "range", "mesh"],  # data (in order)
     ["measure", "body"],             # shared (in order)
-    ["simulate", "import", "decode", "calib", "fuse", "surface", "fit", "report"],  # stages (side by side)
+    ["simulate", "import", "decode", "calib", "fuse", "surface", "fit", "report", "farm"],  # stages (side by side)
 ]
 rank = {}
 for layer_index, layer in enumerate(LAYERS):

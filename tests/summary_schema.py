@@ -122,6 +122,13 @@ with tempfile.TemporaryDirectory() as work:
     summarised("measure", w("measure.json"), w("fit.ply"), "--scan", w("body-cloud.ply"), "--landmarks",
                w("fit-out.json"), "--out", w("measurements.json"), "--csv", w("measurements.csv"))
     summarised("make-template", w("template.json"), "--out", w("template.ply"))
+    # An empty study: written, gathered, and verified (nothing to recompute).
+    summarised("farm", w("farm.json"), "init", w("study"))
+    r = subprocess.run([tool("farm"), "results", "--summary", w("farm-results.json")], cwd=w("study"),
+                       capture_output=True, text=True)
+    check(r.returncode == 0 and json.load(open(w("farm-results.json")))["figures"]["subjects"] == 0,
+          f"polescan-farm results of an empty study: 0 subjects {r.stderr.strip()[-200:]}")
+    summarised("verify", w("verify.json"), w("study"))
 
     every = {t[len("polescan-"):] for t in os.listdir(bin_dir) if t.startswith("polescan-")}
     check(seen_tools == every, f"every tool wrote a valid summary (missing: {sorted(every - seen_tools)})")

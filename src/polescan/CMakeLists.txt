@@ -19,3 +19,5 @@ add_subdirectory(calib)
 add_subdirectory(fuse)
 add_subdirectory(surface)
 add_subdirectory(fit)
+# orchestration: runs the stages as processes, includes none of them
+add_subdirectory(farm)

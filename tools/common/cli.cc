@@ -2,6 +2,8 @@
 
 #include <omp.h>
 
+#include <cstdio>
+#include <cstdlib>
 #include <iostream>
 #include <thread>
 
@@ -55,12 +57,26 @@ int Tool::Run(int argc, char** argv, const std::function<int()>& body) {
     if (code == kExitOk && !summary_path_.empty()) summary_.Write(summary_path_, stopwatch.Seconds());
     return code;
   } catch (const InputError& e) {
-    std::cerr << "polescan-" << name_ << ": error: " << e.what() << "\n";
-    return kExitBadInput;
+    Fail("polescan-" + name_ + ": error: " + e.what(), kExitBadInput);
   } catch (const std::exception& e) {
-    std::cerr << "polescan-" << name_ << ": internal error: " << e.what() << "\n";
-    return kExitInternal;
+    Fail("polescan-" + name_ + ": internal error: " + e.what(), kExitInternal);
   }
+  return kExitInternal;
+}
+
+// One line on stderr, then the exit without the libraries' teardown: the
+// outputs' temporaries are gone already (their destructors ran while the
+// exception unwound), and HDF5 crashes closing, at exit, a file that a full
+// disk left half-flushed (measured: SIGSEGV in H5F__close_cb from H5_term_library).
+[[noreturn]] void Tool::Fail(std::string message, int code) {
+  for (char& c : message) {
+    if (c == '\n' || c == '\r') c = ' ';
+  }
+  std::cout.flush();
+  std::cerr << message << "\n";
+  std::cerr.flush();
+  std::fflush(nullptr);
+  std::_Exit(code);
 }
 
 }  // namespace polescan::cli

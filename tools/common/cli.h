@@ -44,6 +44,7 @@ class Tool {
   int Run(int argc, char** argv, const std::function<int()>& body);
 
  private:
+  [[noreturn]] static void Fail(std::string message, int code);
   std::string name_;
   CLI::App app_;
   int threads_ = 0;

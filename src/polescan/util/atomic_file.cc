@@ -66,7 +66,7 @@ void WriteFileAtomically(const std::string& path, const std::string& contents) {
     if (!file) throw InternalError(path + ": cannot create " + out.temp_path());
     file.write(contents.data(), std::streamsize(contents.size()));
     file.flush();
-    if (!file) throw InternalError(path + ": write failed");
+    if (!file) throw InternalError(path + ": write failed: " + std::strerror(errno));
   }
   out.Commit();
 }
