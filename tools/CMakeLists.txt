@@ -22,3 +22,8 @@ add_subdirectory(fit-model)
 add_subdirectory(measure)
 add_subdirectory(farm)
 add_subdirectory(verify)
+
+# `cmake --build build --target tools`: every tool and nothing else (no tests,
+# no benchmarks), what scripts/demo needs.
+get_property(polescan_tools GLOBAL PROPERTY POLESCAN_TOOLS)
+add_custom_target(tools DEPENDS ${polescan_tools})
