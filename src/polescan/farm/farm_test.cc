@@ -125,12 +125,12 @@ TEST_F(FarmTest, HashCacheFollowsContentNotTime) {
   Write("captures/a.h5", "one");
   const HashCache cache("work/.farm/sha256");
   EXPECT_EQ(cache.Sha256("captures/a.h5"), Sha256Hex("one"));
-  EXPECT_TRUE(fs::exists("work/.farm/sha256/captures%a.h5.sha256"));
+  EXPECT_TRUE(fs::exists("work/.farm/sha256/captures%2Fa.h5.sha256"));
   ::utimensat(AT_FDCWD, "captures/a.h5", nullptr, 0);
   EXPECT_EQ(cache.Sha256("captures/a.h5"), Sha256Hex("one"));
   Write("captures/a.h5", "two");  // same size, new content
   EXPECT_EQ(cache.Sha256("captures/a.h5"), Sha256Hex("two"));
-  Write("work/.farm/sha256/captures%a.h5.sha256", "garbage");
+  Write("work/.farm/sha256/captures%2Fa.h5.sha256", "garbage");
   EXPECT_EQ(cache.Sha256("captures/a.h5"), Sha256Hex("two"));
   EXPECT_THROW(cache.Sha256("captures/none.h5"), InputError);
 }

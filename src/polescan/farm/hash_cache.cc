@@ -25,12 +25,13 @@ std::string StatLine(const std::string& path) {
                      st.st_ctim.tv_sec, st.st_ctim.tv_nsec);
 }
 
-// "captures/S0001.h5" -> "captures%S0001.h5"; '%' itself is escaped as "%%".
+// "captures/S0001.h5" -> "captures%2FS0001.h5": '/' and '%' percent-encoded,
+// so that two paths never share an entry.
 std::string EntryName(const std::string& path) {
   std::string name;
   for (char c : std::filesystem::path(path).lexically_normal().string()) {
-    if (c == '/') name += '%';
-    else if (c == '%') name += "%%";
+    if (c == '/') name += "%2F";
+    else if (c == '%') name += "%25";
     else name += c;
   }
   return name;
