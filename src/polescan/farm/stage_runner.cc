@@ -41,6 +41,13 @@ void RemoveOutputs(const StagePlan& plan) {
   }
 }
 
+bool AllExist(const std::vector<std::string>& paths) {
+  for (const std::string& path : paths) {
+    if (!fs::is_regular_file(path)) return false;
+  }
+  return true;
+}
+
 void Touch(const std::string& path) { ::utimensat(AT_FDCWD, path.c_str(), nullptr, 0); }
 
 void WriteFailure(const StagePlan& plan, const std::string& line, int exit_code, const nlohmann::json& key) {
@@ -107,9 +114,7 @@ StageOutcome RunStage(const StagePlan& plan, const RunOptions& options, const Ha
   }
   // 2. Up to date by content.
   nlohmann::json stored;
-  bool all_outputs = true;
-  for (const std::string& output : plan.outputs) all_outputs = all_outputs && fs::is_regular_file(output);
-  if (all_outputs && ReadRecord(plan.KeyPath(), &stored) && stored == key) {
+  if (AllExist(plan.outputs) && ReadRecord(plan.KeyPath(), &stored) && stored == key) {
     for (const std::string& output : plan.outputs) Touch(output);
     return StageOutcome::kUpToDate;
   }
@@ -163,9 +168,7 @@ StageOutcome RunStage(const StagePlan& plan, const RunOptions& options, const Ha
     }
     RemoveIfPresent(status);
   }
-  bool outputs_made = true;
-  for (const std::string& output : plan.outputs) outputs_made = outputs_made && fs::is_regular_file(output);
-  if (result.ok() && outputs_made) {
+  if (result.ok() && AllExist(plan.outputs)) {
     const nlohmann::json run = {{"stage", plan.stage}, {"unit", plan.unit}, {"seconds", result.seconds},
                                 {"max_rss_mb", result.max_rss_mb}, {"threads", options.threads},
                                 {"slurm", options.slurm}};

@@ -2,10 +2,8 @@
 
 #include <algorithm>
 #include <filesystem>
-#include <fstream>
 #include <map>
 #include <set>
-#include <sstream>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -19,22 +17,26 @@ namespace fs = std::filesystem;
 namespace polescan::farm {
 namespace {
 
-// Product file name in work/<unit>/ -> the stage that makes it.
+// Product file name in work/<unit>/ -> the stage that makes it, from the
+// stages' own plans (study.h), so that the two never disagree.
 const std::map<std::string, std::string>& StageOfWorkFile() {
-  static const std::map<std::string, std::string> kStages = {
-      {"range.h5", "decode"}, {"cloud.ply", "fuse"},          {"mesh.ply", "poisson"},
-      {"fit.ply", "fit"},     {"fit.json", "fit"},            {"measurements.json", "measure"},
-      {"measurements.csv", "measure"}};
+  static const std::map<std::string, std::string> kStages = [] {
+    std::map<std::string, std::string> stages;
+    for (const std::string& stage : StageNames()) {
+      if (stage == "calibrate") continue;
+      StageRequest request;
+      request.stage = stage;
+      request.stem = "S";
+      request.session = "s";
+      request.sex = "male";
+      for (const std::string& output : PlanStage(request).outputs) {
+        stages[fs::path(output).filename().string()] = stage;
+      }
+    }
+    return stages;
+  }();
   return kStages;
 }
-
-std::string ReadAll(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 
 // The bytes that must agree: summary.json without its timing.
 std::string ComparableBytes(const fs::path& path, const std::string& relative) {
@@ -45,7 +47,7 @@ std::string ComparableBytes(const fs::path& path, const std::string& relative) {
       return json.dump();
     }
   }
-  return ReadAll(path);
+  return ReadFileToString(path.string());
 }
 
 // The stage, unit and key path of a product.
@@ -203,7 +205,7 @@ void PrepareRecomputation(const std::string& study, const std::string& scratch, 
                            "template/body_template.json"}) {
     if (!fs::exists(from / name)) continue;
     fs::create_directories((to / name).parent_path());
-    WriteFileAtomically((to / name).string(), ReadAll(from / name));
+    WriteFileAtomically((to / name).string(), ReadFileToString((from / name).string()));
   }
   WriteFileAtomically((to / "Makefile").string(),
                       fmt::format("# polescan-verify's recomputation of {}\nPOLESCAN_BIN := {}\ninclude {}\n",
