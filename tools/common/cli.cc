@@ -1,11 +1,14 @@
 #include "tools/common/cli.h"
 
+#include <malloc.h>
 #include <omp.h>
 
 #include <cstdio>
 #include <cstdlib>
 #include <iostream>
 #include <thread>
+
+#include <unistd.h>
 
 #include <tbb/global_control.h>
 
@@ -21,8 +24,40 @@ struct Tool::ThreadLimit {
   tbb::global_control control;
 };
 
+namespace {
+
+// A tool is one batch run that allocates and frees buffers of tens to hundreds
+// of MB, stage after stage. By default glibc hands each large block back to the
+// kernel when it is freed (blocks from 128 KiB up are mmap'ed, and the heap's top
+// is trimmed), so the next stage faults every page in again; on this machine,
+// a VM, page faults took 11 % of polescan-poisson-mesh's time. Freed memory is
+// kept for reuse instead, and returned at exit (docs/farm.md gives the
+// times and peak memory with and without).
+void KeepFreedMemory() {
+  mallopt(M_MMAP_MAX, 0);        // large blocks from the heap, not from mmap
+  mallopt(M_TRIM_THRESHOLD, -1);  // never trim the heap's top
+  mallopt(M_TOP_PAD, 64 << 20);   // grow the heap 64 MiB at a time
+}
+
+// Transparent huge pages for the heap (one fault per 2 MiB instead of per
+// 4 KiB) where the kernel gives them on request (madvise mode, as Debian's
+// default). glibc asks for them only under its tunable glibc.malloc.hugetlb,
+// which it reads at start-up; so a tool started without GLIBC_TUNABLES starts
+// itself again, once, with it set: the same process and arguments. A
+// GLIBC_TUNABLES of the caller's own, even empty, is left alone (and so is
+// this), and if the new start fails the tool goes on as it is.
+void StartWithHugePages(char** argv) {
+  if (std::getenv("GLIBC_TUNABLES") != nullptr) return;
+  if (::setenv("GLIBC_TUNABLES", "glibc.malloc.hugetlb=1", 1) != 0) return;
+  ::execv("/proc/self/exe", argv);
+  ::unsetenv("GLIBC_TUNABLES");
+}
+
+}  // namespace
+
 Tool::Tool(std::string name, const std::string& description)
     : name_(std::move(name)), app_(description, "polescan-" + name_), summary_("polescan-" + name_) {
+  KeepFreedMemory();
   // Every option's default shows in --help (an option without one, such as
   // an output path, shows none).
   app_.option_defaults()->always_capture_default();
@@ -39,6 +74,7 @@ Tool::Tool(std::string name, const std::string& description)
 Tool::~Tool() = default;
 
 int Tool::Run(int argc, char** argv, const std::function<int()>& body) {
+  StartWithHugePages(argv);
   const Stopwatch stopwatch;
   try {
     app_.parse(argc, argv);
