@@ -6,6 +6,9 @@
 #   make -C STUDY -j N THREADS=2        threads per stage (default 1: make -j gives the parallelism)
 #   make -C STUDY -j N SLURM=1 SRUN_FLAGS="--partition=batch --time=30"
 #                                       every stage as a Slurm job step
+#   make -C STUDY -j N BESIDE_MESH_NICE=0
+#                                       fit-model and measure at the same CPU priority as
+#                                       poisson-mesh (default: niceness 19, docs/farm.md)
 #
 # Make decides by timestamps which stages to ask; each stage then decides by
 # content (its key: tool version, options, sha256 of its inputs) whether its
@@ -27,7 +30,8 @@ FARM := $(POLESCAN_BIN)/polescan-farm
 THREADS ?= 1
 SLURM ?=
 SRUN_FLAGS ?=
-STAGE = $(FARM) stage --tool-threads $(THREADS) $(if $(filter 1 yes true,$(SLURM)),--slurm --srun-flags "$(SRUN_FLAGS)")
+BESIDE_MESH_NICE ?= 19
+STAGE = $(FARM) stage --tool-threads $(THREADS) --beside-mesh-nice $(BESIDE_MESH_NICE) $(if $(filter 1 yes true,$(SLURM)),--slurm --srun-flags "$(SRUN_FLAGS)")
 
 -include options.mk
 

@@ -145,6 +145,9 @@ int main(int argc, char** argv) {
   run_stage->add_option("--tool-threads", run_options.threads, "--threads of the tool")->check(CLI::Range(1, 1024));
   run_stage->add_flag("--slurm", run_options.slurm, "run the tool as a Slurm job step (srun)");
   run_stage->add_option("--srun-flags", slurm_flags, "extra srun options, split at whitespace");
+  run_stage->add_option("--beside-mesh-nice", run_options.beside_mesh_nice,
+                        "niceness added to fit and measure, which run beside poisson-mesh (0: none)")
+      ->check(CLI::Range(0, 19));
 
   CLI::App* exec = app.add_subcommand("exec", "(srun) run a command, write its exit status, time and memory");
   std::string status_path, stdout_path, stderr_path;
@@ -152,6 +155,8 @@ int main(int argc, char** argv) {
   exec->add_option("--status", status_path, "the status file (JSON)")->required();
   exec->add_option("--stdout", stdout_path, "the command's standard output");
   exec->add_option("--stderr", stderr_path, "the command's standard error");
+  int exec_nice = 0;
+  exec->add_option("--nice", exec_nice, "niceness added to the command")->check(CLI::Range(0, 19));
   exec->add_option("COMMAND", command, "the command, after --")->required();
 
   CLI::App* results = app.add_subcommand("results", "(make) gather results/ from every subject");
@@ -186,7 +191,7 @@ int main(int argc, char** argv) {
       return cli::kExitOk;
     }
     if (*exec) {
-      const farm::ProcessResult r = farm::RunProcess(command, stdout_path, stderr_path);
+      const farm::ProcessResult r = farm::RunProcess(command, stdout_path, stderr_path, exec_nice);
       WriteFileAtomically(status_path, r.ToJson().dump() + "\n");
       summary.figures()["exit_code"] = r.exit_code;
       return r.ok() ? cli::kExitOk : (r.exit_code > 0 ? r.exit_code : cli::kExitInternal);

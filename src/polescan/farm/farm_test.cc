@@ -2,9 +2,12 @@
 // place of polescan-poisson-mesh: when a stage runs, when it is up to date by
 // content, how failures are recorded, retried or not.
 #include <fcntl.h>
+#include <sys/resource.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
@@ -15,6 +18,7 @@
 #include <gtest/gtest.h>
 
 #include "polescan/farm/hash_cache.h"
+#include "polescan/farm/process.h"
 #include "polescan/farm/stage_runner.h"
 #include "polescan/farm/study.h"
 #include "polescan/util/error.h"
@@ -235,6 +239,27 @@ TEST_F(FarmTest, AStageAfterAFailedOneIsSkippedAndDropsStaleOutputs) {
   EXPECT_FALSE(fs::exists("work/S1/mesh.ply"));
   EXPECT_FALSE(fs::exists("work/S1/.mesh.ply.partial-1-0"));
   EXPECT_FALSE(fs::exists("work/S1/.farm/poisson.key"));
+}
+
+// fit and measure run beside the mesh, at the niceness the farm adds to them.
+TEST_F(FarmTest, StagesBesideTheMeshRunNicer) {
+  StageRequest request;
+  request.stem = "S1";
+  request.sex = "female";
+  for (const char* stage : {"decode", "fuse", "poisson", "fit", "measure"}) {
+    request.stage = stage;
+    request.session = "s";
+    const bool beside = std::string(stage) == "fit" || std::string(stage) == "measure";
+    EXPECT_EQ(PlanStage(request).beside_mesh, beside) << stage;
+  }
+  errno = 0;
+  const int base = ::getpriority(PRIO_PROCESS, 0);
+  ASSERT_EQ(errno, 0);
+  const ProcessResult r = RunProcess({"/usr/bin/nice"}, "nice.txt", "", 7);
+  ASSERT_TRUE(r.ok()) << r.Describe();
+  EXPECT_EQ(std::stoi(Read("nice.txt")), std::min(19, base + 7));
+  EXPECT_EQ(std::stoi((RunProcess({"/usr/bin/nice"}, "plain.txt", ""), Read("plain.txt"))), base);
+  EXPECT_THROW(RunProcess({"/usr/bin/nice"}, "", "", 20), InternalError);
 }
 
 // srun exits 0 when a node failure killed its job step: the stage must still fail.

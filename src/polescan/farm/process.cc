@@ -53,8 +53,9 @@ ProcessResult ProcessResult::FromJson(const nlohmann::json& json) {
 }
 
 ProcessResult RunProcess(const std::vector<std::string>& argv, const std::string& stdout_path,
-                         const std::string& stderr_path) {
+                         const std::string& stderr_path, int nice) {
   if (argv.empty()) throw InternalError("RunProcess: no command");
+  if (nice < 0 || nice > 19) throw InternalError(fmt::format("RunProcess: niceness {} is not in [0, 19]", nice));
   const int out = OpenOutput(stdout_path);
   const int err = OpenOutput(stderr_path);
   const int in = ::open("/dev/null", O_RDONLY | O_CLOEXEC);
@@ -72,6 +73,10 @@ ProcessResult RunProcess(const std::vector<std::string>& argv, const std::string
     ::dup2(in, 0);
     ::dup2(out, 1);
     ::dup2(err, 2);
+    if (nice > 0) {
+      errno = 0;
+      [[maybe_unused]] const int ignored = ::nice(nice);  // a failure (-1 with errno) only leaves the priority as it is
+    }
     ::execv(args[0], args.data());
     const std::string message = fmt::format("cannot run {}: {}\n", argv[0], std::strerror(errno));
     [[maybe_unused]] const ssize_t ignored = ::write(2, message.data(), message.size());

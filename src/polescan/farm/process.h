@@ -25,10 +25,11 @@ struct ProcessResult {
 };
 
 // Runs argv[0] (a path) with stdin from /dev/null, stdout and stderr appended
-// to the given files (created; an empty path discards the stream). Throws
-// InternalError when the process cannot be started.
+// to the given files (created; an empty path discards the stream), `nice`
+// added to its niceness (0 to 19). Throws InternalError when the process
+// cannot be started.
 ProcessResult RunProcess(const std::vector<std::string>& argv, const std::string& stdout_path,
-                         const std::string& stderr_path);
+                         const std::string& stderr_path, int nice = 0);
 
 // Runs `work` in a forked child and returns what it returned; `*error` gets
 // the child's one-line failure (its exception, or the signal that killed it)

@@ -141,10 +141,11 @@ StageOutcome RunStage(const StagePlan& plan, const RunOptions& options, const Ha
   std::vector<std::string> tool = {options.bin_dir + "/" + plan.tool};
   tool.insert(tool.end(), plan.arguments.begin(), plan.arguments.end());
   tool.insert(tool.end(), {"--threads", std::to_string(options.threads)});
+  const int nice = plan.beside_mesh ? options.beside_mesh_nice : 0;
   ProcessResult result;
   std::string line;
   if (!options.slurm) {
-    result = RunProcess(tool, log, err);
+    result = RunProcess(tool, log, err, nice);
   } else {
     // srun exits 0 when a node failure killed its job (../shared/SLURM.md): the
     // job step writes a status file, and its absence is the failure.
@@ -154,7 +155,7 @@ StageOutcome RunStage(const StagePlan& plan, const RunOptions& options, const Ha
                                      "--input=none", "--job-name=polescan-" + plan.stage};
     srun.insert(srun.end(), options.srun_flags.begin(), options.srun_flags.end());
     srun.insert(srun.end(), {options.bin_dir + "/polescan-farm", "exec", "--status", status, "--stdout", log,
-                             "--stderr", err, "--"});
+                             "--stderr", err, "--nice", std::to_string(nice), "--"});
     srun.insert(srun.end(), tool.begin(), tool.end());
     const ProcessResult srun_result = RunProcess(srun, "", plan.log_stem + ".srun.err");
     nlohmann::json status_json;

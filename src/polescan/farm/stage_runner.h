@@ -31,6 +31,10 @@ struct RunOptions {
   int threads = 1;                      // --threads of the tool
   bool slurm = false;                   // run the tool as a Slurm job step (srun)
   std::vector<std::string> srun_flags;  // extra srun options (partition, time limit)
+  // The niceness added to the stages beside the mesh (StagePlan::beside_mesh),
+  // so that with more threads than cores the mesh, which finishes a subject,
+  // is not slowed by them; they take the cores its serial steps leave idle.
+  int beside_mesh_nice = 0;
 };
 
 // What happened, for tests and the terminal.

@@ -215,6 +215,7 @@ StagePlan PlanStage(const StageRequest& r) {
       p.arguments = {Work(r.stem, "cloud.ply"), "--out", p.outputs[0]};
     } else if (r.stage == "fit") {
       p.tool = "polescan-fit-model";
+      p.beside_mesh = true;
       in("cloud", Work(r.stem, "cloud.ply"), true);
       in("template", "template/body_template.ply", false);
       in("template", "template/body_template.json", false);
@@ -224,6 +225,7 @@ StagePlan PlanStage(const StageRequest& r) {
       truth_inputs(&p.arguments);
     } else if (r.stage == "measure") {
       p.tool = "polescan-measure";
+      p.beside_mesh = true;
       in("fit", Work(r.stem, "fit.ply"), true);
       in("landmarks", Work(r.stem, "fit.json"), true);
       in("scan", Work(r.stem, "cloud.ply"), true);

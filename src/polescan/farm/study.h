@@ -76,6 +76,9 @@ struct StagePlan {
   std::string record_dir;              // <stage>.key, .failed, .run.json
   std::string log_stem;                // <log_stem>.log (stdout), .err (stderr)
   std::string problem;                 // non-empty: the stage cannot run, why (one line)
+  // fit and measure: they run beside poisson-mesh, the longest stage of a
+  // subject, off its critical path (RunOptions::beside_mesh_nice).
+  bool beside_mesh = false;
 
   std::string KeyPath() const { return record_dir + "/" + stage + ".key"; }
   std::string FailurePath() const { return record_dir + "/" + stage + ".failed"; }
