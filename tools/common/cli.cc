@@ -74,7 +74,7 @@ Tool::Tool(std::string name, const std::string& description)
 Tool::~Tool() = default;
 
 int Tool::Run(int argc, char** argv, const std::function<int()>& body) {
-  StartWithHugePages(argv);
+  if (huge_page_start_) StartWithHugePages(argv);
   const Stopwatch stopwatch;
   try {
     app_.parse(argc, argv);

@@ -38,6 +38,9 @@ class Tool {
   const std::string& name() const { return name_; }
   // What the run did, for --summary: the body fills it.
   RunSummary& summary() { return summary_; }
+  // For a tool that only plans and starts others (polescan-farm, -verify):
+  // no second start for huge pages (cli.cc), which costs about 13 ms a call.
+  void SkipHugePageStart() { huge_page_start_ = false; }
   // Parses the command line, configures logging and the thread pool, runs
   // `body` and maps its exceptions to exit codes with one line on stderr.
   // With --summary, writes the summary when `body` returns kExitOk.
@@ -48,6 +51,7 @@ class Tool {
   std::string name_;
   CLI::App app_;
   int threads_ = 0;
+  bool huge_page_start_ = true;
   std::string log_level_ = "info";
   std::string summary_path_;
   RunSummary summary_;

@@ -106,6 +106,7 @@ int Meta(const std::string& stem) {
 int main(int argc, char** argv) {
   using namespace polescan;
   cli::Tool tool("farm", "A study folder processed by make: init writes it; make -C STUDY -j N runs it.");
+  tool.SkipHugePageStart();
   CLI::App& app = tool.app();
   app.require_subcommand(1);
   // The common options (--threads, --summary, ...) may follow the subcommand's.

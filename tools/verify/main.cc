@@ -22,6 +22,7 @@ namespace fs = std::filesystem;
 int main(int argc, char** argv) {
   using namespace polescan;
   cli::Tool tool("verify", "Recompute a study from its archived inputs; list every product that differs, and why.");
+  tool.SkipHugePageStart();
   CLI::App& app = tool.app();
   std::string study, scratch;
   int jobs = 2;
