@@ -13,6 +13,11 @@ def check(condition, message):
         failures.append(message)
 
 
+def as_str(value):
+    """An HDF5 string as h5py gives it (bytes for the fixed-length strings polescan writes) as str."""
+    return value.decode("utf-8") if isinstance(value, bytes) else str(value)
+
+
 def sha(path):
     return hashlib.sha256(open(path, "rb").read()).hexdigest()
 

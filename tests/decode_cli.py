@@ -12,7 +12,7 @@ import tempfile
 import h5py
 import numpy as np
 
-from checks import check, check_refused, finish, sha
+from checks import as_str, check, check_refused, finish, sha
 
 decode, acquire, inspect, rigs, fixtures = sys.argv[1:6]
 
@@ -43,8 +43,8 @@ with tempfile.TemporaryDirectory() as work:
     check("error against the truth" in run(decode, capture, "--out", outs[0], "--truth", truth).stdout,
           "--truth prints the error table")
     with h5py.File(outs[0], "r") as f:
-        check(f.attrs["source_capture_sha256"] == capture_sha, "the range bundle records the capture's sha256")
-        for rid in f["rangefinders"].attrs["ids"]:
+        check(as_str(f.attrs["source_capture_sha256"]) == capture_sha, "the range bundle records the capture's sha256")
+        for rid in map(as_str, f["rangefinders"].attrs["ids"]):
             g = f["rangefinders"][rid]
             mask = g["mask"][...]
             xyz = g["xyz_mm"][...]
@@ -60,7 +60,7 @@ with tempfile.TemporaryDirectory() as work:
     dark = os.path.join(work, "dark.h5")
     shutil.copy(capture, dark)
     with h5py.File(dark, "r+") as f:
-        first = f["rangefinders"].attrs["ids"][0]
+        first = as_str(f["rangefinders"].attrs["ids"][0])
         frames = f["rangefinders"][first]["frames"]
         frames[...] = np.zeros(frames.shape, frames.dtype)
     out = os.path.join(work, "dark-range.h5")
@@ -76,7 +76,7 @@ with tempfile.TemporaryDirectory() as work:
     wrong = os.path.join(work, "wrong-calibration.h5")
     shutil.copy(capture, wrong)
     with h5py.File(wrong, "r+") as f:
-        first = f["rangefinders"].attrs["ids"][0]
+        first = as_str(f["rangefinders"].attrs["ids"][0])
         transform = f["rangefinders"][first]["projector"]["camera_from_projector"]
         m = transform[...]
         m[:3, 3] = -m[:3, 3]

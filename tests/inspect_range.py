@@ -36,7 +36,7 @@ with h5py.File(sample, "r") as f:
             for i in ids}
 
 summary = run(sample)
-expect(summary.returncode == 0 and "polescan range bundle v1.1.0" in summary.stdout, "summary names the format")
+expect(summary.returncode == 0 and "polescan range bundle v1.2.0" in summary.stdout, "summary names the format")
 for rf_id in ids:
     # Three tables list the rangefinders: counts per mask bit, per estimate, per reason.
     line = [l for l in summary.stdout.splitlines() if l.strip().startswith(rf_id + " ")]

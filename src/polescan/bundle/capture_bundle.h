@@ -27,7 +27,7 @@
 namespace polescan {
 
 constexpr const char* kCaptureFormatName = "polescan-capture";
-constexpr const char* kCaptureFormatVersion = "1.0.0";
+constexpr const char* kCaptureFormatVersion = "1.1.0";
 constexpr int kCaptureFormatMajor = 1;
 
 // Limits a reader enforces so that a corrupt or hostile file cannot make it

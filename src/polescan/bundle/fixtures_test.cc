@@ -8,6 +8,8 @@
 #include <gtest/gtest.h>
 
 #include "polescan/bundle/capture_bundle.h"
+#include "polescan/bundle/range_bundle.h"
+#include "polescan/bundle/truth_bundle.h"
 #include "polescan/util/error.h"
 #include "polescan/util/json.h"
 #include "polescan/util/sha256.h"
@@ -77,6 +79,44 @@ TEST(Fixtures, GeneratorReproducesTheCommittedBytes) {
         << r.file << " differs from the committed fixture: run polescan-make-fixtures and review the change";
   }
   EXPECT_EQ(Sha256OfFile((out / "fixtures.json").string()), Sha256OfFile((kFixtures / "fixtures.json").string()));
+}
+
+
+// Files of the format versions before fixed-length strings (format/fixtures/legacy/,
+// frozen: written by the writers of then) still read, and say what today's files say.
+TEST(Fixtures, LegacyVariableLengthStringFilesStillRead) {
+  const fs::path legacy = kFixtures / "legacy";
+  const std::string old_capture = (legacy / "capture-1.0.0-tiny2-uint8.h5").string();
+  EXPECT_TRUE(ValidateCaptureBundle(old_capture).empty());
+  const CaptureReader old_reader(old_capture), new_reader((kFixtures / "valid" / "tiny2-uint8.h5").string());
+  const CaptureMetadata& a = old_reader.metadata();
+  const CaptureMetadata& b = new_reader.metadata();
+  EXPECT_EQ(a.header.format_version, "1.0.0");
+  EXPECT_EQ(b.header.format_version, kCaptureFormatVersion);
+  EXPECT_EQ(a.header.subject_id, b.header.subject_id);
+  EXPECT_EQ(a.header.writer, b.header.writer);
+  EXPECT_EQ(a.rig_description_json, b.rig_description_json);
+  EXPECT_EQ(a.provenance.options, b.provenance.options);
+  EXPECT_EQ(a.provenance.tool, b.provenance.tool);
+  ASSERT_EQ(a.rangefinders.size(), b.rangefinders.size());
+  for (std::size_t r = 0; r < a.rangefinders.size(); ++r) {
+    EXPECT_EQ(a.rangefinders[r].id, b.rangefinders[r].id);
+    EXPECT_EQ(a.rangefinders[r].pole, b.rangefinders[r].pole);
+    ASSERT_EQ(a.rangefinders[r].num_frames(), b.rangefinders[r].num_frames());
+    EXPECT_EQ(old_reader.ReadStack<std::uint16_t>(int(r)), new_reader.ReadStack<std::uint16_t>(int(r)));
+  }
+
+  const std::string old_range = (legacy / "range-1.1.0-tiny2-uint8.h5").string();
+  EXPECT_TRUE(ValidateRangeBundle(old_range).empty());
+  const RangeBundle range = ReadRangeBundle(old_range);
+  EXPECT_EQ(range.format_version, "1.1.0");
+  EXPECT_EQ(range.subject_id, a.header.subject_id);
+  ASSERT_EQ(range.rangefinders.size(), a.rangefinders.size());
+  EXPECT_EQ(range.rangefinders[0].id, a.rangefinders[0].id);
+
+  const std::vector<RangefinderTruth> truth = ReadRangeTruth((legacy / "truth-1.0.0-tiny2-cylinder.h5").string());
+  ASSERT_EQ(truth.size(), a.rangefinders.size());
+  EXPECT_EQ(truth[0].id, a.rangefinders[0].id);
 }
 
 }  // namespace

@@ -1,6 +1,8 @@
 #include "polescan/bundle/internal/h5.h"
 
+#include <algorithm>
 #include <cstring>
+#include <vector>
 
 #include "polescan/util/error.h"
 
@@ -55,11 +57,30 @@ hid_t CheckId(hid_t id, const std::string& what) {
 
 namespace {
 
-Id VariableStringType() {
-  Id type(CheckId(H5Tcopy(H5T_C_S1), "string type"));
-  Check(H5Tset_size(type.get(), H5T_VARIABLE), "string type");
-  Check(H5Tset_cset(type.get(), H5T_CSET_UTF8), "string type");
-  return type;
+// Strings are written fixed-length: UTF-8, as long as the longest value (at
+// least one byte), NUL-padded. They then lie in the attribute itself, inside
+// the object header that HDF5 checksums, or in the dataset's own data; a
+// variable-length string lies in the global heap, which HDF5 never checks, and
+// one corrupt byte there made libhdf5 dereference garbage (a segmentation
+// fault in H5HG_read, issue 22). Readers still read variable-length strings,
+// which format versions before capture 1.1, range 1.2 and truth 1.1 hold.
+struct FixedStrings {
+  Id type;
+  std::vector<char> bytes;  // values.size() x size, NUL-padded
+};
+
+FixedStrings PackStrings(const std::vector<std::string>& values) {
+  std::size_t size = 1;
+  for (const std::string& v : values) {
+    if (v.find('\0') != std::string::npos) throw InternalError("a string to write holds a NUL byte");
+    size = std::max(size, v.size());
+  }
+  FixedStrings out{Id(CheckId(H5Tcopy(H5T_C_S1), "string type")), std::vector<char>(values.size() * size, '\0')};
+  Check(H5Tset_size(out.type.get(), size), "string type");
+  Check(H5Tset_strpad(out.type.get(), H5T_STR_NULLPAD), "string type");
+  Check(H5Tset_cset(out.type.get(), H5T_CSET_UTF8), "string type");
+  for (std::size_t i = 0; i < values.size(); ++i) std::copy(values[i].begin(), values[i].end(), out.bytes.begin() + std::ptrdiff_t(i * size));
+  return out;
 }
 
 Id SimpleSpace(const std::vector<hsize_t>& dims) {
@@ -87,29 +108,39 @@ void WriteDataset(hid_t parent, const std::string& name, hid_t file_type, hid_t 
 
 }  // namespace
 
+// Attributes and links stay in their object's header however many there are
+// (HDF5's limit, 65535), never in "dense" storage: that is a fractal heap
+// whose blocks HDF5 does not checksum, and a corrupt byte in a group's heap of
+// links made libhdf5 free a garbage pointer (a mutated range bundle, whose
+// rangefinder groups hold more than the default 8 links).
+void KeepMetadataInHeaders(hid_t plist, bool links) {
+  constexpr unsigned kMost = 65535;
+  Check(H5Pset_attr_phase_change(plist, kMost, kMost), "compact attributes");
+  if (links) Check(H5Pset_link_phase_change(plist, kMost, kMost), "compact links");
+}
+
 Id DatasetCreationProperties() {
   Id dcpl(CheckId(H5Pcreate(H5P_DATASET_CREATE), "dataset properties"));
   Check(H5Pset_obj_track_times(dcpl.get(), false), "dataset properties");
+  KeepMetadataInHeaders(dcpl.get(), false);
   return dcpl;
 }
 
 Id CreateGroup(hid_t parent, const std::string& name) {
   Id gcpl(CheckId(H5Pcreate(H5P_GROUP_CREATE), "group properties"));
   Check(H5Pset_obj_track_times(gcpl.get(), false), "group properties");
+  KeepMetadataInHeaders(gcpl.get(), true);
   return Id(CheckId(H5Gcreate2(parent, name.c_str(), H5P_DEFAULT, gcpl.get(), H5P_DEFAULT), "create group " + name));
 }
 
 void WriteStringAttribute(hid_t object, const std::string& name, const std::string& value) {
-  Id type = VariableStringType();
-  const char* pointer = value.c_str();
-  WriteAttribute(object, name, type.get(), {}, &pointer);
+  const FixedStrings strings = PackStrings({value});
+  WriteAttribute(object, name, strings.type.get(), {}, strings.bytes.data());
 }
 
 void WriteStringArrayAttribute(hid_t object, const std::string& name, const std::vector<std::string>& values) {
-  Id type = VariableStringType();
-  std::vector<const char*> pointers;
-  for (const std::string& v : values) pointers.push_back(v.c_str());
-  WriteAttribute(object, name, type.get(), {hsize_t(values.size())}, pointers.data());
+  const FixedStrings strings = PackStrings(values);
+  WriteAttribute(object, name, strings.type.get(), {hsize_t(values.size())}, strings.bytes.data());
 }
 
 void WriteInt32Attribute(hid_t object, const std::string& name, std::int32_t value) {
@@ -141,10 +172,8 @@ void WriteUint8Dataset(hid_t parent, const std::string& name, const std::vector<
 }
 
 void WriteStringDataset(hid_t parent, const std::string& name, const std::vector<std::string>& values) {
-  Id type = VariableStringType();
-  std::vector<const char*> pointers;
-  for (const std::string& v : values) pointers.push_back(v.c_str());
-  WriteDataset(parent, name, type.get(), type.get(), {hsize_t(values.size())}, pointers.data());
+  const FixedStrings strings = PackStrings(values);
+  WriteDataset(parent, name, strings.type.get(), strings.type.get(), {hsize_t(values.size())}, strings.bytes.data());
 }
 
 LinkKind GetLinkKind(hid_t parent, const std::string& name) {

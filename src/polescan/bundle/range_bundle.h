@@ -34,7 +34,7 @@
 namespace polescan {
 
 constexpr const char* kRangeFormatName = "polescan-range";
-constexpr const char* kRangeFormatVersion = "1.1.0";
+constexpr const char* kRangeFormatVersion = "1.2.0";
 constexpr int kRangeFormatMajor = 1;
 
 // How many pixels have each mask bit. A pixel may have several reasons, so

@@ -149,7 +149,7 @@ TEST(RangeBundle, RoundTripIsExactNaNsIncluded) {
   EXPECT_TRUE(ValidateRangeBundle(path).empty());
 
   const RangeBundle read = ReadRangeBundle(path);
-  EXPECT_EQ(read.format_version, "1.1.0");
+  EXPECT_EQ(read.format_version, kRangeFormatVersion);
   POLESCAN_EXPECT_FIELDS_EQ(read, written, created_utc, writer, subject_id, session_id, rig_id, kind, source_capture,
                             source_capture_sha256, provenance.ToJson());
   ASSERT_EQ(read.rangefinders.size(), written.rangefinders.size());

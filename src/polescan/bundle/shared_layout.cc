@@ -31,6 +31,7 @@ h5::Id CreateReproducibleFile(const std::string& path) {
   // list: no timestamps there either, or bytes would depend on the clock.
   h5::Id fcpl(h5::CheckId(H5Pcreate(H5P_FILE_CREATE), "file creation properties"));
   h5::Check(H5Pset_obj_track_times(fcpl.get(), false), "file creation properties");
+  h5::KeepMetadataInHeaders(fcpl.get(), true);  // the root group's too
   return h5::Id(h5::CheckId(H5Fcreate(path.c_str(), H5F_ACC_EXCL, fcpl.get(), fapl.get()), "create " + path));
 }
 

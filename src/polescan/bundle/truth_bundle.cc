@@ -11,7 +11,7 @@ namespace polescan {
 namespace {
 
 constexpr const char* kTruthFormatName = "polescan-capture-truth";
-constexpr const char* kTruthFormatVersion = "1.0.0";
+constexpr const char* kTruthFormatVersion = "1.1.0";
 
 void WriteImage(hid_t group, const std::string& name, hid_t file_type, hid_t memory_type, int width, int height,
                 const void* data) {

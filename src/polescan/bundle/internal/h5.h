@@ -65,8 +65,12 @@ void WriteFloat64Dataset(hid_t parent, const std::string& name, const std::vecto
 void WriteInt32Dataset(hid_t parent, const std::string& name, const std::vector<std::int32_t>& values);
 void WriteUint8Dataset(hid_t parent, const std::string& name, const std::vector<std::uint8_t>& values);
 void WriteStringDataset(hid_t parent, const std::string& name, const std::vector<std::string>& values);
-// A dataset creation property list with time tracking off.
+// A dataset creation property list with time tracking off and its attributes
+// kept in its header (KeepMetadataInHeaders).
 Id DatasetCreationProperties();
+// Keeps an object's attributes (and, with `links`, a group's or the root's links)
+// in its checksummed header however many there are: no unchecksummed dense storage.
+void KeepMetadataInHeaders(hid_t plist, bool links);
 
 // ---- reading ----
 enum class LinkKind { kMissing, kHard, kSoft, kExternal, kOther };
