@@ -18,6 +18,45 @@ def as_str(value):
     return value.decode("utf-8") if isinstance(value, bytes) else str(value)
 
 
+class WriteWatch:
+    """The kernel's word (inotify, on each file's inode, so through any hard link)
+    on whether files were opened for writing, written, moved or deleted:
+    events() lists "path: what" for each since the watch began."""
+    KINDS = {0x2: "written", 0x8: "opened for writing", 0x400: "deleted", 0x800: "moved"}
+
+    def __init__(self, paths):
+        import ctypes
+        self.libc = ctypes.CDLL(None, use_errno=True)
+        self.fd = self.libc.inotify_init1(os.O_NONBLOCK | os.O_CLOEXEC)
+        if self.fd < 0:
+            raise OSError(ctypes.get_errno(), "inotify_init1")
+        self.paths = {}
+        for p in paths:
+            wd = self.libc.inotify_add_watch(self.fd, os.fsencode(p), sum(self.KINDS))
+            if wd < 0:
+                raise OSError(ctypes.get_errno(), "inotify_add_watch " + p)
+            self.paths[wd] = p
+
+    def events(self):
+        import struct
+        found = []
+        while True:
+            try:
+                data = os.read(self.fd, 65536)
+            except BlockingIOError:
+                return found
+            at = 0
+            while at < len(data):
+                wd, mask, _, length = struct.unpack_from("iIII", data, at)
+                at += 16 + length
+                for bit, what in self.KINDS.items():
+                    if mask & bit:
+                        found.append(f"{self.paths.get(wd, wd)}: {what}")
+
+    def close(self):
+        os.close(self.fd)
+
+
 def sha(path):
     return hashlib.sha256(open(path, "rb").read()).hexdigest()
 

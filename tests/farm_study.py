@@ -31,7 +31,7 @@ import tempfile
 import time
 
 sys.path.insert(0, os.path.dirname(__file__))
-from checks import check, finish  # noqa: E402
+from checks import WriteWatch, check, finish, sha  # noqa: E402
 
 bin_dir, source = sys.argv[1], sys.argv[2]
 farm = os.path.join(bin_dir, "polescan-farm")
@@ -117,6 +117,16 @@ try:
     # ---- A: the study at -j2 ----
     a = os.path.join(work, "a")
     new_study(a, ["cyl-s1", "S0000", "S0001"])
+    # Raw captures are never harmed: watched through every make of A, compared at the end.
+    raw = {os.path.join(a, "captures", s + ".h5"): sha(os.path.join(src, s + ".h5")) for s in ("cyl-s1", "S0000", "S0001")}
+    probe = os.path.join(work, "probe")
+    open(probe, "w").close()
+    probe_watch = WriteWatch([probe])
+    os.link(probe, probe + "-link")
+    open(probe + "-link", "r+b").close()  # opened for writing through another link, nothing written
+    check(probe_watch.events() == [probe + ": opened for writing"], "the write watch sees an open for writing")
+    probe_watch.close()
+    raw_watch = WriteWatch(list(raw))
     start = time.monotonic()
     rc, out = make(a, "-j2")
     first_seconds = time.monotonic() - start
@@ -233,8 +243,12 @@ try:
     check(all(after.get(k) == v for k, v in before.items() if not k.startswith("results/")),
           "  every other subject's products unchanged")
     os.remove(os.path.join(a, "captures", "S0003.h5"))
+    check(raw_watch.events() == [] and all(sha(p) == d for p, d in raw.items()),
+          "no tool opened a capture for writing over every make of A, and every capture keeps its bytes")
+    raw_watch.close()
 
     # ---- polescan-verify ----
+    c_watch = WriteWatch([os.path.join(c, "captures", s + ".h5") for s in ("cyl-s1", "S0000", "S0001")])
     r = run(os.path.join(bin_dir, "polescan-verify"), c, "--jobs", "2")
     check(r.returncode == 0 and "0 differ" in r.stdout, f"polescan-verify of an untouched study: nothing differs "
           f"({r.stdout.strip().splitlines()[-1] if r.stdout.strip() else r.stderr})")
@@ -246,6 +260,8 @@ try:
     differs = [l for l in r.stdout.splitlines() if l.startswith("DIFFERS")]
     check(r.returncode == 3 and len(differs) == 1 and "work/S0001/fit.json (stage fit, S0001)" in differs[0] and
           "changed after it was made" in differs[0], f"polescan-verify names the altered output's stage: {differs}")
+    check(c_watch.events() == [], "polescan-verify opened no capture for writing (its scratch study links them)")
+    c_watch.close()
 
     # ---- a full disk: a study on a small tmpfs, captures linked from outside ----
     if os.geteuid() != 0:
