@@ -309,8 +309,21 @@ std::vector<Violation> ValidateCaptureBundle(const std::string& path, const Vali
       if (frames[r].valid()) {
         const h5::DatasetInfo info = h5::DescribeDataset(frames[r].get());
         const int n = int(info.dims[0]), height = int(info.dims[1]), width = int(info.dims[2]);
+        // As the reader reads it: every chunk's filters undone by polescan,
+        // sizes checked (HDF5's own path copies past its buffer when a
+        // chunk's filter mask is corrupt); per frame through HDF5 only for a
+        // layout ReadRowChunks leaves to it.
+        std::vector<std::uint16_t> stack(std::size_t(n) * std::size_t(height) * std::size_t(width));
+        hsize_t failed_frame = 0;
+        std::string why;
+        const layout::RowChunkRead read = layout::ReadRowChunks(
+            frames[r].get(), rf.pixel_type() == PixelType::kUint8 ? H5T_NATIVE_UINT8 : H5T_NATIVE_UINT16, stack.data(),
+            &failed_frame, &why);
+        if (read == layout::RowChunkRead::kFailed) {
+          sink.Fail(base + "/frames", "frame " + std::to_string(failed_frame) + ": " + layout::ChunkReadMessage(why));
+        }
         std::vector<std::uint16_t> buffer(std::size_t(height) * std::size_t(width));
-        for (int f = 0; f < n; ++f) {
+        for (int f = 0; f < n && read == layout::RowChunkRead::kNotMine; ++f) {
           std::string problem;
           if (!ReadFrameInto(frames[r].get(), f, height, width, buffer.data(), &problem)) {
             sink.Fail(base + "/frames", "frame " + std::to_string(f) + ": " + layout::ChunkReadMessage(problem));

@@ -201,19 +201,49 @@ RowChunkRead ReadRowChunks(hid_t dataset, hid_t memory_type, void* out, hsize_t*
   const RowChunks layout = RowChunksOf(dataset, memory_type);
   if (!layout.known) return RowChunkRead::kNotMine;
   std::vector<std::vector<std::uint8_t>> stored(layout.chunks);
+  std::vector<ChunkFilters> applied(layout.chunks, layout.filters);
   std::vector<hsize_t> offset(static_cast<std::size_t>(layout.rank), 0);
+  // The most any of the filters can store for a chunk: deflate's worst case
+  // (zlib's compressBound) and the checksum. The stored size and the filter
+  // mask come from the chunk index, which HDF5 does not checksum.
+  const std::size_t most = layout.chunk_bytes() + layout.chunk_bytes() / 1000 + 64;
   for (std::size_t c = 0; c < layout.chunks; ++c) {
     offset[0] = hsize_t(c * layout.rows_per_chunk);
     hsize_t bytes = 0;
     std::uint32_t skipped = 0;
     if (H5Dget_chunk_storage_size(dataset, offset.data(), &bytes) < 0 || bytes == 0) return RowChunkRead::kNotMine;
+    *failed_row = offset[0];
+    if (bytes > most) {
+      *problem = "the chunk index gives a stored size of " + std::to_string(bytes) + " bytes, more than the filters can make of " +
+                 std::to_string(layout.chunk_bytes());
+      return RowChunkRead::kFailed;
+    }
     stored[c].resize(std::size_t(bytes));
     if (H5Dread_chunk(dataset, H5P_DEFAULT, offset.data(), &skipped, stored[c].data()) < 0) {
-      *failed_row = offset[0];
       *problem = h5::ErrorStackText();
       return RowChunkRead::kFailed;
     }
-    if (skipped != 0) return RowChunkRead::kNotMine;
+    // A filter HDF5 skipped for this chunk (bit i: the pipeline's i-th): an
+    // optional one (deflate, shuffle) when it did not help; never the checksum.
+    // Undone here as HDF5 would, with the sizes checked (HDF5 itself copies
+    // past its buffer when the mask disagrees with the bytes).
+    if (skipped != 0) {
+      ChunkFilters& f = applied[c];
+      int bit = 0;
+      for (bool* on : {&f.shuffle, &f.deflate}) {
+        if (!*on) continue;
+        if (skipped & (1u << bit)) *on = false;
+        ++bit;
+      }
+      if (f.fletcher32 && (skipped & (1u << bit))) {
+        *problem = "the chunk was stored without its Fletcher32 checksum (filter mask " + std::to_string(skipped) + ")";
+        return RowChunkRead::kFailed;
+      }
+      if (skipped >> (bit + (f.fletcher32 ? 1 : 0))) {
+        *problem = "the chunk's filter mask " + std::to_string(skipped) + " names filters the dataset does not have";
+        return RowChunkRead::kFailed;
+      }
+    }
   }
   std::vector<std::string> problems(layout.chunks);
   auto* bytes = static_cast<std::uint8_t*>(out);
@@ -224,7 +254,7 @@ RowChunkRead ReadRowChunks(hid_t dataset, hid_t memory_type, void* out, hsize_t*
     // A partial last chunk is stored whole: undone into a chunk of its own.
     if (count < layout.rows_per_chunk) partial.resize(layout.chunk_bytes());
     std::uint8_t* target = partial.empty() ? rows : partial.data();
-    if (UnfilterChunk(stored[c], layout.filters, layout.element, target, layout.chunk_bytes(), &scratch, &problems[c]) &&
+    if (UnfilterChunk(stored[c], applied[c], layout.element, target, layout.chunk_bytes(), &scratch, &problems[c]) &&
         !partial.empty()) {
       std::memcpy(rows, partial.data(), count * layout.row_bytes);
     }

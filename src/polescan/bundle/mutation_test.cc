@@ -44,6 +44,17 @@ long long FromEnvironment(const char* name, long long fallback) {
 }
 constexpr int kChildSeconds = 30;                       // a child still running then hangs
 constexpr rlim_t kChildMemory = rlim_t(2) << 30;        // address space of a child: 2 GiB
+#if defined(__SANITIZE_ADDRESS__)
+constexpr bool kAddressSanitizer = true;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+constexpr bool kAddressSanitizer = true;
+#else
+constexpr bool kAddressSanitizer = false;
+#endif
+#else
+constexpr bool kAddressSanitizer = false;
+#endif
 
 std::string ReadBytes(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
@@ -91,8 +102,10 @@ Outcome ReadInChild(const std::string& path, const std::function<void(const std:
   const pid_t pid = ::fork();
   if (pid == 0) {
     ::close(pipe_fds[0]);
-    const rlimit memory{kChildMemory, kChildMemory};
-    ::setrlimit(RLIMIT_AS, &memory);
+    if (!kAddressSanitizer) {  // its shadow memory needs terabytes of address space
+      const rlimit memory{kChildMemory, kChildMemory};
+      ::setrlimit(RLIMIT_AS, &memory);
+    }
     ::alarm(kChildSeconds);
     int code = 0;
     std::string text;

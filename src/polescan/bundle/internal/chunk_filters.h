@@ -45,10 +45,10 @@ bool UnfilterChunk(const std::vector<std::uint8_t>& stored, const ChunkFilters& 
 // dimension; every other dimension whole), whose file type is
 // `memory_type` itself and whose filters are ChunkFilters' known ones:
 // HDF5 reads each chunk's stored bytes on this thread (the library is not
-// thread-safe) and the filters are undone on every core. kNotMine for any
-// other dataset (and any chunk HDF5 stored with a filter skipped, or never
-// wrote): read it with H5Dread. kFailed names the first chunk that fails
-// (its first row) and why.
+// thread-safe) and the filters are undone on every core, as each chunk's
+// filter mask says (a skipped deflate or shuffle; a skipped checksum fails).
+// kNotMine for any other dataset, and for a chunk never written: read it with
+// H5Dread. kFailed names the first chunk that fails (its first row) and why.
 enum class RowChunkRead { kDone, kNotMine, kFailed };
 RowChunkRead ReadRowChunks(hid_t dataset, hid_t memory_type, void* out, hsize_t* failed_row, std::string* problem);
 
