@@ -292,6 +292,35 @@ bool ReadFrameInto(hid_t dataset, int frame, int height, int width, T* out, std:
   return true;
 }
 
+// Reads a texture of `count` samples, stored as uint8 (`narrow`) or uint16,
+// widened to uint16: polescan undoes its chunk's filters (ReadRowChunks, with
+// the sizes checked), HDF5 only when the layout is another. False with the
+// reason when it cannot be read.
+bool ReadStoredTexture(hid_t dataset, bool narrow, std::size_t count, std::vector<std::uint16_t>* out,
+                       std::string* problem) {
+  out->assign(count, 0);
+  std::vector<std::uint8_t> bytes(narrow ? count : 0);
+  hsize_t failed_row = 0;
+  std::string why;
+  switch (layout::ReadRowChunks(dataset, narrow ? H5T_NATIVE_UINT8 : H5T_NATIVE_UINT16,
+                                narrow ? static_cast<void*>(bytes.data()) : static_cast<void*>(out->data()), &failed_row,
+                                &why)) {
+    case layout::RowChunkRead::kDone:
+      if (narrow) std::copy(bytes.begin(), bytes.end(), out->begin());
+      return true;
+    case layout::RowChunkRead::kFailed:
+      *problem = "row " + std::to_string(failed_row) + ": " + layout::ChunkReadMessage(why);
+      return false;
+    case layout::RowChunkRead::kNotMine:
+      break;
+  }
+  if (H5Dread(dataset, H5T_NATIVE_UINT16, H5S_ALL, H5S_ALL, H5P_DEFAULT, out->data()) < 0) {
+    *problem = layout::ChunkReadMessage(h5::ErrorStackText());
+    return false;
+  }
+  return true;
+}
+
 }  // namespace
 
 std::vector<Violation> ValidateCaptureBundle(const std::string& path, const ValidationOptions& options) {
@@ -332,9 +361,11 @@ std::vector<Violation> ValidateCaptureBundle(const std::string& path, const Vali
       }
       if (textures[r].valid()) {
         const h5::DatasetInfo info = h5::DescribeDataset(textures[r].get());
-        std::vector<std::uint16_t> buffer(std::size_t(info.dims[0] * info.dims[1] * info.dims[2]));
-        if (H5Dread(textures[r].get(), H5T_NATIVE_UINT16, H5S_ALL, H5S_ALL, H5P_DEFAULT, buffer.data()) < 0) {
-          sink.Fail(base + "/texture", layout::ChunkReadMessage(h5::ErrorStackText()));
+        std::vector<std::uint16_t> buffer;
+        std::string problem;
+        if (!ReadStoredTexture(textures[r].get(), info.type_size == 1,
+                               std::size_t(info.dims[0] * info.dims[1] * info.dims[2]), &buffer, &problem)) {
+          sink.Fail(base + "/texture", problem);
         }
       }
     }
@@ -431,11 +462,13 @@ Image<T> CaptureReader::ReadTexture(int rangefinder) const {
   const RangefinderCapture& rf = impl_->metadata.rangefinders.at(std::size_t(rangefinder));
   RequireReadableAs<T>(impl_->path, rf, "texture");
   Image<T> image(rf.camera.width, rf.camera.height, rf.texture_channels);
-  const hid_t memory_type = sizeof(T) == 1 ? H5T_NATIVE_UINT8 : H5T_NATIVE_UINT16;
-  if (H5Dread(impl_->textures[std::size_t(rangefinder)].get(), memory_type, H5S_ALL, H5S_ALL, H5P_DEFAULT,
-              image.data.data()) < 0) {
-    throw InputError::At(impl_->path, RangefinderPath(rf.id) + "/texture", layout::ChunkReadMessage(h5::ErrorStackText()));
+  const hid_t dataset = impl_->textures[std::size_t(rangefinder)].get();
+  std::vector<std::uint16_t> samples;
+  std::string problem;
+  if (!ReadStoredTexture(dataset, h5::DescribeDataset(dataset).type_size == 1, image.data.size(), &samples, &problem)) {
+    throw InputError::At(impl_->path, RangefinderPath(rf.id) + "/texture", problem);
   }
+  std::copy(samples.begin(), samples.end(), image.data.begin());  // RequireReadableAs: no sample exceeds T
   return image;
 }
 

@@ -186,7 +186,10 @@ TEST_F(Mutation, CaptureBundlesNeverCrashTheReader) {
   Run(SourceFromEnvironment("POLESCAN_MUTATION_CAPTURE", fixture), 1000000, [](const std::string& path) {
     ValidateCaptureBundle(path);
     const CaptureReader reader(path);
-    for (int r = 0; r < reader.num_rangefinders(); ++r) reader.ReadStack<std::uint16_t>(r);
+    for (int r = 0; r < reader.num_rangefinders(); ++r) {
+      reader.ReadStack<std::uint16_t>(r);
+      reader.ReadTexture<std::uint16_t>(r);
+    }
   });
 }
 
