@@ -15,7 +15,7 @@ import tempfile
 import h5py
 import numpy as np
 
-from checks import check, finish
+from checks import as_str, check, finish
 
 decode, acquire, rigs = sys.argv[1:4]
 
@@ -26,7 +26,7 @@ FITS = (1, 2, 3)                # fine, wide and noise fits (format/range-bundle
 def views(path):
     with h5py.File(path, "r") as f:
         for rid in f["rangefinders"].attrs["ids"]:
-            rid = rid.decode() if isinstance(rid, bytes) else str(rid)
+            rid = as_str(rid)
             g = f["rangefinders"][rid]
             yield rid, g["mask"][()] == 1, g["estimate"][()], g["xyz_mm"][()], g["projector_px"][()][..., 0]
 

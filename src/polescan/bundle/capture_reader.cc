@@ -292,32 +292,45 @@ bool ReadFrameInto(hid_t dataset, int frame, int height, int width, T* out, std:
   return true;
 }
 
-// Reads a texture of `count` samples, stored as uint8 (`narrow`) or uint16,
-// widened to uint16: polescan undoes its chunk's filters (ReadRowChunks, with
-// the sizes checked), HDF5 only when the layout is another. False with the
-// reason when it cannot be read.
-bool ReadStoredTexture(hid_t dataset, bool narrow, std::size_t count, std::vector<std::uint16_t>* out,
-                       std::string* problem) {
-  out->assign(count, 0);
-  std::vector<std::uint8_t> bytes(narrow ? count : 0);
-  hsize_t failed_row = 0;
+// Reads a whole stack of `frames` frames into `out` (T's native type): the
+// chunks' filters undone on every core by polescan, with the sizes checked
+// (ReadRowChunks: HDF5's own path copies past its buffer when a chunk's
+// filter mask is corrupt); frame by frame through HDF5 only for a layout it
+// leaves to HDF5, or a stack of another sample type. Returns "frame N: why"
+// for each frame that fails (empty when all read): the chunk path stops at
+// the first, frame by frame every frame is tried.
+template <typename T>
+std::vector<std::string> ReadStackInto(hid_t dataset, int frames, int height, int width, T* out) {
+  hsize_t failed_frame = 0;
   std::string why;
-  switch (layout::ReadRowChunks(dataset, narrow ? H5T_NATIVE_UINT8 : H5T_NATIVE_UINT16,
-                                narrow ? static_cast<void*>(bytes.data()) : static_cast<void*>(out->data()), &failed_row,
+  switch (layout::ReadRowChunks(dataset, sizeof(T) == 1 ? H5T_NATIVE_UINT8 : H5T_NATIVE_UINT16, out, &failed_frame,
                                 &why)) {
     case layout::RowChunkRead::kDone:
-      if (narrow) std::copy(bytes.begin(), bytes.end(), out->begin());
-      return true;
+      return {};
     case layout::RowChunkRead::kFailed:
-      *problem = "row " + std::to_string(failed_row) + ": " + layout::ChunkReadMessage(why);
-      return false;
+      return {"frame " + std::to_string(failed_frame) + ": " + layout::ChunkReadMessage(why)};
     case layout::RowChunkRead::kNotMine:
       break;
   }
-  if (H5Dread(dataset, H5T_NATIVE_UINT16, H5S_ALL, H5S_ALL, H5P_DEFAULT, out->data()) < 0) {
-    *problem = layout::ChunkReadMessage(h5::ErrorStackText());
-    return false;
+  std::vector<std::string> problems;
+  const std::size_t frame_size = std::size_t(height) * std::size_t(width);
+  for (int f = 0; f < frames; ++f) {
+    if (!ReadFrameInto(dataset, f, height, width, out + frame_size * std::size_t(f), &why)) {
+      problems.push_back("frame " + std::to_string(f) + ": " + layout::ChunkReadMessage(why));
+    }
   }
+  return problems;
+}
+
+// Reads a texture of `count` samples as stored (uint8 when `narrow`, else
+// uint16), widened to uint16.
+bool ReadStoredTexture(hid_t dataset, bool narrow, std::size_t count, std::vector<std::uint16_t>* out,
+                       std::string* problem) {
+  out->assign(count, 0);
+  if (!narrow) return layout::ReadWholeDataset(dataset, H5T_NATIVE_UINT16, out->data(), problem);
+  std::vector<std::uint8_t> bytes(count);
+  if (!layout::ReadWholeDataset(dataset, H5T_NATIVE_UINT8, bytes.data(), problem)) return false;
+  std::copy(bytes.begin(), bytes.end(), out->begin());
   return true;
 }
 
@@ -338,26 +351,12 @@ std::vector<Violation> ValidateCaptureBundle(const std::string& path, const Vali
       if (frames[r].valid()) {
         const h5::DatasetInfo info = h5::DescribeDataset(frames[r].get());
         const int n = int(info.dims[0]), height = int(info.dims[1]), width = int(info.dims[2]);
-        // As the reader reads it: every chunk's filters undone by polescan,
-        // sizes checked (HDF5's own path copies past its buffer when a
-        // chunk's filter mask is corrupt); per frame through HDF5 only for a
-        // layout ReadRowChunks leaves to it.
-        std::vector<std::uint16_t> stack(std::size_t(n) * std::size_t(height) * std::size_t(width));
-        hsize_t failed_frame = 0;
-        std::string why;
-        const layout::RowChunkRead read = layout::ReadRowChunks(
-            frames[r].get(), rf.pixel_type() == PixelType::kUint8 ? H5T_NATIVE_UINT8 : H5T_NATIVE_UINT16, stack.data(),
-            &failed_frame, &why);
-        if (read == layout::RowChunkRead::kFailed) {
-          sink.Fail(base + "/frames", "frame " + std::to_string(failed_frame) + ": " + layout::ChunkReadMessage(why));
-        }
-        std::vector<std::uint16_t> buffer(std::size_t(height) * std::size_t(width));
-        for (int f = 0; f < n && read == layout::RowChunkRead::kNotMine; ++f) {
-          std::string problem;
-          if (!ReadFrameInto(frames[r].get(), f, height, width, buffer.data(), &problem)) {
-            sink.Fail(base + "/frames", "frame " + std::to_string(f) + ": " + layout::ChunkReadMessage(problem));
-          }
-        }
+        const std::size_t samples = std::size_t(n) * std::size_t(height) * std::size_t(width);
+        const std::vector<std::string> problems =
+            rf.pixel_type() == PixelType::kUint8
+                ? ReadStackInto(frames[r].get(), n, height, width, std::vector<std::uint8_t>(samples).data())
+                : ReadStackInto(frames[r].get(), n, height, width, std::vector<std::uint16_t>(samples).data());
+        for (const std::string& problem : problems) sink.Fail(base + "/frames", problem);
       }
       if (textures[r].valid()) {
         const h5::DatasetInfo info = h5::DescribeDataset(textures[r].get());
@@ -431,29 +430,9 @@ std::vector<T> CaptureReader::ReadStack(int rangefinder) const {
   RequireReadableAs<T>(impl_->path, rf, "frames");
   const std::size_t frame_size = std::size_t(rf.camera.width) * std::size_t(rf.camera.height);
   std::vector<T> stack(frame_size * std::size_t(rf.num_frames()));
-  const hid_t dataset = impl_->frames[std::size_t(rangefinder)].get();
-  const std::string frames_path = RangefinderPath(rf.id) + "/frames";
-  // The frames' filters undone on every core (one chunk per frame): reading
-  // a stack is mostly inflating it.
-  hsize_t failed_frame = 0;
-  std::string why;
-  switch (layout::ReadRowChunks(dataset, sizeof(T) == 1 ? H5T_NATIVE_UINT8 : H5T_NATIVE_UINT16, stack.data(),
-                                &failed_frame, &why)) {
-    case layout::RowChunkRead::kDone:
-      return stack;
-    case layout::RowChunkRead::kFailed:
-      throw InputError::At(impl_->path, frames_path,
-                           "frame " + std::to_string(failed_frame) + ": " + layout::ChunkReadMessage(why));
-    case layout::RowChunkRead::kNotMine:
-      break;
-  }
-  for (int f = 0; f < rf.num_frames(); ++f) {
-    std::string problem;
-    if (!ReadFrameInto(dataset, f, rf.camera.height, rf.camera.width, stack.data() + frame_size * std::size_t(f),
-                       &problem)) {
-      throw InputError::At(impl_->path, frames_path, "frame " + std::to_string(f) + ": " + layout::ChunkReadMessage(problem));
-    }
-  }
+  const std::vector<std::string> problems = ReadStackInto(impl_->frames[std::size_t(rangefinder)].get(),
+                                                         rf.num_frames(), rf.camera.height, rf.camera.width, stack.data());
+  if (!problems.empty()) throw InputError::At(impl_->path, RangefinderPath(rf.id) + "/frames", problems.front());
   return stack;
 }
 

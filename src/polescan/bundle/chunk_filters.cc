@@ -270,6 +270,25 @@ RowChunkRead ReadRowChunks(hid_t dataset, hid_t memory_type, void* out, hsize_t*
   return RowChunkRead::kDone;
 }
 
+bool ReadWholeDataset(hid_t dataset, hid_t memory_type, void* out, std::string* problem) {
+  hsize_t failed_row = 0;
+  std::string why;
+  switch (ReadRowChunks(dataset, memory_type, out, &failed_row, &why)) {
+    case RowChunkRead::kDone:
+      return true;
+    case RowChunkRead::kFailed:
+      *problem = "rows from " + std::to_string(failed_row) + ": " + ChunkReadMessage(why);
+      return false;
+    case RowChunkRead::kNotMine:
+      break;
+  }
+  if (H5Dread(dataset, memory_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, out) < 0) {
+    *problem = ChunkReadMessage(h5::ErrorStackText());
+    return false;
+  }
+  return true;
+}
+
 bool WriteRowChunks(hid_t dataset, hid_t memory_type, const void* data) {
   const RowChunks layout = RowChunksOf(dataset, memory_type);
   if (!layout.known || !layout.filters.fletcher32) return false;

@@ -60,19 +60,9 @@ bool RangeParser::PixelDataset(hid_t g, const std::string& path, const std::stri
   if (!out) return true;
   // The chunks' filters undone on every core, where the storage is the
   // writer's own.
-  hsize_t failed_row = 0;
-  std::string why;
-  switch (layout::ReadRowChunks(dataset->get(), memory_type, out, &failed_row, &why)) {
-    case layout::RowChunkRead::kDone:
-      return true;
-    case layout::RowChunkRead::kFailed:
-      Fail(dataset_path, "rows from " + std::to_string(failed_row) + ": " + layout::ChunkReadMessage(why));
-      return false;
-    case layout::RowChunkRead::kNotMine:
-      break;
-  }
-  if (H5Dread(dataset->get(), memory_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, out) < 0) {
-    Fail(dataset_path, layout::ChunkReadMessage(h5::ErrorStackText()));
+  std::string problem;
+  if (!layout::ReadWholeDataset(dataset->get(), memory_type, out, &problem)) {
+    Fail(dataset_path, problem);
     return false;
   }
   return true;

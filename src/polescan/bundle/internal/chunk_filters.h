@@ -52,6 +52,10 @@ bool UnfilterChunk(const std::vector<std::uint8_t>& stored, const ChunkFilters& 
 enum class RowChunkRead { kDone, kNotMine, kFailed };
 RowChunkRead ReadRowChunks(hid_t dataset, hid_t memory_type, void* out, hsize_t* failed_row, std::string* problem);
 
+// ReadRowChunks, and H5Dread of the whole dataset for what it leaves to
+// HDF5. False with the reason ("rows from R: ..." for a chunk that fails).
+bool ReadWholeDataset(hid_t dataset, hid_t memory_type, void* out, std::string* problem);
+
 // The writer's half: writes all of `data` (of `memory_type`, the file type
 // itself) into such a dataset, each chunk filtered on every core by
 // FilterChunk and handed to HDF5 as stored bytes in chunk order, the bytes
